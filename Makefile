@@ -1,0 +1,39 @@
+# uavmulti — two commands on a fresh machine: `make run` and `make test`.
+PYTHON ?= python3.11
+VENV ?= .venv
+TORCH_SPEC ?= torch==2.13.0
+PY := $(VENV)/bin/python
+STAMP := $(VENV)/.installed
+
+.PHONY: run test lint format bench clean setup
+
+setup: $(STAMP)
+
+$(STAMP): pyproject.toml
+	test -x $(PY) || $(PYTHON) -m venv $(VENV)
+	$(PY) -m pip install -q --upgrade pip
+	$(PY) -m pip install -q "$(TORCH_SPEC)"
+	$(PY) -m pip install -q -e ".[dev]"
+	touch $(STAMP)
+
+# The main job: train DQN on the default scenario beside the greedy and random baselines,
+# then write the report and figures (prints where they are).
+run: $(STAMP)
+	$(PY) train/single_uav.py
+
+test: $(STAMP)
+	$(PY) -m pytest -q
+
+lint: $(STAMP)
+	$(VENV)/bin/ruff check uavmulti tests train benchmarks
+	$(VENV)/bin/ruff format --check uavmulti tests train benchmarks
+
+format: $(STAMP)
+	$(VENV)/bin/ruff format uavmulti tests train benchmarks
+	$(VENV)/bin/ruff check --fix uavmulti tests train benchmarks
+
+bench: $(STAMP)
+	$(PY) benchmarks/env_throughput.py
+
+clean:
+	rm -rf $(VENV) .pytest_cache .ruff_cache .hypothesis

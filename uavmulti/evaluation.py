@@ -1,0 +1,164 @@
+"""Evaluation: run a policy for E episodes and write the SPEC §6 results file.
+
+Episode i resets with seed ``seed + i`` (env and policy alike), so every policy meets the same
+user draws, and the same scenario, policy, model and seed give the same file, bit for bit.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from . import __version__
+from .config import Scenario, load_scenario
+from .env import CoverageParallelEnv
+from .io import write_json
+from .metrics import avg_delay, first_cover_counts, mean_ci95
+from .policies import Policy, make_policy
+
+__all__ = ["EpisodeResult", "run_episode", "evaluate", "summarize", "RESULTS_FORMAT"]
+
+#: Version of the results-file layout.
+RESULTS_FORMAT = 1
+
+
+@dataclass
+class EpisodeResult:
+    seed: int | None
+    distinct_users: int
+    avg_delay: float  # NaN when nobody was covered
+    fairness: float  # F_T
+    coverage_curve: list[int]  # distinct users after each slot
+    total_reward: float  # summed over slots and UAVs
+    trajectory: list[list[tuple[int, int]]]  # start + each slot, half-cell coordinates
+    extra: dict[str, Any] = field(default_factory=dict)
+
+
+def run_episode(env: CoverageParallelEnv, policy: Policy, seed: int | None) -> EpisodeResult:
+    """One episode of ``policy`` on ``env`` reset with ``seed``."""
+    obs, _ = env.reset(seed=seed)
+    policy.reset(env, seed)
+    total = 0.0
+    while env.agents:
+        actions = policy.act(env, obs)
+        obs, rewards, _, _, _ = env.step(actions)
+        total += sum(rewards.values())
+    st = env.state
+    assert st is not None
+    return EpisodeResult(
+        seed=seed,
+        distinct_users=st.distinct_users,
+        avg_delay=avg_delay(first_cover_counts(st.newly)),
+        fairness=st.tally.jain,
+        coverage_curve=list(st.curve),
+        total_reward=total,
+        trajectory=[list(p) for p in st.trajectory],
+        extra=policy.episode_info(),
+    )
+
+
+def _gap_fields(env: CoverageParallelEnv, seed: int, achieved: int, time_limit: float | None) -> dict[str, Any]:
+    """The oracle's best for the episode reset with ``seed`` on ``env`` (re-reset: same draw)."""
+    from .oracle import solve_episode
+
+    env.reset(seed=seed)
+    sol = solve_episode(env, time_limit=time_limit)
+    best = sol.distinct_users
+    return {
+        "oracle_distinct_users": best,
+        "oracle_upper_bound": sol.upper_bound,
+        "oracle_optimal": sol.optimal,
+        "gap": best - achieved,
+        "gap_ratio": achieved / best if best > 0 else 1.0,
+    }
+
+
+def summarize(per_episode: dict[str, list[Any]], n_users: int) -> dict[str, Any]:
+    """The summary block of a results file from its per-episode lists."""
+    du = per_episode["distinct_users"]
+    delays = [math.nan if d is None else d for d in per_episode["avg_delay"]]
+    m_u, ci_u = mean_ci95(du)
+    m_d, ci_d = mean_ci95(delays)
+    m_f, ci_f = mean_ci95(per_episode["fairness"])
+    out = {
+        "distinct_users_mean": m_u,
+        "distinct_users_ci95": ci_u,
+        "avg_delay_mean": m_d,
+        "avg_delay_ci95": ci_d,
+        "avg_delay_undefined": sum(1 for d in delays if math.isnan(d)),
+        "fairness_mean": m_f,
+        "fairness_ci95": ci_f,
+        "p_all_users": sum(1 for u in du if u == n_users) / len(du) if du else math.nan,
+    }
+    if "gap_ratio" in per_episode:
+        m_g, ci_g = mean_ci95(per_episode["gap_ratio"])
+        out["gap_ratio_mean"], out["gap_ratio_ci95"] = m_g, ci_g
+    return out
+
+
+def evaluate(
+    scenario: Scenario | str,
+    policy: Policy | str,
+    episodes: int = 100,
+    seed: int = 0,
+    n_uavs: int | None = None,
+    out: str | Path | None = None,
+    progress: bool = False,
+    policy_kwargs: dict[str, Any] | None = None,
+    overrides: dict[str, Any] | None = None,
+    on_episode: Callable[[int, EpisodeResult], None] | None = None,
+    gap: bool = False,
+    oracle_time_limit: float | None = None,
+) -> dict[str, Any]:
+    """Evaluate ``policy`` on ``episodes`` episodes (seeds ``seed + i``); return (and write) results.
+
+    ``gap=True`` also solves each episode's user draw with the oracle (:mod:`uavmulti.oracle`) and
+    adds per episode ``oracle_distinct_users``, ``oracle_optimal``, ``gap`` (oracle − policy) and
+    ``gap_ratio`` (policy / oracle; 1 when the oracle covers nobody either), and their summary.
+    """
+    if episodes < 1:
+        raise ValueError(f"episodes: expected a positive number, got {episodes}")
+    scn = load_scenario(scenario)
+    env = CoverageParallelEnv(scn, n_uavs=n_uavs, **(overrides or {}))
+    pol = make_policy(policy, **(policy_kwargs or {})) if isinstance(policy, str) else policy
+    keys = ("distinct_users", "avg_delay", "fairness", "total_reward", "coverage_curve", "trajectory")
+    per: dict[str, list[Any]] = {k: [] for k in ("seed", *keys)}
+    it = range(episodes)
+    if progress:
+        from tqdm.auto import tqdm
+
+        it = tqdm(it, desc=f"{pol.name} on {scn.name}", unit="ep", leave=False)
+    for i in it:
+        res = run_episode(env, pol, seed + i)
+        if gap:
+            res.extra.update(_gap_fields(env, seed + i, res.distinct_users, oracle_time_limit))
+        per["seed"].append(seed + i)
+        for k in keys:
+            per[k].append(getattr(res, k))
+        for k, v in res.extra.items():
+            per.setdefault(k, []).append(v)
+        if on_episode is not None:
+            on_episode(i, res)
+    per["avg_delay"] = [None if math.isnan(d) else d for d in per["avg_delay"]]
+    results: dict[str, Any] = {
+        "format": RESULTS_FORMAT,
+        "uavmulti_version": __version__,
+        "scenario": scn.name,
+        "policy": pol.name,
+        "policy_info": pol.describe(),
+        "n_uavs": env.n_uavs,
+        "n_users": env.n_users,
+        "slots": env.slots,
+        "episodes": episodes,
+        "seed": seed,
+        "per_episode": per,
+        "summary": summarize(per, env.n_users),
+    }
+    if overrides:
+        results["overrides"] = dict(overrides)
+    if out is not None:
+        write_json(out, results)
+    return results

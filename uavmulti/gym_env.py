@@ -1,0 +1,44 @@
+"""The single-UAV Gymnasium env ``uavmulti/Coverage-v0``: the parallel env with K = 1, unwrapped.
+
+``gymnasium.make("uavmulti/Coverage-v0", scenario="paper/large_var_k4")``; keyword overrides of
+scenario fields pass through (``slots=20``). Observation, action, reward and episode end are
+those of :class:`uavmulti.env.CoverageParallelEnv` for ``uav_0``; ``info`` holds the reward terms.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+
+from .config import Scenario
+from .env import CoverageParallelEnv
+
+__all__ = ["CoverageEnv"]
+
+
+class CoverageEnv(gym.Env):
+    """One UAV over the hover lattice (the paper's setting) as a Gymnasium env."""
+
+    metadata = {"render_modes": ["rgb_array"], "render_fps": 4}
+
+    def __init__(self, scenario: Scenario | str = "paper/large_var_k4", render_mode: str | None = None, **overrides: Any):
+        self.par = CoverageParallelEnv(scenario, n_uavs=1, render_mode=render_mode, **overrides)
+        self.render_mode = render_mode
+        self.observation_space = self.par.observation_space("uav_0")
+        self.action_space = self.par.action_space("uav_0")
+
+    def reset(self, *, seed: int | None = None, options: dict | None = None):
+        super().reset(seed=seed)
+        obs, infos = self.par.reset(seed=seed, options=options)
+        return obs["uav_0"], infos["uav_0"]
+
+    def step(self, action: Any):
+        if isinstance(action, np.ndarray):
+            action = action.item()
+        obs, rew, term, trunc, info = self.par.step({"uav_0": action})
+        return obs["uav_0"], rew["uav_0"], term["uav_0"], trunc["uav_0"], info["uav_0"]
+
+    def render(self):
+        return self.par.render()

@@ -1,0 +1,52 @@
+"""The reward-based greedy baselines (paper III.B; SPEC §5).
+
+``greedy``: each UAV takes the action with the largest immediate reward of Eq. 1, ties broken
+uniformly at random; with several UAVs each decides alone on the state at the start of the slot.
+``greedy-seq``: UAVs decide one after another (``uav_0`` first), each counting the coverage,
+hover points and credit split of the UAVs that decided before it.
+
+Both score actions with :meth:`CoverageParallelEnv.action_rewards`, i.e. the env's own reward
+code (:func:`uavmulti.rewards.slot_rewards`). They are privileged: the look-ahead uses where the
+users are, as the paper's greedy does.
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from .base import Policy, register_policy
+
+if TYPE_CHECKING:
+    from ..env import CoverageParallelEnv
+
+__all__ = ["GreedyPolicy", "GreedySeqPolicy", "argmax_random_tie"]
+
+
+def argmax_random_tie(values: list[float], rng: np.random.Generator) -> int:
+    """Index of the largest value; among exact ties, one chosen uniformly at random."""
+    best = max(values)
+    ties = [i for i, v in enumerate(values) if v == best]
+    return ties[0] if len(ties) == 1 else ties[int(rng.integers(len(ties)))]
+
+
+@register_policy("greedy")
+class GreedyPolicy(Policy):
+    name = "greedy"
+    privileged = True
+
+    def act(self, env: CoverageParallelEnv, observations: dict[str, np.ndarray]) -> dict[str, int]:
+        return {a: argmax_random_tie(env.action_rewards(i), self.rng) for i, a in enumerate(env.possible_agents)}
+
+
+@register_policy("greedy-seq")
+class GreedySeqPolicy(Policy):
+    name = "greedy-seq"
+    privileged = True
+
+    def act(self, env: CoverageParallelEnv, observations: dict[str, np.ndarray]) -> dict[str, int]:
+        chosen: dict[int, int] = {}
+        for i in range(len(env.possible_agents)):
+            chosen[i] = argmax_random_tie(env.action_rewards(i, chosen), self.rng)
+        return {a: chosen[i] for i, a in enumerate(env.possible_agents)}

@@ -1,0 +1,22 @@
+"""``random``: a uniform action per UAV per slot (the paper's random baseline)."""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from ..world import N_ACTIONS
+from .base import Policy, register_policy
+
+if TYPE_CHECKING:
+    from ..env import CoverageParallelEnv
+
+
+@register_policy("random")
+class RandomPolicy(Policy):
+    name = "random"
+
+    def act(self, env: CoverageParallelEnv, observations: dict[str, np.ndarray]) -> dict[str, int]:
+        acts = self.rng.integers(0, N_ACTIONS, size=len(env.possible_agents)).tolist()
+        return dict(zip(env.possible_agents, acts))

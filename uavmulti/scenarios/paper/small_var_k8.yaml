@@ -1,0 +1,14 @@
+name: paper/small_var_k8
+description: K = 8 analogue of Table II — stationary, σ² = 10 m²
+# The paper gives no K = 8 parameters. The means are the six distinct means of Tables I and II
+# plus (600, 650) and (150, 900), placed in the two largest empty regions; equal weights.
+users:
+  clusters:
+    - {weight: 0.125, mean: [500, 800], variance: 10}
+    - {weight: 0.125, mean: [800, 0], variance: 10}
+    - {weight: 0.125, mean: [800, 400], variance: 10}
+    - {weight: 0.125, mean: [850, 900], variance: 10}
+    - {weight: 0.125, mean: [300, 200], variance: 10}
+    - {weight: 0.125, mean: [200, 600], variance: 10}
+    - {weight: 0.125, mean: [600, 650], variance: 10}
+    - {weight: 0.125, mean: [150, 900], variance: 10}
