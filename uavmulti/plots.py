@@ -1,0 +1,488 @@
+"""Figures and tables from results files (SPEC §6), like the paper's Figs. 3–8.
+
+Every function takes *loaded* results dicts (see :func:`load_results`), so the CLI's ``plot``
+and the training report share them:
+
+- :func:`ccdf_figure`: Pr(U > n) for n = 0..N, one line per results file;
+- :func:`delay_cdf_figure`: the cdf Pr(D < d) of the average first-coverage delay;
+- :func:`coverage_curve_figure`: mean distinct users after each slot with a 95 % band;
+- :func:`gap_figure`: the policy / oracle ratio per episode (files evaluated with ``--gap``);
+- :func:`summary_markdown`: one markdown table row per file;
+- :func:`plot_results`: all of the above from paths, written atomically into a folder.
+
+A results file whose policy is ``oracle`` is drawn as a dashed black reference line.
+Figures are built on :class:`matplotlib.figure.Figure` with the Agg canvas (no pyplot state).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .io import atomic_path, atomic_write_text
+from .metrics import ccdf, cdf, mean_ci95
+
+__all__ = [
+    "REQUIRED_FIELDS",
+    "ccdf_figure",
+    "coverage_curve_figure",
+    "delay_cdf_figure",
+    "gap_figure",
+    "labels_for",
+    "load_results",
+    "plot_results",
+    "save_figure",
+    "summary_markdown",
+    "summary_rows",
+]
+
+#: Fields a results file must have for the figures (dotted paths into the JSON).
+REQUIRED_FIELDS: tuple[str, ...] = (
+    "scenario",
+    "policy",
+    "n_uavs",
+    "episodes",
+    "per_episode.distinct_users",
+    "per_episode.avg_delay",
+    "per_episode.fairness",
+)
+
+ORACLE = "oracle"
+
+
+def _new_figure(width: float = 6.4, height: float = 4.4):
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(width, height), dpi=100)
+    FigureCanvasAgg(fig)
+    return fig
+
+
+def _get(data: Mapping[str, Any], dotted: str) -> Any:
+    node: Any = data
+    for part in dotted.split("."):
+        if not isinstance(node, Mapping) or part not in node:
+            raise KeyError(dotted)
+        node = node[part]
+    return node
+
+
+def load_results(path: str | os.PathLike[str]) -> dict[str, Any]:
+    """Read and check a results file; ``ValueError`` naming the file and the field otherwise.
+
+    The result carries ``_path`` (the file name) besides the file's own fields, and ``n_users``
+    (from the file, else from the bundled scenario of that name).
+    """
+    p = Path(path)
+    try:
+        text = p.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise FileNotFoundError(f"{p}: no such results file") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ValueError(f"{p}: cannot read results file ({exc.__class__.__name__})") from None
+    try:
+        data = json.loads(text)
+    except json.JSONDecodeError as exc:
+        raise ValueError(f"{p}: not a JSON results file (line {exc.lineno}: {exc.msg})") from None
+    if not isinstance(data, dict):
+        raise ValueError(f"{p}: not a results file (expected a JSON object)")
+    return check_results(data, source=str(p))
+
+
+def check_results(data: Mapping[str, Any], source: str = "results") -> dict[str, Any]:
+    """Validate a results dict (as :func:`load_results` does) and return a copy with ``n_users``."""
+    for f in REQUIRED_FIELDS:
+        try:
+            _get(data, f)
+        except KeyError:
+            raise ValueError(f"{source}: missing field {f!r}") from None
+    per = data["per_episode"]
+    n = len(per["distinct_users"])
+    if n == 0:
+        raise ValueError(f"{source}: per_episode.distinct_users is empty")
+    for f in ("avg_delay", "fairness", "coverage_curve", "gap_ratio"):
+        if f in per and (not isinstance(per[f], list) or len(per[f]) != n):
+            raise ValueError(
+                f"{source}: per_episode.{f}: expected a list of {n} values like distinct_users"
+            )
+    if not all(isinstance(u, int) and not isinstance(u, bool) for u in per["distinct_users"]):
+        raise ValueError(f"{source}: per_episode.distinct_users: expected integers")
+    out = dict(data)
+    out["_path"] = source
+    if "n_users" not in out:
+        try:
+            from .config import load_scenario
+
+            out["n_users"] = load_scenario(str(data["scenario"])).users.count
+        except ValueError:
+            raise ValueError(
+                f"{source}: missing field 'n_users' (and scenario {data['scenario']!r} is not a bundled name)"
+            ) from None
+    if not isinstance(out["n_users"], int) or out["n_users"] < 1:
+        raise ValueError(f"{source}: n_users: expected a positive integer, got {out['n_users']!r}")
+    return out
+
+
+# ----------------------------------------------------------------------------- labels and styles
+def labels_for(results: Sequence[Mapping[str, Any]]) -> list[str]:
+    """Legend labels: the policy, plus the scenario / UAV count where files differ in them;
+    a file name is added where labels would still clash."""
+    scen = {r["scenario"] for r in results}
+    uavs = {r["n_uavs"] for r in results}
+    labels = []
+    for r in results:
+        lab = str(r["policy"])
+        if len(uavs) > 1:
+            lab += f", {r['n_uavs']} UAV{'s' if r['n_uavs'] != 1 else ''}"
+        if len(scen) > 1:
+            lab += f" ({r['scenario']})"
+        labels.append(lab)
+    base = list(labels)
+    for i, lab in enumerate(base):
+        if base.count(lab) > 1:
+            stem = Path(str(results[i].get("_path", f"#{i + 1}"))).stem
+            labels[i] = f"{lab} [{stem}]"
+    for i, lab in enumerate(list(labels)):  # still equal (same file stem): number them
+        if labels.count(lab) > 1:
+            labels[i] = f"{lab} #{i + 1}"
+    return labels
+
+
+def _styles(results: Sequence[Mapping[str, Any]]) -> list[dict[str, Any]]:
+    """Line styles: the oracle dashed black, the others the tab10 colours in file order."""
+    out, c = [], 0
+    for r in results:
+        if r["policy"] == ORACLE:
+            out.append({"color": "black", "linestyle": "--", "linewidth": 1.6})
+        else:
+            out.append({"color": f"C{c % 10}", "linestyle": "-", "linewidth": 1.6})
+            c += 1
+    return out
+
+
+def _title(results: Sequence[Mapping[str, Any]], what: str) -> str:
+    scen = sorted({str(r["scenario"]) for r in results})
+    eps = sorted({int(r["episodes"]) for r in results})
+    s = scen[0] if len(scen) == 1 else f"{len(scen)} scenarios"
+    e = f"{eps[0]} episodes" if len(eps) == 1 else "episodes " + "/".join(map(str, eps))
+    return f"{what} — {s}, {e}"
+
+
+def _delays(r: Mapping[str, Any]) -> list[float]:
+    return [math.nan if d is None else float(d) for d in r["per_episode"]["avg_delay"]]
+
+
+# ----------------------------------------------------------------------------- figures
+def ccdf_figure(results: Sequence[Mapping[str, Any]], labels: Sequence[str] | None = None):
+    """Pr(U > n) for n = 0..N (the paper's Figs. 3, 5, 7), one step line per results file."""
+    labels = list(labels or labels_for(results))
+    fig = _new_figure()
+    ax = fig.add_subplot()
+    n_max = max(int(r["n_users"]) for r in results)
+    for r, lab, st in zip(results, labels, _styles(results), strict=True):
+        n = int(r["n_users"])
+        y = ccdf(r["per_episode"]["distinct_users"], n)
+        ax.step(np.arange(n + 1), y, where="post", label=lab, **st)
+    ax.set_xlim(0, n_max)
+    ax.set_ylim(-0.02, 1.02)
+    ax.set_xlabel("n (distinct users covered)")
+    ax.set_ylabel("Pr(U > n)")
+    ax.set_title(_title(results, "ccdf of distinct users"), fontsize=10)
+    ax.grid(alpha=0.3)
+    ax.legend(loc="lower left", fontsize=9)
+    fig.tight_layout()
+    return fig
+
+
+def delay_cdf_figure(results: Sequence[Mapping[str, Any]], labels: Sequence[str] | None = None):
+    """The cdf Pr(D < d) of the average first-coverage delay (Figs. 4, 6, 8). Episodes where
+    nobody was covered (D undefined) stay in the denominator (the curve then tops out below 1)
+    and are counted in the legend."""
+    labels = list(labels or labels_for(results))
+    fig = _new_figure()
+    ax = fig.add_subplot()
+    t_max = max(int(r.get("slots") or 0) for r in results) or None
+    for r, lab, st in zip(results, labels, _styles(results), strict=True):
+        delays = _delays(r)
+        d, _ = cdf(delays)
+        undef = sum(1 for x in delays if math.isnan(x))
+        if undef:
+            lab = f"{lab} ({undef} undefined)"
+        if d.size == 0:
+            ax.plot([], [], label=lab, **st)
+            continue
+        # Pr(D < x) over all episodes (an undefined D never counts as "< x"): 0 up to the
+        # smallest delay, then it rises just after each observed value
+        defined = np.sort(np.asarray([v for v in delays if not math.isnan(v)]))
+        y_after = np.searchsorted(defined, d, side="right") / len(delays)
+        x = np.concatenate([[0.0], d, [max(t_max or 0, d[-1] + 1)]])
+        y = np.concatenate([[0.0], y_after, [y_after[-1]]])
+        ax.step(x, y, where="post", label=lab, **st)
+    if t_max:
+        ax.set_xlim(0, t_max)
+    ax.set_ylim(-0.02, 1.02)
+    ax.set_xlabel("d (slots)")
+    ax.set_ylabel("Pr(D < d)")
+    ax.set_title(_title(results, "cdf of the average first-coverage delay"), fontsize=10)
+    ax.grid(alpha=0.3)
+    ax.legend(loc="upper left", fontsize=9)
+    fig.tight_layout()
+    return fig
+
+
+def curve_mean_ci95(curves: Sequence[Sequence[float]]) -> tuple[np.ndarray, np.ndarray]:
+    """Per-slot mean and 95 % t half-width of equal-length coverage curves (E, T)."""
+    x = np.asarray(curves, dtype=np.float64)
+    if x.ndim != 2:
+        raise ValueError("coverage_curve: expected equal-length lists of slots per episode")
+    mean = x.mean(axis=0)
+    if x.shape[0] < 2:
+        return mean, np.full_like(mean, np.nan)
+    from scipy.special import stdtrit  # the t quantile; far lighter to import than scipy.stats
+
+    half = stdtrit(x.shape[0] - 1, 0.975) * x.std(axis=0, ddof=1) / math.sqrt(x.shape[0])
+    return mean, half
+
+
+def coverage_curve_figure(
+    results: Sequence[Mapping[str, Any]], labels: Sequence[str] | None = None
+):
+    """Mean distinct users covered after each slot, with its 95 % band; files without
+    ``per_episode.coverage_curve`` are left out (named in the title)."""
+    labels = list(labels or labels_for(results))
+    fig = _new_figure()
+    ax = fig.add_subplot()
+    skipped = []
+    for r, lab, st in zip(results, labels, _styles(results), strict=True):
+        curves = r["per_episode"].get("coverage_curve")
+        if not curves:
+            skipped.append(lab)
+            continue
+        try:
+            mean, half = curve_mean_ci95(curves)
+        except ValueError:
+            raise ValueError(
+                f"{r.get('_path', 'results')}: per_episode.coverage_curve: "
+                "expected one list per episode, all of the same length"
+            ) from None
+        t = np.arange(0, mean.size + 1)
+        m = np.concatenate([[0.0], mean])
+        h = np.concatenate([[0.0], np.nan_to_num(half)])
+        ax.plot(t, m, label=lab, **st)
+        ax.fill_between(
+            t,
+            m - h,
+            m + h,
+            color=st["color"],
+            alpha=0.18 if st["color"] != "black" else 0.1,
+            linewidth=0,
+        )
+    n_max = max(int(r["n_users"]) for r in results)
+    ax.axhline(n_max, color="grey", linewidth=0.8, linestyle=":")
+    ax.set_ylim(0, n_max * 1.04)
+    ax.set_xlim(left=0)
+    ax.set_xlabel("slot t")
+    ax.set_ylabel("distinct users covered (mean, 95 % band)")
+    title = _title(results, "coverage curve")
+    if skipped:
+        title += f"\n(no coverage curve in: {', '.join(skipped)})"
+    ax.set_title(title, fontsize=10)
+    ax.grid(alpha=0.3)
+    ax.legend(loc="upper left", fontsize=9)
+    fig.tight_layout()
+    return fig
+
+
+def has_gap(r: Mapping[str, Any]) -> bool:
+    return bool(r["per_episode"].get("gap_ratio"))
+
+
+def gap_figure(results: Sequence[Mapping[str, Any]], labels: Sequence[str] | None = None):
+    """Policy / oracle distinct users per episode, for the files that carry ``gap_ratio``: the
+    mean with its 95 % CI (left) and the ratio's empirical cdf (right)."""
+    labels = list(labels or labels_for(results))
+    chosen = [
+        (r, lab, st)
+        for r, lab, st in zip(results, labels, _styles(results), strict=True)
+        if has_gap(r)
+    ]
+    if not chosen:
+        raise ValueError(
+            "gap figure: no results file carries per_episode.gap_ratio (evaluate --gap)"
+        )
+    fig = _new_figure(9.6, 4.2)
+    ax_bar, ax_cdf = fig.subplots(1, 2, gridspec_kw={"width_ratios": [1, 1.4]})
+    for i, (r, lab, st) in enumerate(chosen):
+        g = [math.nan if v is None else float(v) for v in r["per_episode"]["gap_ratio"]]
+        m, h = mean_ci95(g)
+        ax_bar.bar(i, m, color=st["color"], alpha=0.8, yerr=None if math.isnan(h) else h, capsize=4)
+        ax_bar.text(i, 0.02, f"{m:.3f}", ha="center", va="bottom", fontsize=8, color="white")
+        d, _ = cdf(g)
+        if d.size:
+            defined = np.sort(np.asarray([v for v in g if not math.isnan(v)]))
+            y = np.searchsorted(defined, d, side="right") / defined.size
+            ax_cdf.step(
+                np.concatenate([[min(d[0], 0.5)], d, [max(1.0, d[-1])]]),
+                np.concatenate([[0.0], y, [y[-1]]]),
+                where="post",
+                label=lab,
+                **st,
+            )
+    ax_bar.set_xticks(
+        range(len(chosen)), [lab for _, lab, _ in chosen], rotation=20, ha="right", fontsize=8
+    )
+    ax_bar.set_ylim(0, 1.05)
+    ax_bar.axhline(1.0, color="black", linestyle="--", linewidth=1)
+    ax_bar.set_ylabel("mean U / U_oracle (95 % CI)")
+    ax_cdf.set_xlabel("U / U_oracle per episode")
+    ax_cdf.set_ylabel("Pr(ratio ≤ r)")
+    ax_cdf.set_ylim(-0.02, 1.02)
+    ax_cdf.grid(alpha=0.3)
+    ax_cdf.legend(loc="upper left", fontsize=8)
+    fig.suptitle(_title([r for r, _, _ in chosen], "gap to the oracle"), fontsize=10)
+    fig.tight_layout()
+    return fig
+
+
+# ----------------------------------------------------------------------------- tables
+def _pm(m: float, h: float, digits: int = 2) -> str:
+    if m is None or math.isnan(m):
+        return "n/a"
+    if h is None or math.isnan(h):
+        return f"{m:.{digits}f}"
+    return f"{m:.{digits}f} ± {h:.{digits}f}"
+
+
+def summary_rows(results: Sequence[Mapping[str, Any]]) -> list[dict[str, Any]]:
+    """One dict of summary numbers per results file, computed from its per-episode lists."""
+    rows = []
+    for r in results:
+        per = r["per_episode"]
+        du = per["distinct_users"]
+        delays = _delays(r)
+        m_u, h_u = mean_ci95(du)
+        m_d, h_d = mean_ci95(delays)
+        m_f, h_f = mean_ci95([math.nan if v is None else v for v in per["fairness"]])
+        row = {
+            "file": str(r.get("_path", "")),
+            "policy": r["policy"],
+            "scenario": r["scenario"],
+            "n_uavs": r["n_uavs"],
+            "episodes": len(du),
+            "n_users": r["n_users"],
+            "users_mean": m_u,
+            "users_ci95": h_u,
+            "p_all_users": sum(1 for u in du if u == r["n_users"]) / len(du),
+            "delay_mean": m_d,
+            "delay_ci95": h_d,
+            "delay_undefined": sum(1 for d in delays if math.isnan(d)),
+            "fairness_mean": m_f,
+            "fairness_ci95": h_f,
+        }
+        if has_gap(r):
+            row["gap_ratio_mean"], row["gap_ratio_ci95"] = mean_ci95(
+                [math.nan if v is None else v for v in per["gap_ratio"]]
+            )
+        rows.append(row)
+    return rows
+
+
+def summary_markdown(results: Sequence[Mapping[str, Any]], title: str | None = "Results") -> str:
+    """A markdown table, one row per results file (means with 95 % CI half-widths)."""
+    rows = summary_rows(results)
+    gap = any("gap_ratio_mean" in row for row in rows)
+    head = [
+        "policy",
+        "scenario",
+        "UAVs",
+        "episodes",
+        "distinct users (95 % CI)",
+        "Pr(U = N)",
+        "mean delay, slots (95 % CI)",
+        "undefined delays",
+        "fairness F_T",
+    ]
+    if gap:
+        head.append("U / U_oracle (95 % CI)")
+    head.append("file")
+    lines = []
+    if title:
+        lines += [f"# {title}", ""]
+    lines += ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    for row in rows:
+        cells = [
+            str(row["policy"]),
+            str(row["scenario"]),
+            str(row["n_uavs"]),
+            str(row["episodes"]),
+            f"{_pm(row['users_mean'], row['users_ci95'])} of {row['n_users']}",
+            f"{row['p_all_users']:.3f}",
+            _pm(row["delay_mean"], row["delay_ci95"]),
+            str(row["delay_undefined"]),
+            _pm(row["fairness_mean"], row["fairness_ci95"], 3),
+        ]
+        if gap:
+            cells.append(
+                _pm(row["gap_ratio_mean"], row["gap_ratio_ci95"], 3)
+                if "gap_ratio_mean" in row
+                else "—"
+            )
+        cells.append(f"`{row['file']}`" if row["file"] else "")
+        lines.append("| " + " | ".join(cells) + " |")
+    lines.append("")
+    lines.append(
+        "Means over episodes with the half-width of the 95 % Student-t interval; the delay is the "
+        "average first-coverage slot D (SPEC §4), undefined when no user was covered."
+    )
+    return "\n".join(lines) + "\n"
+
+
+# ----------------------------------------------------------------------------- files
+def save_figure(fig, path: str | os.PathLike[str]) -> Path:
+    """Save a figure as PNG atomically (never a half-written file) and close it."""
+    target = Path(path)
+    with atomic_path(target, suffix=".png") as tmp:
+        fig.savefig(tmp, format="png", metadata={"Software": None})
+    fig.clf()
+    return target
+
+
+def plot_results(
+    paths: Sequence[str | os.PathLike[str]] | None,
+    out_dir: str | os.PathLike[str],
+    results: Sequence[Mapping[str, Any]] | None = None,
+) -> list[Path]:
+    """Write ccdf.png, delay_cdf.png, coverage_curve.png, gap.png (when some file carries
+    ``gap_ratio``) and summary.md into ``out_dir``; return the files written.
+
+    Give ``paths`` (results files) or already loaded ``results`` dicts (or both: they are joined).
+    """
+    loaded = [load_results(p) for p in (paths or [])]
+    loaded += [
+        check_results(r, source=str(r.get("_path", f"results #{i + 1}")))
+        for i, r in enumerate(results or [])
+    ]
+    if not loaded:
+        raise ValueError("plot: no results files given")
+    out = Path(out_dir)
+    if out.exists() and not out.is_dir():
+        raise ValueError(f"{out}: --out must be a folder")
+    labels = labels_for(loaded)
+    written = [
+        save_figure(ccdf_figure(loaded, labels), out / "ccdf.png"),
+        save_figure(delay_cdf_figure(loaded, labels), out / "delay_cdf.png"),
+        save_figure(coverage_curve_figure(loaded, labels), out / "coverage_curve.png"),
+    ]
+    if any(has_gap(r) for r in loaded):
+        written.append(save_figure(gap_figure(loaded, labels), out / "gap.png"))
+    md = out / "summary.md"
+    atomic_write_text(md, summary_markdown(loaded))
+    written.append(md)
+    return written

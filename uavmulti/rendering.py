@@ -1,0 +1,363 @@
+"""Drawing an episode like the paper's Fig. 1: area, hover points, users, coverage, trajectories.
+
+- :func:`episode_view` freezes what is drawn (an :class:`EpisodeView`) from an env's state at
+  slot t (default: the current slot), so a finished episode can be replayed slot by slot;
+- :func:`draw_episode` draws a view (or an env) onto a matplotlib ``Axes``;
+- :func:`render_frame` is what ``CoverageParallelEnv.render()`` returns for
+  ``render_mode="rgb_array"``: an (H, W, 3) uint8 image of the current state;
+- :func:`save_episode_png` / :func:`save_episode_gif` write a still or an animation atomically.
+
+Everything is drawn on a fresh :class:`matplotlib.figure.Figure` with the Agg canvas (no pyplot
+state), so the same state gives the same pixels.
+"""
+
+from __future__ import annotations
+
+import os
+from dataclasses import dataclass
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from .io import atomic_path
+
+if TYPE_CHECKING:
+    from .env import CoverageParallelEnv
+
+__all__ = [
+    "EpisodeView",
+    "UAV_COLOURS",
+    "draw_episode",
+    "episode_view",
+    "render_frame",
+    "save_episode_gif",
+    "save_episode_png",
+]
+
+#: One colour per UAV (cycled); green and red are kept for users and hover points.
+UAV_COLOURS: tuple[str, ...] = (
+    "tab:blue",
+    "tab:orange",
+    "tab:purple",
+    "tab:brown",
+    "tab:pink",
+    "tab:olive",
+    "tab:cyan",
+    "navy",
+)
+COVERED = "tab:green"
+UNCOVERED = "0.45"
+HOVER = "tab:red"
+
+
+@dataclass(frozen=True)
+class EpisodeView:
+    """What one picture shows: the world at slot ``t`` of an episode (metres throughout)."""
+
+    side: float
+    cells: int
+    radius: float
+    points_m: np.ndarray  # (P, 2) hover points
+    t: int  # slots played
+    slots: int  # T
+    users_xy: np.ndarray  # (N, 2) users in slot t
+    users_start: np.ndarray | None  # (N, 2) before slot 1, for mobile users; else None
+    covered: np.ndarray  # (N,) bool: covered in some slot ≤ t
+    trajectory: np.ndarray  # (t + 1, K, 2): the start and each slot's hover points
+    scenario: str = ""
+
+    @property
+    def n_users(self) -> int:
+        return int(self.users_xy.shape[0])
+
+    @property
+    def n_uavs(self) -> int:
+        return int(self.trajectory.shape[1]) if self.trajectory.ndim == 3 else 0
+
+    @property
+    def distinct(self) -> int:
+        return int(self.covered.sum())
+
+
+def episode_view(env: CoverageParallelEnv, t: int | None = None) -> EpisodeView:
+    """The view of ``env``'s current episode at slot ``t`` (0 = before slot 1; default: now).
+
+    Before the first ``reset()`` the view holds the area and hover points only.
+    """
+    lat = env.lattice
+    points = lat.points_m()
+    st = env.state
+    if st is None:
+        empty = np.zeros((0, 2))
+        return EpisodeView(
+            side=lat.side,
+            cells=lat.cells,
+            radius=env.radius,
+            points_m=points,
+            t=0,
+            slots=env.slots,
+            users_xy=empty,
+            users_start=None,
+            covered=np.zeros(0, dtype=bool),
+            trajectory=np.zeros((1, 0, 2)),
+            scenario=env.scenario.name,
+        )
+    t = st.t if t is None else int(t)
+    if not 0 <= t <= st.t:
+        raise ValueError(f"t: expected a slot in 0..{st.t}, got {t}")
+    first = st.first_slot()
+    traj = np.asarray(st.trajectory[: t + 1], dtype=np.float64).reshape(t + 1, -1, 2) * lat.half
+    return EpisodeView(
+        side=lat.side,
+        cells=lat.cells,
+        radius=env.radius,
+        points_m=points,
+        t=t,
+        slots=st.slots,
+        users_xy=np.asarray(env.users_at(t), dtype=np.float64),
+        users_start=np.asarray(st.xy0, dtype=np.float64) if env.moving else None,
+        covered=(first > 0) & (first <= t),
+        trajectory=traj,
+        scenario=env.scenario.name,
+    )
+
+
+def _limits(view: EpisodeView) -> tuple[float, float, float, float]:
+    pad = 0.04 * view.side
+    lo = np.array([0.0, 0.0])
+    hi = np.array([view.side, view.side])
+    for arr in (view.users_xy, view.users_start):
+        if arr is not None and arr.size:
+            lo = np.minimum(lo, arr.min(axis=0))
+            hi = np.maximum(hi, arr.max(axis=0))
+    return lo[0] - pad, hi[0] + pad, lo[1] - pad, hi[1] + pad
+
+
+def draw_episode(
+    ax: Any,
+    source: EpisodeView | CoverageParallelEnv,
+    t: int | None = None,
+    title: str | None = None,
+    legend: bool = True,
+    show_start: bool = True,
+) -> None:
+    """Draw the world of ``source`` (a view, or an env at slot ``t``) onto ``ax``.
+
+    Area and cell grid; the hover points (small red crosses); users in their positions of slot
+    t, covered so far (green) or not (grey), for mobile users also their faint start positions
+    (``show_start``); coverage circles of radius R at every hover point a UAV visited in slots
+    1..t; each UAV's trajectory in its own colour, a square at the start and a triangle now.
+    """
+    from matplotlib.collections import LineCollection, PatchCollection
+    from matplotlib.patches import Circle, Rectangle
+
+    view = source if isinstance(source, EpisodeView) else episode_view(source, t)
+    L = view.side
+    x0, x1, y0, y1 = _limits(view)
+    ax.set_xlim(x0, x1)
+    ax.set_ylim(y0, y1)
+    ax.set_aspect("equal")
+    cell = L / view.cells
+    ticks = [i * cell for i in range(view.cells + 1)]
+    grid = [[(x, 0.0), (x, L)] for x in ticks] + [[(0.0, y), (L, y)] for y in ticks]
+    ax.add_collection(LineCollection(grid, colors="0.88", linewidths=0.5, zorder=0))
+    ax.add_patch(Rectangle((0, 0), L, L, fill=False, edgecolor="black", linewidth=1.0, zorder=1))
+
+    # coverage circles at the hover points visited in slots 1..t, per UAV
+    for k in range(view.n_uavs):
+        colour = UAV_COLOURS[k % len(UAV_COLOURS)]
+        pts = np.unique(view.trajectory[1:, k, :], axis=0) if view.t > 0 else np.zeros((0, 2))
+        if pts.size:
+            circles = [Circle((float(x), float(y)), view.radius) for x, y in pts]
+            ax.add_collection(
+                PatchCollection(
+                    circles,
+                    facecolor=colour,
+                    edgecolor=colour,
+                    alpha=0.13,
+                    linewidth=0.8,
+                    zorder=2,
+                )
+            )
+
+    ax.scatter(
+        view.points_m[:, 0],
+        view.points_m[:, 1],
+        marker="x",
+        s=9,
+        c=HOVER,
+        linewidths=0.6,
+        alpha=0.55,
+        zorder=3,
+        label="hover points",
+    )
+
+    if show_start and view.users_start is not None and view.n_users:
+        ax.scatter(
+            view.users_start[:, 0],
+            view.users_start[:, 1],
+            s=5,
+            c="0.7",
+            alpha=0.5,
+            linewidths=0,
+            zorder=3,
+            label="users at the start",
+        )
+    if view.n_users:
+        cov = view.covered
+        ax.scatter(
+            view.users_xy[~cov, 0],
+            view.users_xy[~cov, 1],
+            s=12,
+            c=UNCOVERED,
+            linewidths=0,
+            zorder=4,
+            label=f"not covered ({int((~cov).sum())})",
+        )
+        ax.scatter(
+            view.users_xy[cov, 0],
+            view.users_xy[cov, 1],
+            s=14,
+            c=COVERED,
+            linewidths=0,
+            zorder=4,
+            label=f"covered ({int(cov.sum())})",
+        )
+
+    for k in range(view.n_uavs):
+        colour = UAV_COLOURS[k % len(UAV_COLOURS)]
+        path = view.trajectory[:, k, :]
+        ax.plot(
+            path[:, 0],
+            path[:, 1],
+            "-",
+            color=colour,
+            linewidth=1.6,
+            alpha=0.9,
+            zorder=5,
+            marker="o",
+            markersize=2.5,
+        )
+        ax.plot(
+            path[0, 0],
+            path[0, 1],
+            "s",
+            color=colour,
+            markersize=8,
+            markeredgecolor="black",
+            zorder=6,
+            label=f"UAV {k} (■ start, ▲ now)" if view.n_uavs <= 6 else None,
+        )
+        ax.plot(
+            path[-1, 0],
+            path[-1, 1],
+            "^",
+            color=colour,
+            markersize=9,
+            markeredgecolor="black",
+            zorder=6,
+        )
+
+    ax.set_xlabel("x (m)")
+    ax.set_ylabel("y (m)")
+    if title is None:
+        title = (
+            f"{view.scenario} — {view.distinct}/{view.n_users} users, slot {view.t}/{view.slots}"
+        )
+    ax.set_title(title, fontsize=10)
+    if legend:
+        ax.legend(
+            loc="upper left",
+            bbox_to_anchor=(1.01, 1.0),
+            fontsize=8,
+            frameon=False,
+            borderaxespad=0.0,
+        )
+
+
+def _figure(width: float, height: float, dpi: int):
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(width, height), dpi=dpi)
+    FigureCanvasAgg(fig)
+    return fig
+
+
+def _episode_figure(
+    source: EpisodeView | CoverageParallelEnv,
+    t: int | None,
+    title: str | None,
+    dpi: int,
+    legend: bool = True,
+):
+    fig = _figure(8.4 if legend else 6.4, 6.4, dpi)
+    ax = fig.add_axes((0.1, 0.08, 0.62 if legend else 0.86, 0.84))
+    draw_episode(ax, source, t=t, title=title, legend=legend)
+    return fig
+
+
+def render_frame(env: CoverageParallelEnv, dpi: int = 80, legend: bool = True) -> np.ndarray:
+    """The current state of ``env`` as an (H, W, 3) uint8 RGB image (``render_mode="rgb_array"``)."""
+    fig = _episode_figure(env, None, None, dpi, legend)
+    fig.canvas.draw()
+    img = np.asarray(fig.canvas.buffer_rgba())[..., :3].copy()
+    fig.clf()
+    return img
+
+
+def save_episode_png(
+    source: EpisodeView | CoverageParallelEnv,
+    path: str | os.PathLike[str],
+    title: str | None = None,
+    dpi: int = 110,
+) -> Path:
+    """Draw the episode (an env at its current slot, or a view) and write a PNG atomically."""
+    target = Path(path)
+    fig = _episode_figure(source, None, title, dpi)
+    with atomic_path(target, suffix=".png") as tmp:
+        fig.savefig(tmp, format="png", metadata={"Software": None})
+    fig.clf()
+    return target
+
+
+def save_episode_gif(
+    env: CoverageParallelEnv,
+    path: str | os.PathLike[str],
+    title: str | None = None,
+    fps: int = 4,
+    dpi: int = 80,
+) -> Path:
+    """Animate ``env``'s (finished or running) episode slot by slot, 0..t, into a GIF atomically.
+
+    ``title`` may contain ``{t}``, ``{slots}``, ``{users}`` and ``{n_users}``, filled per frame.
+    """
+    from matplotlib.animation import FuncAnimation, PillowWriter
+
+    st = env.state
+    if st is None:
+        raise RuntimeError("save_episode_gif: reset() and play the episode first")
+    views = [episode_view(env, t) for t in range(st.t + 1)]
+    fig = _figure(8.4, 6.4, dpi)
+    ax = fig.add_axes((0.1, 0.08, 0.62, 0.84))
+
+    def frame(i: int) -> list:
+        ax.clear()
+        v = views[i]
+        ttl = (
+            None
+            if title is None
+            else title.format(t=v.t, slots=v.slots, users=v.distinct, n_users=v.n_users)
+        )
+        draw_episode(ax, v, title=ttl)
+        return []
+
+    anim = FuncAnimation(
+        fig, frame, frames=len(views), interval=1000 / fps, blit=False, repeat=False
+    )
+    target = Path(path)
+    with atomic_path(target, suffix=".gif") as tmp:
+        anim.save(str(tmp), writer=PillowWriter(fps=fps))
+    fig.clf()
+    return target
