@@ -96,7 +96,7 @@ class Cluster(_Model):
     @model_validator(mode="after")
     def _one_spread(self) -> Cluster:
         if (self.variance is None) == (self.std is None):
-            raise ValueError("variance|std: give exactly one of `variance` (m²) or `std` (m)")
+            raise ValueError("give exactly one of `variance` (m²) or `std` (m)")
         return self
 
     @property
@@ -255,18 +255,65 @@ _OVERRIDE_ALIASES: dict[str, tuple[str, ...]] = {
 }
 
 
-def _format_loc(loc: tuple[Any, ...]) -> str:
-    out = ""
+_TYPE_TAGS = frozenset({"float", "int", "str", "bool", "none"})
+
+
+def _field_parts(loc: tuple[Any, ...]) -> list[str | int]:
+    """The user-visible parts of a pydantic error location (union-member tags dropped)."""
+    out: list[str | int] = []
     for part in loc:
         if isinstance(part, int):
-            out += f"[{part}]"
-        elif part in ("float", "int", "str", "list[tuple[float, float]]", "literal['center','random']"):
-            continue  # pydantic's union-member tags add nothing for a user
-        elif isinstance(part, str) and (part.startswith(("tuple[", "literal[", "function-", "list["))):
-            continue
-        else:
-            out += ("." if out else "") + str(part)
+            out.append(part)
+        elif isinstance(part, str) and part.isidentifier() and part not in _TYPE_TAGS:
+            out.append(part)
+        # else: pydantic's union-member tags (``constrained-float``, ``tuple[...]``, ...)
     return out
+
+
+def _format_loc(loc: tuple[Any, ...]) -> str:
+    out = ""
+    for part in _field_parts(loc):
+        if isinstance(part, int):
+            out += f"[{part}]"
+        else:
+            out += ("." if out else "") + part
+    return out
+
+
+def _allowed_fields(loc: tuple[Any, ...]) -> list[str]:
+    """Field names of the model that holds the (unknown) last field of ``loc``."""
+    model: Any = Scenario
+    for part in _field_parts(loc)[:-1]:
+        if isinstance(part, int):
+            continue
+        field = getattr(model, "model_fields", {}).get(part)
+        if field is None:
+            return []
+        ann = field.annotation
+        # unwrap list[...] / X | None to the model class
+        for arg in (ann, *getattr(ann, "__args__", ())):
+            for inner in (arg, *getattr(arg, "__args__", ())):
+                if isinstance(inner, type) and issubclass(inner, BaseModel):
+                    model = inner
+                    break
+            else:
+                continue
+            break
+        else:
+            return []
+    return list(getattr(model, "model_fields", {}))
+
+
+def _pick_error(errors: list[Any]) -> Any:
+    """The most telling error: among the union members tried for one field, prefer a failed
+    constraint (``greater_than``, ...) over a type mismatch of another member."""
+    first = errors[0]
+    head = _field_parts(tuple(first["loc"]))
+    same = [e for e in errors if _field_parts(tuple(e["loc"]))[: len(head)] == head]
+    for e in same:
+        if not str(e["type"]).endswith(("_type", "_parsing")) and e["type"] != "literal_error":
+            return e
+    return first
 
 
 def _validate(data: Any, source: str) -> Scenario:
@@ -276,11 +323,12 @@ def _validate(data: Any, source: str) -> Scenario:
     try:
         return Scenario.model_validate(dict(data))
     except ValidationError as exc:
-        err = exc.errors()[0]
+        err = _pick_error(exc.errors())
         msg = str(err["msg"]).removeprefix("Value error, ")
         loc = _format_loc(tuple(err["loc"]))
         if err["type"] == "extra_forbidden":
-            msg = "unknown field"
+            allowed = _allowed_fields(tuple(err["loc"]))
+            msg = "unknown field" + (f" (expected one of: {', '.join(allowed)})" if allowed else "")
         elif err["type"] == "missing":
             msg = "required field is missing"
         elif "input" in err and err["type"] not in ("value_error",):

@@ -59,7 +59,11 @@ seed gives the same episode. ``reset()`` without a seed continues the generator.
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+import copy
+import functools
+from collections.abc import Mapping, Sequence
+from itertools import accumulate
+from operator import xor
 from typing import Any
 
 import numpy as np
@@ -68,11 +72,38 @@ from pettingzoo import ParallelEnv
 
 from .config import Scenario, load_scenario
 from .observations import ObservationMode, WorldState, make_observation_mode
-from .rewards import RewardCoefficients, Tally, bits_of, candidate_totals, overlap_flags, slot_rewards
+from .rewards import (
+    RewardCoefficients,
+    Tally,
+    bits_of,
+    candidate_totals,
+    overlap_flags,
+    slot_rewards,
+)
 from .users import jitter_offsets, mixture_of, sample_users, users_at
-from .world import N_ACTIONS, Lattice, apply_moves, coverage, coverage_table
+from .world import N_ACTIONS, Lattice, apply_moves, coverage, coverage_table, moving_coverage_events
 
 __all__ = ["CoverageParallelEnv", "parallel_env", "env", "raw_env"]
+
+
+@functools.lru_cache(maxsize=8)
+def _lattice_tables(
+    n: int,
+) -> tuple[tuple[tuple[int, int], ...], tuple[tuple[int, ...], ...], tuple[tuple[bool, ...], ...]]:
+    """Per grid node ``hx·(n+1) + hy`` of the (n+1)² half-cell grid: its (hx, hy), the nodes the 9
+    actions lead to, and whether each action is refused (it would leave [0, n]²; the UAV stays).
+
+    The same rule as :func:`uavmulti.world.apply_moves`, tabulated once per lattice size so that a
+    step is two lookups per UAV.
+    """
+    n1 = n + 1
+    node_h = tuple((x, y) for x in range(n1) for y in range(n1))
+    cand_nodes, cand_out = [], []
+    for x, y in node_h:
+        new, out = apply_moves([(x, y)] * N_ACTIONS, range(N_ACTIONS), n)
+        cand_nodes.append(tuple(a * n1 + b for a, b in new))
+        cand_out.append(tuple(out))
+    return node_h, tuple(cand_nodes), tuple(cand_out)
 
 
 class CoverageParallelEnv(ParallelEnv):
@@ -126,6 +157,13 @@ class CoverageParallelEnv(ParallelEnv):
         self._rng = np.random.default_rng()
         self.state: WorldState | None = None
         self._cov_table: list[int] | None = None  # stationary users: coverage bitset per grid node
+        # moving users without jitter: per grid node, its (first, last, bitset) coverage intervals,
+        # and per node its coverage in every slot, built on first use (see _node_timeline)
+        self._cov_events: dict[int, list[tuple[int, int, int]]] | None = None
+        self._timelines: dict[int, list[int]] = {}
+        self._zero_line = [0] * (self.slots + 1)
+        # move table: per grid node, the 9 target nodes and out-of-area flags in action order
+        self._node_h, self._cand_nodes, self._cand_out = _lattice_tables(n)
 
     # ---------------------------------------------------------------- spaces
     def observation_space(self, agent: str) -> spaces.Space:
@@ -143,12 +181,54 @@ class CoverageParallelEnv(ParallelEnv):
 
     def cover_bits(self, pos: list[tuple[int, int]], t: int) -> list[int]:
         """Coverage bitsets of hover points ``pos`` (half-cell coordinates) in slot t."""
-        if self._cov_table is not None:
-            n1 = self.lattice.n + 1
-            table = self._cov_table
-            return [table[x * n1 + y] for x, y in pos]
+        n = self.lattice.n
+        if (self._cov_table is not None or self._cov_events is not None) and all(
+            0 <= x <= n and 0 <= y <= n for x, y in pos
+        ):
+            return self._cover_nodes([x * (n + 1) + y for x, y in pos], t)
         xy = np.array(pos, dtype=np.float64).reshape(-1, 2) * self.lattice.half
         return bits_of(coverage(xy, self.users_at(t), self.radius))
+
+    def _cover_nodes(self, nodes: Sequence[int], t: int) -> list[int]:
+        """Coverage bitsets of grid nodes ``nodes`` in slot t.
+
+        Stationary users: one lookup in the episode's coverage table. Moving users without jitter:
+        the node's per-slot timeline (built once per episode and node from the coverage intervals
+        of :func:`uavmulti.world.moving_coverage_events`, which evaluates the same float
+        comparison as :func:`uavmulti.world.coverage`). Otherwise :func:`coverage` on the users
+        of slot t.
+        """
+        table = self._cov_table
+        if table is not None:
+            return [table[p] for p in nodes]
+        if self._cov_events is not None and 0 <= t <= self.slots:
+            tl = self._timelines
+            out = []
+            for p in nodes:
+                line = tl.get(p)
+                if line is None:
+                    line = self._node_timeline(p)
+                out.append(line[t])
+            return out
+        node_h = self._node_h
+        xy = np.array([node_h[p] for p in nodes], dtype=np.float64).reshape(-1, 2) * self.lattice.half
+        return bits_of(coverage(xy, self.users_at(t), self.radius))
+
+    def _node_timeline(self, node: int) -> list[int]:
+        """The coverage bitset of ``node`` in every slot 0..T of this episode (moving users)."""
+        assert self._cov_events is not None
+        events = self._cov_events.get(node)
+        if not events:
+            line = self._zero_line
+        else:
+            toggles = [0] * (self.slots + 1)
+            for first, last, bit in events:  # one interval per user and node: XOR marks its ends
+                toggles[first] ^= bit
+                if last < self.slots:
+                    toggles[last + 1] ^= bit
+            line = list(accumulate(toggles, xor))
+        self._timelines[node] = line
+        return line
 
     # ---------------------------------------------------------------- API
     def reset(self, seed: int | None = None, options: dict | None = None) -> tuple[dict, dict]:
@@ -164,6 +244,10 @@ class CoverageParallelEnv(ParallelEnv):
         velocity = self.mixture.velocities[comp] if self.moving else None
         jitter = jitter_offsets(rng, n_users, T, self.mixture.jitter_std) if self.moving else None
         self._cov_table = None if self.moving else coverage_table(self.lattice, xy0, self.radius)
+        self._cov_events = None
+        self._timelines = {}
+        if self.moving and jitter is None:
+            self._cov_events = moving_coverage_events(self.lattice, xy0, velocity, T, self.radius)
         n1 = self.lattice.n + 1
         self.state = WorldState(
             t=0, slots=T, pos=pos, nodes=[x * n1 + y for x, y in pos], xy0=xy0, velocity=velocity,
@@ -177,6 +261,10 @@ class CoverageParallelEnv(ParallelEnv):
     def _actions_list(self, actions: Mapping[str, Any]) -> list[int]:
         out: list[int] = []
         for a in self.possible_agents:
+            act = actions.get(a) if isinstance(actions, dict) else None
+            if type(act) is int and 0 <= act < N_ACTIONS:  # the common case, checked cheaply
+                out.append(act)
+                continue
             try:
                 act = actions[a]
             except KeyError:
@@ -195,47 +283,76 @@ class CoverageParallelEnv(ParallelEnv):
         return out
 
     def step(self, actions: Mapping[str, Any]) -> tuple[dict, dict, dict, dict, dict]:
-        st = self._require_state()
+        st = self.state
+        if st is None:
+            raise RuntimeError("reset() first")
         if not self.agents:
             raise RuntimeError("step() after the episode ended: call reset()")
         act = self._actions_list(actions)
-        # 1. UAVs move (an out-of-area action is not carried out); 2. users move (slot t)
-        pos, out = apply_moves(st.pos, act, self.lattice.n)
-        t = st.t + 1
-        n1 = self.lattice.n + 1
-        nodes = [x * n1 + y for x, y in pos]
-        # 3. this slot's coverage and reward
-        cov = self.cover_bits(pos, t)
+        # 1. UAVs move (an out-of-area action is not carried out: the move table keeps the node and
+        #    flags it, as world.apply_moves does); 2. users move (slot t)
+        cand_nodes, cand_out, node_h = self._cand_nodes, self._cand_out, self._node_h
         visited = st.visited
-        new_point = [p not in visited for p in nodes]
-        overlap = overlap_flags(nodes) if self.n_uavs > 1 else None
+        if len(act) == 1:  # one UAV: the same lists, built without a loop
+            p, a = st.nodes[0], act[0]
+            q = cand_nodes[p][a]
+            nodes, out, pos, new_point = [q], [cand_out[p][a]], [node_h[q]], [q not in visited]
+        else:
+            nodes, out, pos, new_point = [], [], [], []
+            for p, a in zip(st.nodes, act, strict=True):
+                q = cand_nodes[p][a]
+                nodes.append(q)
+                out.append(cand_out[p][a])
+                pos.append(node_h[q])
+                new_point.append(q not in visited)
+        t = st.t + 1
+        # 3. this slot's coverage and reward
+        table = self._cov_table
+        cov = [table[q] for q in nodes] if table is not None else self._cover_nodes(nodes, t)
+        overlap = overlap_flags(nodes) if self.n_uavs > 1 and self.coef.overlap_penalty else None
         r = slot_rewards(cov, new_point, out, overlap, st.tally, self.coef)
         # 4. book-keeping
-        st.tally = st.tally.add(r.covered_now)
+        st.tally = tally = r.tally
         visited.update(nodes)
         st.newly.append(r.newly)
-        st.curve.append(st.tally.covered.bit_count())
+        st.curve.append(tally.covered.bit_count())
         st.t, st.pos, st.nodes, st.last_cov = t, pos, nodes, cov
-        st.last_revisit = [not v for v in new_point]
+        st.last_revisit = [not new_point[0]] if len(new_point) == 1 else [not v for v in new_point]
         st.trajectory.append(pos)
         obs = self.obs_mode.step(st)
 
         agents = self.agents
         done = t >= self.slots
-        observations = {a: obs[i] for i, a in enumerate(agents)}
-        rewards = dict(zip(agents, r.total))
-        terminations = dict.fromkeys(agents, done)
-        truncations = dict.fromkeys(agents, False)
-        infos = {
-            a: {
-                "new_users": r.new_users[i],
-                "new_point": r.new_point[i],
-                "fairness": r.fairness[i],
-                "penalty": r.penalty[i],
-                "overlap": r.overlap[i],
+        if len(agents) == 1:
+            a0 = agents[0]
+            observations = {a0: obs[0]}
+            rewards = {a0: r.total[0]}
+            terminations = {a0: done}
+            truncations = {a0: False}
+            infos = {
+                a0: {
+                    "new_users": r.new_users[0],
+                    "new_point": r.new_point[0],
+                    "fairness": r.fairness[0],
+                    "penalty": r.penalty[0],
+                    "overlap": r.overlap[0],
+                }
             }
-            for i, a in enumerate(agents)
-        }
+        else:
+            observations = {a: obs[i] for i, a in enumerate(agents)}
+            rewards = dict(zip(agents, r.total, strict=True))
+            terminations = dict.fromkeys(agents, done)
+            truncations = dict.fromkeys(agents, False)
+            infos = {
+                a: {
+                    "new_users": r.new_users[i],
+                    "new_point": r.new_point[i],
+                    "fairness": r.fairness[i],
+                    "penalty": r.penalty[i],
+                    "overlap": r.overlap[i],
+                }
+                for i, a in enumerate(agents)
+            }
         if done:
             self.agents = []
         return observations, rewards, terminations, truncations, infos
@@ -244,29 +361,64 @@ class CoverageParallelEnv(ParallelEnv):
     def action_rewards(self, agent: int | str, committed: Mapping[int, int] | None = None) -> list[float]:
         """Eq. 1 reward that UAV ``agent`` would get for each of the 9 actions in the coming slot.
 
-        Computed by :func:`uavmulti.rewards.slot_rewards`, the env's own reward code, on the state
-        at the start of the slot (users where they will be in that slot). ``committed`` maps
+        Computed by :func:`uavmulti.rewards.candidate_totals`, which is the env's own
+        :func:`uavmulti.rewards.slot_rewards` term by term (the same floats; tests compare them with
+        stepping copies of the env), on the state at the start of the slot (users where they will
+        be in that slot). ``committed`` maps
         other UAV indices to the actions they will take (``greedy-seq``); UAVs not in it are
         left out (``greedy``: each UAV scores its actions alone).
         """
-        st = self._require_state()
+        st = self.state
+        if st is None:
+            raise RuntimeError("reset() first")
         k = self._index[agent] if isinstance(agent, str) else int(agent)
-        others = sorted(j for j in (committed or {}) if j != k)
         t = st.t + 1
-        n, n1 = self.lattice.n, self.lattice.n + 1
-        o_pos, o_out = apply_moves([st.pos[j] for j in others], [committed[j] for j in others], n)  # type: ignore[index]
-        o_nodes = [x * n1 + y for x, y in o_pos]
-        c_pos, c_out = apply_moves([st.pos[k]] * N_ACTIONS, range(N_ACTIONS), n)
-        c_nodes = [x * n1 + y for x, y in c_pos]
-        cov = self.cover_bits(o_pos + c_pos, t)
-        m = len(others)
         visited = st.visited
+        node = st.nodes[k]
+        c_nodes = self._cand_nodes[node]
+        c_out = self._cand_out[node]
+        others = sorted(j for j in committed if j != k) if committed else []
+        if not others:  # greedy, or the first UAV of greedy-seq
+            table = self._cov_table
+            cov = [table[q] for q in c_nodes] if table is not None else self._cover_nodes(c_nodes, t)
+            return candidate_totals(
+                (), (), (), (), cov, [q not in visited for q in c_nodes], c_out, c_nodes, st.tally, self.coef
+            )
+        o_nodes = [self._cand_nodes[st.nodes[j]][committed[j]] for j in others]  # type: ignore[index]
+        o_out = [self._cand_out[st.nodes[j]][committed[j]] for j in others]  # type: ignore[index]
+        cov = self._cover_nodes([*o_nodes, *c_nodes], t)
+        m = len(others)
         return candidate_totals(
             cov[:m], [p not in visited for p in o_nodes], o_out, o_nodes,
             cov[m:], [p not in visited for p in c_nodes], c_out, c_nodes, st.tally, self.coef,
         )
 
     # ---------------------------------------------------------------- misc
+    #: Attributes that are never mutated in place (frozen configs, per-lattice tables, per-episode
+    #: tables that reset replaces rather than edits): a deep copy shares them.
+    _SHARED_ON_COPY = frozenset(
+        {"scenario", "lattice", "coef", "mixture", "_node_h", "_cand_nodes", "_cand_out", "_grid_xy",
+         "_points_h", "_start_h", "_zero_line", "_cov_table", "_cov_events", "_act_space"}
+    )
+
+    def __deepcopy__(self, memo: dict[int, Any]) -> CoverageParallelEnv:
+        """An independent copy (state, generator, observation buffers), sharing the immutable parts
+        listed in ``_SHARED_ON_COPY`` (the greedy tests and look-ahead tools copy envs often)."""
+        new = self.__class__.__new__(self.__class__)
+        memo[id(self)] = new
+        d = self.__dict__
+        for k in self._SHARED_ON_COPY:
+            if k in d:
+                memo.setdefault(id(d[k]), d[k])
+        for k, v in d.items():
+            if k in self._SHARED_ON_COPY:
+                new.__dict__[k] = v
+            elif k == "_timelines":
+                new.__dict__[k] = dict(v)  # the lines themselves are never edited
+            else:
+                new.__dict__[k] = copy.deepcopy(v, memo)
+        return new
+
     def _require_state(self) -> WorldState:
         if self.state is None:
             raise RuntimeError("reset() first")

@@ -65,14 +65,16 @@ def _gap_fields(env: CoverageParallelEnv, seed: int, achieved: int, time_limit: 
     from .oracle import solve_episode
 
     env.reset(seed=seed)
-    sol = solve_episode(env, time_limit=time_limit)
-    best = sol.distinct_users
+    sol = solve_episode(env, time_limit=time_limit, delay_time_limit=0.0)  # users only, no delay search
+    best, bound = sol.distinct_users, sol.upper_bound
     return {
         "oracle_distinct_users": best,
-        "oracle_upper_bound": sol.upper_bound,
+        "oracle_upper_bound": bound,
         "oracle_optimal": sol.optimal,
         "gap": best - achieved,
         "gap_ratio": achieved / best if best > 0 else 1.0,
+        # against the proven bound: a guaranteed lower estimate of how close the policy is
+        "gap_ratio_lb": achieved / bound if bound > 0 else 1.0,
     }
 
 
@@ -93,9 +95,12 @@ def summarize(per_episode: dict[str, list[Any]], n_users: int) -> dict[str, Any]
         "fairness_ci95": ci_f,
         "p_all_users": sum(1 for u in du if u == n_users) / len(du) if du else math.nan,
     }
-    if "gap_ratio" in per_episode:
-        m_g, ci_g = mean_ci95(per_episode["gap_ratio"])
-        out["gap_ratio_mean"], out["gap_ratio_ci95"] = m_g, ci_g
+    for key in ("gap_ratio", "gap_ratio_lb"):
+        if key in per_episode:
+            out[f"{key}_mean"], out[f"{key}_ci95"] = mean_ci95(per_episode[key])
+    if "oracle_optimal" in per_episode:
+        flags = per_episode["oracle_optimal"]
+        out["oracle_proved_fraction"] = sum(1 for f in flags if f) / len(flags)
     return out
 
 
@@ -116,8 +121,10 @@ def evaluate(
     """Evaluate ``policy`` on ``episodes`` episodes (seeds ``seed + i``); return (and write) results.
 
     ``gap=True`` also solves each episode's user draw with the oracle (:mod:`uavmulti.oracle`) and
-    adds per episode ``oracle_distinct_users``, ``oracle_optimal``, ``gap`` (oracle − policy) and
-    ``gap_ratio`` (policy / oracle; 1 when the oracle covers nobody either), and their summary.
+    adds per episode ``oracle_distinct_users``, ``oracle_upper_bound``, ``oracle_optimal``, ``gap``
+    (oracle − policy), ``gap_ratio`` (policy / oracle's best trajectory; 1 when the oracle covers
+    nobody either) and ``gap_ratio_lb`` (policy / proven upper bound, never above the true
+    ratio), and their summary. Where the oracle is proved optimal both ratios coincide.
     """
     if episodes < 1:
         raise ValueError(f"episodes: expected a positive number, got {episodes}")

@@ -3,6 +3,10 @@
 ``gymnasium.make("uavmulti/Coverage-v0", scenario="paper/large_var_k4")``; keyword overrides of
 scenario fields pass through (``slots=20``). Observation, action, reward and episode end are
 those of :class:`uavmulti.env.CoverageParallelEnv` for ``uav_0``; ``info`` holds the reward terms.
+
+Observations are copied: the parallel env's paper mode hands out views of one episode buffer
+(rows are never rewritten, but consecutive windows overlap in memory), and Gymnasium's
+``check_env`` requires that no two returned observations share memory.
 """
 
 from __future__ import annotations
@@ -32,13 +36,13 @@ class CoverageEnv(gym.Env):
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         super().reset(seed=seed)
         obs, infos = self.par.reset(seed=seed, options=options)
-        return obs["uav_0"], infos["uav_0"]
+        return np.array(obs["uav_0"], copy=True), infos["uav_0"]
 
     def step(self, action: Any):
         if isinstance(action, np.ndarray):
             action = action.item()
         obs, rew, term, trunc, info = self.par.step({"uav_0": action})
-        return obs["uav_0"], rew["uav_0"], term["uav_0"], trunc["uav_0"], info["uav_0"]
+        return np.array(obs["uav_0"], copy=True), rew["uav_0"], term["uav_0"], trunc["uav_0"], info["uav_0"]
 
     def render(self):
         return self.par.render()

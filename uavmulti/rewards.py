@@ -175,6 +175,9 @@ def credit_new_users(cov: Sequence[int], newly: int, mode: str) -> list[float]:
     if k == 1:
         return [float((cov[0] & newly).bit_count())]
     hits = [c & newly for c in cov]
+    counts = [h.bit_count() for h in hits]
+    if sum(counts) == newly.bit_count():  # no new user shared: each UAV keeps its own (the
+        return [float(c) for c in counts]  # general split below gives 0.0 + c / 1, the same)
     planes: tuple[int, ...] = ()
     for h in hits:
         planes = _increment(planes, h)
@@ -211,6 +214,18 @@ class SlotRewards(NamedTuple):
     covered_now: int  # bitset: covered by at least one UAV this slot
     newly: int  # bitset: covered for the first time this slot
     jain: float  # F_t, whether or not it enters the reward
+    tally: Tally | None = None  # the tally after this slot (``tally.add(covered_now)``)
+
+
+def _tally_after(tally: Tally, now: int) -> tuple[float, Tally]:
+    """(F after a slot covering ``now``, the tally after it), sharing one Σ_{n∈now} c_n."""
+    if not now:
+        return tally.jain, tally
+    m = now.bit_count()
+    s = tally.s + m
+    s2 = tally.s2 + 2 * tally.sum_counts(now) + m
+    after = Tally(tally.n_users, tally.covered | now, _increment(tally.planes, now), s, s2)
+    return jain_index(s, s2, tally.n_users), after
 
 
 def slot_rewards(
@@ -230,21 +245,35 @@ def slot_rewards(
         overlap: K flags (another UAV at the same point), or None for no overlap term.
         tally: the coverage so far (before this slot).
         coef: the coefficients.
+
+    The returned ``tally`` is the tally after the slot (the env keeps it), computed with the same
+    Σ c_n as F_t. One UAV takes a shortcut with the same floating-point operations in the same
+    order (ΔN = |cov ∧ ¬covered| in both credit modes).
     """
+    g, pen, ovp = coef.new_point_bonus, coef.out_of_area_penalty, coef.overlap_penalty
+    k = len(cov)
+    if k == 1:
+        now = cov[0]
+        newly = now & ~tally.covered
+        nu = float(newly.bit_count())
+        jain, after = _tally_after(tally, now)
+        f = jain if coef.fairness else 0.0
+        v = g if new_point[0] else 0.0
+        p = pen if out_of_area[0] else 0.0
+        o = ovp if overlap is not None and overlap[0] else 0.0
+        return SlotRewards([nu + v + f + p + o], [nu], [v], [f], [p], [o], now, newly, jain, after)
     now = 0
     for c in cov:
         now |= c
     newly = now & ~tally.covered
     new_users = credit_new_users(cov, newly, coef.mode)
-    jain = tally.jain_after(now)
+    jain, after = _tally_after(tally, now)
     f = jain if coef.fairness else 0.0
-    g, pen, ovp = coef.new_point_bonus, coef.out_of_area_penalty, coef.overlap_penalty
-    k = len(cov)
     v = [g if x else 0.0 for x in new_point]
     p = [pen if x else 0.0 for x in out_of_area]
     o = [ovp if x else 0.0 for x in overlap] if overlap is not None else [0.0] * k
     total = [new_users[i] + v[i] + f + p[i] + o[i] for i in range(k)]
-    return SlotRewards(total, new_users, v, [f] * k, p, o, now, newly, jain)
+    return SlotRewards(total, new_users, v, [f] * k, p, o, now, newly, jain, after)
 
 
 def candidate_totals(
@@ -269,21 +298,33 @@ def candidate_totals(
     """
     if cov:
         totals = []
-        for c, npt, out, node in zip(cand_cov, cand_new_point, cand_out, cand_nodes):
+        for c, npt, out, node in zip(cand_cov, cand_new_point, cand_out, cand_nodes, strict=True):
             ov = overlap_flags([*nodes, node]) if coef.overlap_penalty else None
             r = slot_rewards([*cov, c], [*new_point, npt], [*out_of_area, out], ov, tally, coef)
             totals.append(r.total[-1])
         return totals
-    # one UAV alone: ΔN = |c ∧ ¬covered| in both modes; no overlap
+    # one UAV alone: ΔN = |c ∧ ¬covered| in both modes; no overlap. F is memoised per distinct
+    # candidate set (out-of-area candidates repeat `stay`); an empty set leaves F = tally.jain and
+    # ΔN = 0. The float operations are those of slot_rewards, in its order.
     g, pen, fair = coef.new_point_bonus, coef.out_of_area_penalty, coef.fairness
     not_cov = ~tally.covered
+    jain0 = tally.jain
+    jain_memo: dict[int, float] = {}
     totals = []
-    for c, npt, out in zip(cand_cov, cand_new_point, cand_out):
-        r = float((c & not_cov).bit_count())
-        if npt:
-            r += g
-        if fair:
-            r += tally.jain_after(c)
+    for c, npt, out in zip(cand_cov, cand_new_point, cand_out, strict=True):
+        if c:
+            r = float((c & not_cov).bit_count())
+            if npt:
+                r += g
+            if fair:
+                f = jain_memo.get(c)
+                if f is None:
+                    f = jain_memo[c] = tally.jain_after(c)
+                r += f
+        else:
+            r = g if npt else 0.0  # 0.0 + g == g exactly
+            if fair:
+                r += jain0
         if out:
             r += pen
         totals.append(r)

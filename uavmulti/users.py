@@ -10,6 +10,7 @@ look-ahead read future slots) and the same for every consumer.
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 
@@ -39,6 +40,12 @@ class Mixture:
     def moving(self) -> bool:
         return bool(np.any(self.velocities != 0.0) or self.jitter_std > 0.0)
 
+    @functools.cached_property
+    def cum_weights(self) -> np.ndarray:
+        """Cumulative weights, normalised to end at 1 (component draw by ``searchsorted``)."""
+        cum = np.cumsum(self.weights)
+        return cum / cum[-1]
+
 
 def mixture_of(scenario: Scenario) -> Mixture:
     """Arrays of the scenario's mixture, velocities resolved per cluster."""
@@ -63,8 +70,8 @@ def mixture_of(scenario: Scenario) -> Mixture:
 
 
 def _draw(rng: np.random.Generator, n: int, mix: Mixture) -> tuple[np.ndarray, np.ndarray]:
-    cum = np.cumsum(mix.weights)
-    comp = np.minimum(np.searchsorted(cum / cum[-1], rng.random(n), side="right"), len(cum) - 1)
+    cum = mix.cum_weights
+    comp = np.minimum(np.searchsorted(cum, rng.random(n), side="right"), len(cum) - 1)
     xy = mix.means[comp] + rng.standard_normal((n, 2)) * mix.sigmas[comp]
     return xy, comp
 
@@ -80,11 +87,15 @@ def sample_users(rng: np.random.Generator, n: int, mix: Mixture) -> tuple[np.nda
     if mix.out_of_area == "clip":
         np.clip(xy, 0.0, mix.side, out=xy)
     elif mix.out_of_area == "resample":
+        side = mix.side
+        bad = np.flatnonzero(((xy < 0.0) | (xy > side)).any(axis=1))
         for _ in range(MAX_RESAMPLE_ROUNDS):
-            bad = np.flatnonzero(((xy < 0.0) | (xy > mix.side)).any(axis=1))
             if bad.size == 0:
                 break
-            xy[bad], comp[bad] = _draw(rng, bad.size, mix)
+            new_xy, new_comp = _draw(rng, bad.size, mix)
+            xy[bad], comp[bad] = new_xy, new_comp
+            # only the redrawn users can still be outside (the same set as re-checking everyone)
+            bad = bad[((new_xy < 0.0) | (new_xy > side)).any(axis=1)]
         else:
             raise RuntimeError(
                 "users.out_of_area=resample: the mixture puts almost no mass inside the area"

@@ -21,6 +21,7 @@ __all__ = [
     "apply_moves",
     "coverage",
     "coverage_table",
+    "moving_coverage_events",
 ]
 
 #: Action index -> name, in SPEC §1's fixed order.
@@ -104,7 +105,7 @@ def apply_moves(
     """
     new: list[tuple[int, int]] = []
     out: list[bool] = []
-    for (hx, hy), a in zip(pos, actions):
+    for (hx, hy), a in zip(pos, actions, strict=True):
         dx, dy = _MOVES_T[a]
         x, y = hx + dx, hy + dy
         if 0 <= x <= n and 0 <= y <= n:
@@ -133,14 +134,20 @@ def coverage_table(lattice: Lattice, user_xy: np.ndarray, radius: float) -> list
     half, n = lattice.half, lattice.n
     m = int(np.ceil(radius / half))
     base = np.floor(user_xy / half).astype(np.int64)  # (N, 2) lower-left node of the user's cell
-    cand = base[:, None, :] + _box_offsets(m)  # (N, C, 2)
-    inside = ((cand >= 0) & (cand <= n)).all(axis=-1)
-    d = cand * half - user_xy[:, None, :]
-    hit = inside & ((d[..., 0] * d[..., 0] + d[..., 1] * d[..., 1]) <= radius * radius)
-    users, c = np.nonzero(hit)
-    nodes = (cand[users, c, 0] * (n + 1) + cand[users, c, 1]).tolist()
+    off = _box_offsets(m)  # (C, 2)
+    # x and y as separate (N, C) arrays: numpy is several times slower on a trailing axis of 2
+    cx = base[:, 0:1] + off[:, 0]
+    cy = base[:, 1:2] + off[:, 1]
+    dx = cx * half - user_xy[:, 0:1]
+    dy = cy * half - user_xy[:, 1:2]
+    dx *= dx
+    dy *= dy
+    dx += dy  # the same float operations as coverage(): (node − user)², summed
+    hit = (dx <= radius * radius) & (cx >= 0) & (cx <= n) & (cy >= 0) & (cy <= n)
+    users = np.nonzero(hit)[0].tolist()
+    nodes = (cx[hit] * (n + 1) + cy[hit]).tolist()
     table = [0] * ((n + 1) * (n + 1))
-    for u, node in zip(users.tolist(), nodes):
+    for u, node in zip(users, nodes, strict=True):
         table[node] |= 1 << u
     return table
 
@@ -149,3 +156,88 @@ def coverage(uav_xy: np.ndarray, user_xy: np.ndarray, radius: float) -> np.ndarr
     """(..., K, 2) UAV positions and (N, 2) users -> (..., K, N) bool: distance ≤ radius."""
     d = uav_xy[..., :, None, :] - user_xy
     return (d[..., 0] * d[..., 0] + d[..., 1] * d[..., 1]) <= radius * radius
+
+
+@functools.lru_cache(maxsize=16)
+def _span_offsets(span: int) -> tuple[np.ndarray, np.ndarray]:
+    off = np.arange(span)
+    ox, oy = np.meshgrid(off, off, indexing="ij")
+    return ox.ravel(), oy.ravel()
+
+
+def moving_coverage_events(
+    lattice: Lattice, xy0: np.ndarray, velocity: np.ndarray, slots: int, radius: float
+) -> dict[int, list[tuple[int, int, int]]] | None:
+    """Coverage of every grid node over slots 0..T for users moving in straight lines.
+
+    User n is at ``xy0[n] + t·velocity[n]`` in slot t (no jitter). Returns, per grid node, a list of
+    ``(first, last, 1 << n)``: the node covers user n exactly in the slots first..last. The
+    comparison is :func:`coverage`'s, evaluated in float64 on the same ``xy0 + t·v`` for every slot
+    of every (user, node) pair that can come within the radius (closest approach of the segment
+    with a margin). The squared distance is convex in t, so each pair covers one run of slots;
+    should rounding ever break a run, the function returns ``None`` and callers fall back to
+    :func:`coverage` slot by slot.
+    """
+    half, n = lattice.half, lattice.n
+    T = slots
+    if xy0.shape[0] == 0:
+        return {}
+    # x and y are kept as separate contiguous arrays: numpy is several times slower on a trailing
+    # axis of 2 or on strided column views
+    x0, y0 = np.ascontiguousarray(xy0[:, 0]), np.ascontiguousarray(xy0[:, 1])
+    vx, vy = np.ascontiguousarray(velocity[:, 0]), np.ascontiguousarray(velocity[:, 1])
+    xT, yT = x0 + T * vx, y0 + T * vy
+    # candidate nodes: the bounding box of each user's segment, widened by the radius
+    fx = np.clip(np.floor((np.minimum(x0, xT) - radius) / half).astype(np.int64), 0, n)
+    fy = np.clip(np.floor((np.minimum(y0, yT) - radius) / half).astype(np.int64), 0, n)
+    lx = np.clip(np.ceil((np.maximum(x0, xT) + radius) / half).astype(np.int64), 0, n)
+    ly = np.clip(np.ceil((np.maximum(y0, yT) + radius) / half).astype(np.int64), 0, n)
+    span = int(max((lx - fx).max(), (ly - fy).max())) + 1
+    ox, oy = _span_offsets(span)  # (C,), (C,)
+    cx = fx[:, None] + ox  # (N, C)
+    cy = fy[:, None] + oy
+    ok = (cx <= lx[:, None]) & (cy <= ly[:, None])
+    # closest approach of user n's segment (t in [0, T]) to each candidate node
+    ex = x0[:, None] - cx * half
+    ey = y0[:, None] - cy * half
+    vv = vx * vx + vy * vy  # (N,)
+    ev = ex * vx[:, None] + ey * vy[:, None]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        ts = np.where(vv[:, None] > 0, np.clip(-ev / vv[:, None], 0.0, T), 0.0)
+    dx = ex + ts * vx[:, None]
+    dy = ey + ts * vy[:, None]
+    near = ok & (dx * dx + dy * dy <= (radius + 1.0) ** 2)  # 1 m of slack for rounding
+    users, c = np.nonzero(near)
+    if users.size == 0:
+        return {}
+    hx, hy = cx[users, c], cy[users, c]  # (P,) half-cell coordinates of each pair's node
+    t = np.arange(T + 1, dtype=np.float64)
+    # exactly users_at()'s xy0 + t·v, then coverage()'s (uav − user)² sum and comparison, where
+    # the UAV position is h · half as coverage() sees it
+    px = np.multiply(t, vx[users][:, None])  # (P, T+1); in place from here (fewer big temporaries)
+    px += x0[users][:, None]
+    np.subtract((hx * half)[:, None], px, out=px)
+    py = np.multiply(t, vy[users][:, None])
+    py += y0[users][:, None]
+    np.subtract((hy * half)[:, None], py, out=py)
+    px *= px
+    py *= py
+    px += py
+    hit = px <= radius * radius  # (P, T+1)
+    count = hit.sum(axis=1)
+    keep = count > 0
+    first = np.argmax(hit, axis=1)
+    last = T - np.argmax(hit[:, ::-1], axis=1)
+    if np.any(count[keep] != (last - first + 1)[keep]):
+        return None
+    out: dict[int, list[tuple[int, int, int]]] = {}
+    sel = np.flatnonzero(keep)
+    node_ids = (hx[sel] * (n + 1) + hy[sel]).tolist()
+    for u, node, a, b in zip(
+        users[sel].tolist(), node_ids, first[sel].tolist(), last[sel].tolist(), strict=True
+    ):
+        lst = out.get(node)
+        if lst is None:
+            lst = out[node] = []
+        lst.append((a, b, 1 << u))
+    return out

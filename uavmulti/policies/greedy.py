@@ -25,10 +25,18 @@ __all__ = ["GreedyPolicy", "GreedySeqPolicy", "argmax_random_tie"]
 
 
 def argmax_random_tie(values: list[float], rng: np.random.Generator) -> int:
-    """Index of the largest value; among exact ties, one chosen uniformly at random."""
+    """Index of the largest value; among exact ties, one chosen uniformly at random.
+
+    A unique maximum (the common case) is found with C-level ``max``/``index``/``count`` and draws
+    nothing from ``rng``; a tie draws one ``rng.integers(len(ties))``.
+    """
+    if not isinstance(values, list):
+        values = list(values)
     best = max(values)
+    if values.count(best) == 1:
+        return values.index(best)
     ties = [i for i, v in enumerate(values) if v == best]
-    return ties[0] if len(ties) == 1 else ties[int(rng.integers(len(ties)))]
+    return ties[int(rng.integers(len(ties)))]
 
 
 @register_policy("greedy")
@@ -37,7 +45,10 @@ class GreedyPolicy(Policy):
     privileged = True
 
     def act(self, env: CoverageParallelEnv, observations: dict[str, np.ndarray]) -> dict[str, int]:
-        return {a: argmax_random_tie(env.action_rewards(i), self.rng) for i, a in enumerate(env.possible_agents)}
+        agents = env.possible_agents
+        if len(agents) == 1:
+            return {agents[0]: argmax_random_tie(env.action_rewards(0), self.rng)}
+        return {a: argmax_random_tie(env.action_rewards(i), self.rng) for i, a in enumerate(agents)}
 
 
 @register_policy("greedy-seq")

@@ -19,4 +19,4 @@ class RandomPolicy(Policy):
 
     def act(self, env: CoverageParallelEnv, observations: dict[str, np.ndarray]) -> dict[str, int]:
         acts = self.rng.integers(0, N_ACTIONS, size=len(env.possible_agents)).tolist()
-        return dict(zip(env.possible_agents, acts))
+        return dict(zip(env.possible_agents, acts, strict=True))
