@@ -64,7 +64,9 @@ def test_no_command_is_a_usage_error(capsys):
 
 
 def test_parse_overrides_reads_yaml_values():
-    got = cli.parse_overrides(["slots=20", "reward_mode=team", "fairness=false", "start=[[500, 500]]"])
+    got = cli.parse_overrides(
+        ["slots=20", "reward_mode=team", "fairness=false", "start=[[500, 500]]"]
+    )
     assert got == {"slots": 20, "reward_mode": "team", "fairness": False, "start": [(500, 500)]}
     with pytest.raises(cli.CLIError, match="key=value"):
         cli.parse_overrides(["slots"])
@@ -92,7 +94,9 @@ def test_train_stub_fails_with_one_line(monkeypatch, capsys):
 
     def fake(name, *a, **k):
         if name == "uavmulti.training":
-            raise ModuleNotFoundError("No module named 'uavmulti.training'", name="uavmulti.training")
+            raise ModuleNotFoundError(
+                "No module named 'uavmulti.training'", name="uavmulti.training"
+            )
         return real(name, *a, **k)
 
     monkeypatch.setattr(cli.importlib, "import_module", fake)
@@ -126,12 +130,7 @@ def test_validate_names_a_file_path(tmp_path, capsys):
     assert "mobile users (1 m/slot" in out
 
 
-GOOD = (
-    "name: mine\n"
-    "users:\n"
-    "  clusters:\n"
-    "    - {weight: 1.0, mean: [500, 500], variance: 100}\n"
-)
+GOOD = "name: mine\nusers:\n  clusters:\n    - {weight: 1.0, mean: [500, 500], variance: 100}\n"
 BAD_FILES = {
     "unknown_key": (GOOD + "colour: blue\n", "colour"),
     "yaml_syntax": ("name: mine\nusers: [unclosed\n", "YAML syntax error"),
@@ -232,14 +231,29 @@ def test_evaluate_bad_set_by_subprocess_has_no_traceback(tmp_path):
     [["--episodes", "0"], ["--seed", "x"], ["--n-uavs", "0"], ["--model", "missing.zip"]],
 )
 def test_evaluate_bad_arguments_are_exit_2(tmp_path, capsys, extra):
-    argv = ["evaluate", "paper/large_var_k4", "--policy", "greedy", "--out", str(tmp_path / "x.json"), *extra]
+    argv = [
+        "evaluate",
+        "paper/large_var_k4",
+        "--policy",
+        "greedy",
+        "--out",
+        str(tmp_path / "x.json"),
+        *extra,
+    ]
     assert cli.main(argv) == 2
     err = capsys.readouterr().err.strip()
     assert err.startswith("uavmulti: error: ") and len(err.splitlines()) == 1, err
 
 
 def test_evaluate_out_must_be_json(tmp_path, capsys):
-    argv = ["evaluate", "paper/large_var_k4", "--policy", "greedy", "--out", str(tmp_path / "x.txt")]
+    argv = [
+        "evaluate",
+        "paper/large_var_k4",
+        "--policy",
+        "greedy",
+        "--out",
+        str(tmp_path / "x.txt"),
+    ]
     assert cli.main(argv) == 2
     assert ".json" in capsys.readouterr().err
 
@@ -277,7 +291,9 @@ def test_plot_bad_results_file_names_file_and_field(tmp_path):
     bad = tmp_path / "bad.json"
     bad.write_text(json.dumps(data))
     assert_one_line_error(
-        run_cli("plot", str(good), str(bad), "--out", str(tmp_path / "f")), str(bad), "per_episode.avg_delay"
+        run_cli("plot", str(good), str(bad), "--out", str(tmp_path / "f")),
+        str(bad),
+        "per_episode.avg_delay",
     )
     assert not (tmp_path / "f" / "ccdf.png").exists()
 

@@ -39,7 +39,9 @@ def test_render_before_reset_and_without_render_mode():
 
 
 def test_gymnasium_env_renders():
-    g = gymnasium.make("uavmulti/Coverage-v0", scenario="paper/small_var_k4", render_mode="rgb_array", slots=4)
+    g = gymnasium.make(
+        "uavmulti/Coverage-v0", scenario="paper/small_var_k4", render_mode="rgb_array", slots=4
+    )
     g.reset(seed=1)
     g.step(1)
     img = g.render()
@@ -75,7 +77,9 @@ def test_draw_episode_circles_at_visited_points():
     assert len(circles) == 1 and len(circles[0].get_paths()) == len(visited)
     assert ax.get_title() == "t"
     # the 221 hover points are drawn
-    assert any(len(c.get_offsets()) == 221 for c in ax.collections if not isinstance(c, PatchCollection))
+    assert any(
+        len(c.get_offsets()) == 221 for c in ax.collections if not isinstance(c, PatchCollection)
+    )
 
 
 def test_save_png_and_gif(tmp_path):
@@ -85,7 +89,9 @@ def test_save_png_and_gif(tmp_path):
     png = rendering.save_episode_png(env, tmp_path / "a.png")
     with Image.open(png) as im:
         assert im.format == "PNG"
-    gif = rendering.save_episode_gif(env, tmp_path / "a.gif", title="slot {t}/{slots}: {users}/{n_users}")
+    gif = rendering.save_episode_gif(
+        env, tmp_path / "a.gif", title="slot {t}/{slots}: {users}/{n_users}"
+    )
     with Image.open(gif) as im:
         assert im.format == "GIF" and im.n_frames == 5
     assert sorted(p.name for p in tmp_path.iterdir()) == ["a.gif", "a.png"]

@@ -192,8 +192,10 @@ class Scenario(_Model):
                 hx, hy = 2.0 * x / cell, 2.0 * y / cell
                 on_grid = abs(hx - round(hx)) < _TOL and abs(hy - round(hy)) < _TOL
                 n = 2 * self.area.cells_per_side
-                if not on_grid or (round(hx) - round(hy)) % 2 != 0 or not (
-                    0 <= round(hx) <= n and 0 <= round(hy) <= n
+                if (
+                    not on_grid
+                    or (round(hx) - round(hy)) % 2 != 0
+                    or not (0 <= round(hx) <= n and 0 <= round(hy) <= n)
                 ):
                     raise ValueError(
                         f"uavs.start[{i}]: [{x:g}, {y:g}] is not a hover point (cell corners and "
@@ -230,7 +232,11 @@ class Scenario(_Model):
             node[path[-1]] = value
         # a start list of one point per UAV cannot follow a changed count: keep the first point
         st = data["uavs"]["start"]
-        if "start" not in overrides and isinstance(st, list) and len(st) not in (1, data["uavs"]["count"]):
+        if (
+            "start" not in overrides
+            and isinstance(st, list)
+            and len(st) not in (1, data["uavs"]["count"])
+        ):
             data["uavs"]["start"] = st[:1]
         return _validate(data, source=f"scenario {self.name!r} with overrides")
 
@@ -344,7 +350,9 @@ def _raise(message: str) -> Scenario:
 
 def bundled_scenarios() -> list[str]:
     """Names of the bundled scenarios (``paper/large_var_k4``, ...), sorted."""
-    return sorted(str(p.relative_to(SCENARIO_DIR).with_suffix("")) for p in SCENARIO_DIR.rglob("*.yaml"))
+    return sorted(
+        str(p.relative_to(SCENARIO_DIR).with_suffix("")) for p in SCENARIO_DIR.rglob("*.yaml")
+    )
 
 
 def resolve_scenario_path(path_or_name: str | Path) -> Path:

@@ -109,7 +109,12 @@ def _lattice_tables(
 class CoverageParallelEnv(ParallelEnv):
     """PettingZoo parallel env of K UAVs covering ground users. See the module docstring."""
 
-    metadata = {"name": "uavmulti_coverage_v0", "render_modes": ["rgb_array"], "is_parallelizable": True, "render_fps": 4}
+    metadata = {
+        "name": "uavmulti_coverage_v0",
+        "render_modes": ["rgb_array"],
+        "is_parallelizable": True,
+        "render_fps": 4,
+    }
 
     def __init__(
         self,
@@ -211,7 +216,10 @@ class CoverageParallelEnv(ParallelEnv):
                 out.append(line[t])
             return out
         node_h = self._node_h
-        xy = np.array([node_h[p] for p in nodes], dtype=np.float64).reshape(-1, 2) * self.lattice.half
+        xy = (
+            np.array([node_h[p] for p in nodes], dtype=np.float64).reshape(-1, 2)
+            * self.lattice.half
+        )
         return bits_of(coverage(xy, self.users_at(t), self.radius))
 
     def _node_timeline(self, node: int) -> list[int]:
@@ -250,9 +258,21 @@ class CoverageParallelEnv(ParallelEnv):
             self._cov_events = moving_coverage_events(self.lattice, xy0, velocity, T, self.radius)
         n1 = self.lattice.n + 1
         self.state = WorldState(
-            t=0, slots=T, pos=pos, nodes=[x * n1 + y for x, y in pos], xy0=xy0, velocity=velocity,
-            jitter_cum=jitter, cluster=comp, visited=set(), tally=Tally(n_users), newly=[], curve=[],
-            last_cov=[], last_revisit=[False] * k, trajectory=[pos],
+            t=0,
+            slots=T,
+            pos=pos,
+            nodes=[x * n1 + y for x, y in pos],
+            xy0=xy0,
+            velocity=velocity,
+            jitter_cum=jitter,
+            cluster=comp,
+            visited=set(),
+            tally=Tally(n_users),
+            newly=[],
+            curve=[],
+            last_cov=[],
+            last_revisit=[False] * k,
+            trajectory=[pos],
         )
         self.agents = self.possible_agents[:]
         obs = self.obs_mode.reset(self.state)
@@ -275,7 +295,9 @@ class CoverageParallelEnv(ParallelEnv):
             except (TypeError, ValueError):
                 ok = False
             if not ok:
-                raise ValueError(f"actions[{a!r}]: expected an integer in 0..{N_ACTIONS - 1}, got {act!r}")
+                raise ValueError(
+                    f"actions[{a!r}]: expected an integer in 0..{N_ACTIONS - 1}, got {act!r}"
+                )
             out.append(ai)
         if len(actions) != self.n_uavs:
             extra = sorted(set(actions) - set(self.possible_agents))
@@ -358,7 +380,9 @@ class CoverageParallelEnv(ParallelEnv):
         return observations, rewards, terminations, truncations, infos
 
     # ---------------------------------------------------------------- look-ahead for the greedy baselines
-    def action_rewards(self, agent: int | str, committed: Mapping[int, int] | None = None) -> list[float]:
+    def action_rewards(
+        self, agent: int | str, committed: Mapping[int, int] | None = None
+    ) -> list[float]:
         """Eq. 1 reward that UAV ``agent`` would get for each of the 9 actions in the coming slot.
 
         Computed by :func:`uavmulti.rewards.candidate_totals`, which is the env's own
@@ -380,25 +404,58 @@ class CoverageParallelEnv(ParallelEnv):
         others = sorted(j for j in committed if j != k) if committed else []
         if not others:  # greedy, or the first UAV of greedy-seq
             table = self._cov_table
-            cov = [table[q] for q in c_nodes] if table is not None else self._cover_nodes(c_nodes, t)
+            cov = (
+                [table[q] for q in c_nodes] if table is not None else self._cover_nodes(c_nodes, t)
+            )
             return candidate_totals(
-                (), (), (), (), cov, [q not in visited for q in c_nodes], c_out, c_nodes, st.tally, self.coef
+                (),
+                (),
+                (),
+                (),
+                cov,
+                [q not in visited for q in c_nodes],
+                c_out,
+                c_nodes,
+                st.tally,
+                self.coef,
             )
         o_nodes = [self._cand_nodes[st.nodes[j]][committed[j]] for j in others]  # type: ignore[index]
         o_out = [self._cand_out[st.nodes[j]][committed[j]] for j in others]  # type: ignore[index]
         cov = self._cover_nodes([*o_nodes, *c_nodes], t)
         m = len(others)
         return candidate_totals(
-            cov[:m], [p not in visited for p in o_nodes], o_out, o_nodes,
-            cov[m:], [p not in visited for p in c_nodes], c_out, c_nodes, st.tally, self.coef,
+            cov[:m],
+            [p not in visited for p in o_nodes],
+            o_out,
+            o_nodes,
+            cov[m:],
+            [p not in visited for p in c_nodes],
+            c_out,
+            c_nodes,
+            st.tally,
+            self.coef,
         )
 
     # ---------------------------------------------------------------- misc
     #: Attributes that are never mutated in place (frozen configs, per-lattice tables, per-episode
     #: tables that reset replaces rather than edits): a deep copy shares them.
     _SHARED_ON_COPY = frozenset(
-        {"scenario", "lattice", "coef", "mixture", "_node_h", "_cand_nodes", "_cand_out", "_grid_xy",
-         "_points_h", "_start_h", "_zero_line", "_cov_table", "_cov_events", "_act_space"}
+        {
+            "scenario",
+            "lattice",
+            "coef",
+            "mixture",
+            "_node_h",
+            "_cand_nodes",
+            "_cand_out",
+            "_grid_xy",
+            "_points_h",
+            "_start_h",
+            "_zero_line",
+            "_cov_table",
+            "_cov_events",
+            "_act_space",
+        }
     )
 
     def __deepcopy__(self, memo: dict[int, Any]) -> CoverageParallelEnv:
@@ -436,21 +493,38 @@ class CoverageParallelEnv(ParallelEnv):
 
 
 def parallel_env(
-    scenario: Scenario | str, n_uavs: int | None = None, render_mode: str | None = None, **overrides: Any
+    scenario: Scenario | str,
+    n_uavs: int | None = None,
+    render_mode: str | None = None,
+    **overrides: Any,
 ) -> CoverageParallelEnv:
     """The PettingZoo parallel env of a scenario (a :class:`Scenario`, path or bundled name)."""
     return CoverageParallelEnv(scenario, n_uavs=n_uavs, render_mode=render_mode, **overrides)
 
 
-def raw_env(scenario: Scenario | str, n_uavs: int | None = None, render_mode: str | None = None, **overrides: Any):
+def raw_env(
+    scenario: Scenario | str,
+    n_uavs: int | None = None,
+    render_mode: str | None = None,
+    **overrides: Any,
+):
     """The AEC version of :func:`parallel_env` (PettingZoo's parallel→AEC conversion)."""
     from pettingzoo.utils.conversions import parallel_to_aec
 
-    return parallel_to_aec(parallel_env(scenario, n_uavs=n_uavs, render_mode=render_mode, **overrides))
+    return parallel_to_aec(
+        parallel_env(scenario, n_uavs=n_uavs, render_mode=render_mode, **overrides)
+    )
 
 
-def env(scenario: Scenario | str, n_uavs: int | None = None, render_mode: str | None = None, **overrides: Any):
+def env(
+    scenario: Scenario | str,
+    n_uavs: int | None = None,
+    render_mode: str | None = None,
+    **overrides: Any,
+):
     """The AEC env, wrapped in PettingZoo's order-enforcing wrapper."""
     from pettingzoo.utils import wrappers
 
-    return wrappers.OrderEnforcingWrapper(raw_env(scenario, n_uavs=n_uavs, render_mode=render_mode, **overrides))
+    return wrappers.OrderEnforcingWrapper(
+        raw_env(scenario, n_uavs=n_uavs, render_mode=render_mode, **overrides)
+    )

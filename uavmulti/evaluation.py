@@ -60,12 +60,16 @@ def run_episode(env: CoverageParallelEnv, policy: Policy, seed: int | None) -> E
     )
 
 
-def _gap_fields(env: CoverageParallelEnv, seed: int, achieved: int, time_limit: float | None) -> dict[str, Any]:
+def _gap_fields(
+    env: CoverageParallelEnv, seed: int, achieved: int, time_limit: float | None
+) -> dict[str, Any]:
     """The oracle's best for the episode reset with ``seed`` on ``env`` (re-reset: same draw)."""
     from .oracle import solve_episode
 
     env.reset(seed=seed)
-    sol = solve_episode(env, time_limit=time_limit, delay_time_limit=0.0)  # users only, no delay search
+    sol = solve_episode(
+        env, time_limit=time_limit, delay_time_limit=0.0
+    )  # users only, no delay search
     best, bound = sol.distinct_users, sol.upper_bound
     return {
         "oracle_distinct_users": best,
@@ -131,7 +135,14 @@ def evaluate(
     scn = load_scenario(scenario)
     env = CoverageParallelEnv(scn, n_uavs=n_uavs, **(overrides or {}))
     pol = make_policy(policy, **(policy_kwargs or {})) if isinstance(policy, str) else policy
-    keys = ("distinct_users", "avg_delay", "fairness", "total_reward", "coverage_curve", "trajectory")
+    keys = (
+        "distinct_users",
+        "avg_delay",
+        "fairness",
+        "total_reward",
+        "coverage_curve",
+        "trajectory",
+    )
     per: dict[str, list[Any]] = {k: [] for k in ("seed", *keys)}
     it = range(episodes)
     if progress:

@@ -27,7 +27,12 @@ class CoverageEnv(gym.Env):
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 4}
 
-    def __init__(self, scenario: Scenario | str = "paper/large_var_k4", render_mode: str | None = None, **overrides: Any):
+    def __init__(
+        self,
+        scenario: Scenario | str = "paper/large_var_k4",
+        render_mode: str | None = None,
+        **overrides: Any,
+    ):
         self.par = CoverageParallelEnv(scenario, n_uavs=1, render_mode=render_mode, **overrides)
         self.render_mode = render_mode
         self.observation_space = self.par.observation_space("uav_0")
@@ -42,7 +47,13 @@ class CoverageEnv(gym.Env):
         if isinstance(action, np.ndarray):
             action = action.item()
         obs, rew, term, trunc, info = self.par.step({"uav_0": action})
-        return np.array(obs["uav_0"], copy=True), rew["uav_0"], term["uav_0"], trunc["uav_0"], info["uav_0"]
+        return (
+            np.array(obs["uav_0"], copy=True),
+            rew["uav_0"],
+            term["uav_0"],
+            trunc["uav_0"],
+            info["uav_0"],
+        )
 
     def render(self):
         return self.par.render()

@@ -31,9 +31,9 @@ def mean_ci95(values: Sequence[float]) -> tuple[float, float]:
     mean = float(x.mean())
     if x.size == 1:
         return mean, math.nan
-    from scipy.stats import t as student_t
+    from scipy.special import stdtrit  # Student-t quantile; far lighter to import than scipy.stats
 
-    half = float(student_t.ppf(0.975, x.size - 1) * x.std(ddof=1) / math.sqrt(x.size))
+    half = float(stdtrit(x.size - 1, 0.975) * x.std(ddof=1) / math.sqrt(x.size))
     return mean, half
 
 
@@ -46,7 +46,9 @@ def ccdf(distinct: Sequence[int], n_users: int) -> np.ndarray:
 
 def cdf(values: Sequence[float]) -> tuple[np.ndarray, np.ndarray]:
     """Empirical cdf Pr(D < d) at the sorted distinct defined values d (NaNs left out)."""
-    x = np.sort(np.asarray([v for v in values if v is not None and not math.isnan(v)], dtype=np.float64))
+    x = np.sort(
+        np.asarray([v for v in values if v is not None and not math.isnan(v)], dtype=np.float64)
+    )
     if x.size == 0:
         return x, x
     d = np.unique(x)
