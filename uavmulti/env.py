@@ -9,7 +9,7 @@ K UAV-mounted base stations hover over a square area for T slots and try to cove
 |---|---|
 | Agents | ``uav_0`` … ``uav_{K-1}`` (K = ``uavs.count`` or ``n_uavs``) |
 | Action space | ``Discrete(9)``: 0 stay, 1 N (0,+l), 2 NE (+l/2,+l/2), 3 E (+l,0), 4 SE, 5 S, 6 SW, 7 W, 8 NW |
-| Observation space | ``paper`` mode: ``Box(0, 1, (H, 5), float32)``, the same object for every UAV |
+| Observation space | ``paper`` (default): ``Box(0, 1, (H, 5), float32)``; ``team``: ``Box(-1, 1, (H, 6 + 2(K-1)))`` (low -1 on the relative positions); ``map``: ``Box(0, 1, (5 or 6, n+1, n+1))``; one object shared by every UAV |
 | Parallel API | yes; ``uavmulti.env(...)`` is the AEC version |
 | Import | ``uavmulti.parallel_env(scenario, n_uavs=None, render_mode=None, **overrides)`` |
 

@@ -2,7 +2,8 @@
 
 A mode builds its (shared) observation space once and turns the world's state into a stacked
 array (K, *shape) at reset and after every slot; the env hands each UAV a view of its row.
-Each call returns a *fresh* array (never mutated later), so the views given out stay valid.
+Each call returns an array whose contents are never changed later (a fresh array, or a view of
+rows that are written once), so the observations given out stay valid after further steps.
 
 ``paper`` (the default): H rows, newest last, each row
 ``(x/L, y/L, users covered by this UAV in that slot / N, visited-before flag, remaining slots / T)``;
@@ -131,7 +132,9 @@ class PaperObservation(ObservationMode):
 
     The rows of the whole episode live in one buffer (K, H-1+T+1, 5) allocated at reset, the
     first H rows being the start state; the observation after slot t is the view of rows
-    t..t+H-1, so a step writes one row and copies nothing.
+    t..t+H-1, so a step writes one row and copies nothing. Consecutive observations therefore
+    share memory (rows already written never change); wrappers that need separate arrays copy
+    (the Gymnasium env does).
     """
 
     name = "paper"
@@ -149,12 +152,18 @@ class PaperObservation(ObservationMode):
         h, k = self.history, state.n_uavs
         self._buf = np.empty((k, h + state.slots, self.n_features), dtype=np.float32)
         sc = self._scale_xy
-        self._buf[:, :h] = np.array([[x * sc, y * sc, 0.0, 0.0, 1.0] for x, y in state.pos], dtype=np.float32)[:, None, :]
+        self._buf[:, :h] = np.array(
+            [[x * sc, y * sc, 0.0, 0.0, 1.0] for x, y in state.pos], dtype=np.float32
+        )[:, None, :]
         return self._buf[:, :h]
 
     def step(self, state: WorldState) -> np.ndarray:
         t, h, sc = state.t, self.history, self._scale_xy
-        inv_n, rem = 1.0 / state.n_users, (state.slots - t) / state.slots
+        inv_n, rem = 1.0 / state.xy0.shape[0], (state.slots - t) / state.slots
+        if len(state.pos) == 1:  # the paper's case: one tuple into one row is ~2x cheaper
+            (x, y), c, v = state.pos[0], state.last_cov[0], state.last_revisit[0]
+            self._buf[0, h - 1 + t] = (x * sc, y * sc, c.bit_count() * inv_n, float(v), rem)
+            return self._buf[:, t : t + h]
         self._buf[:, h - 1 + t] = [
             (x * sc, y * sc, c.bit_count() * inv_n, float(v), rem)
             for (x, y), c, v in zip(state.pos, state.last_cov, state.last_revisit, strict=True)
@@ -260,7 +269,11 @@ def hotspot_prior(scenario: Scenario, lattice: Lattice) -> np.ndarray:
     th = 2.0 * np.pi * (np.arange(_PRIOR_ANGLES) + 0.5) / _PRIOR_ANGLES
     rad = r * np.sqrt(kr)
     offs = np.stack(
-        [(rad[:, None] * np.cos(th)[None, :]).ravel(), (rad[:, None] * np.sin(th)[None, :]).ravel()], axis=1
+        [
+            (rad[:, None] * np.cos(th)[None, :]).ravel(),
+            (rad[:, None] * np.sin(th)[None, :]).ravel(),
+        ],
+        axis=1,
     )  # (Q, 2)
     grid = lattice.grid_h().astype(np.float64) * lattice.half  # (G, 2)
     pts = grid[:, None, :] + offs[None, :, :]  # (G, Q, 2)
