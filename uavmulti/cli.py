@@ -359,7 +359,8 @@ def build_parser(argv: Sequence[str] = ()) -> argparse.ArgumentParser:
         type=_positive_float,
         default=None,
         metavar="SEC",
-        help="time limit per episode for the oracle (with --gap or --policy oracle)",
+        help="optional wall-clock cap per episode for the oracle (with --gap or --policy oracle); "
+        "results are then not reproducible (default: deterministic work budgets)",
     )
     p.add_argument(
         "--set",
@@ -413,7 +414,8 @@ def build_parser(argv: Sequence[str] = ()) -> argparse.ArgumentParser:
         type=_positive_float,
         default=None,
         metavar="SEC",
-        help="time limit for the oracle's solve (--policy oracle)",
+        help="optional wall-clock cap for the oracle's solve (--policy oracle); results are then "
+        "not reproducible (default: deterministic work budgets)",
     )
     p.add_argument("--fps", type=_positive_int, default=4, help="GIF frames per second (default 4)")
     p.add_argument("--out", required=True, metavar="FILE.png|FILE.gif", help="image to write")

@@ -1,0 +1,88 @@
+"""The ``oracle`` policy (SPEC §5): plans the whole episode with :func:`uavmulti.oracle.solve_episode`
+at reset, then replays the planned actions. Privileged: it knows every user's path in advance.
+
+With the default ``time_limit=None`` the plan is deterministic (the searches are bounded by counted
+work), so results files are reproducible bit for bit; a ``time_limit`` makes them depend on the
+machine and its load.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from .base import Policy, register_policy
+
+if TYPE_CHECKING:
+    from ..env import CoverageParallelEnv
+    from ..oracle import OracleSolution
+
+__all__ = ["OraclePolicy"]
+
+
+@register_policy("oracle")
+class OraclePolicy(Policy):
+    """Replays the oracle's plan.
+
+    ``episode_info`` carries ``optimal``, ``upper_bound``, ``delay_optimal``, ``method`` and
+    ``nodes`` (all deterministic without a time limit; the solve time is left out on purpose).
+    ``effort`` scales the oracle's work budgets; ``time_limit`` / ``delay_time_limit`` are
+    optional wall-clock caps in seconds (not reproducible; ``delay_time_limit=0`` skips the delay
+    search).
+    """
+
+    name = "oracle"
+    privileged = True
+
+    def __init__(
+        self, time_limit: float | None = None, delay_time_limit: float | None = None, effort: float = 1.0
+    ) -> None:
+        if time_limit is not None and not time_limit > 0:
+            raise ValueError(f"oracle time_limit: expected a positive number of seconds, got {time_limit!r}")
+        if delay_time_limit is not None and not delay_time_limit >= 0:
+            raise ValueError(
+                f"oracle delay_time_limit: expected a number of seconds ≥ 0, got {delay_time_limit!r}"
+            )
+        if not effort > 0 or math.isinf(effort):
+            raise ValueError(f"oracle effort: expected a positive finite number, got {effort!r}")
+        self.time_limit = time_limit
+        self.delay_time_limit = delay_time_limit
+        self.effort = float(effort)
+        self.solution: OracleSolution | None = None
+        self._slot = 0
+
+    def reset(self, env: CoverageParallelEnv, seed: int | None) -> None:
+        from ..oracle import solve_episode
+
+        super().reset(env, seed)
+        self.solution = solve_episode(
+            env, time_limit=self.time_limit, delay_time_limit=self.delay_time_limit, effort=self.effort
+        )
+        self._slot = 0
+
+    def act(self, env: CoverageParallelEnv, observations: dict[str, np.ndarray]) -> dict[str, int]:
+        if self.solution is None:
+            raise RuntimeError("oracle policy: reset(env, seed) first")
+        acts = self.solution.actions[self._slot]
+        self._slot += 1
+        return {a: int(acts[i]) for i, a in enumerate(env.possible_agents)}
+
+    def episode_info(self) -> dict[str, Any]:
+        if self.solution is None:
+            return {}
+        s = self.solution
+        return {
+            "optimal": bool(s.optimal),
+            "upper_bound": int(s.upper_bound),
+            "delay_optimal": bool(s.delay_optimal),
+            "method": str(s.method),
+            "nodes": int(s.nodes),
+        }
+
+    def describe(self) -> dict[str, Any]:
+        return {
+            "name": self.name, "time_limit": self.time_limit,
+            "delay_time_limit": self.delay_time_limit, "effort": self.effort,
+        }
