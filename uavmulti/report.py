@@ -1,0 +1,205 @@
+"""A run folder's evaluation, figures and ``report.md``.
+
+:func:`evaluate_and_report` evaluates the trained ``model.zip`` and the baselines on the same
+seeds (``results_<policy>.json``, SPEC §6), draws the ccdf/cdf figures with
+``uavmulti.plots.plot_results`` (when that module is there) and writes ``report.md``: mean
+distinct users (95 % CI), Pr(U = N), mean first-coverage delay per policy, the paper's claim
+beside ours, the hyperparameters and the wall times. :func:`plot_learning_curve` draws the
+paper's Fig. 2 (distinct users per training episode).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import asdict
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+from .io import atomic_path, atomic_write_text, read_json
+
+if TYPE_CHECKING:
+    from .training import TrainConfig
+
+__all__ = ["plot_learning_curve", "evaluate_and_report", "render_report", "PAPER_CLAIMS"]
+
+#: What the paper reports per scenario (its Figs. 3-8), shown beside our numbers.
+PAPER_CLAIMS: dict[str, str] = {
+    "large_var_k4": "DQN covers 15-20 % more distinct users than greedy (Fig. 3)",
+    "large_var_k8": "DQN covers 15-20 % more distinct users than greedy; both a little worse than K = 4 (Fig. 3)",
+    "small_var_k4": "DQN and greedy on par (> 70 users on average); DQN covers all 100 users with probability > 0.4, greedy never (Fig. 5)",
+    "small_var_k8": "DQN and greedy on par (> 50 users on average) (Fig. 5)",
+    "mobile_k4": "DQN covers significantly more users than greedy; RNN slightly better than CNN, with lower delays (Figs. 7-8)",
+    "mobile_k8": "DQN covers significantly more users than greedy; RNN slightly better than CNN (Figs. 7-8)",
+}
+
+
+def paper_claim(scenario: str) -> str:
+    return PAPER_CLAIMS.get(
+        scenario.rsplit("/", 1)[-1], "(no claim in the paper for this scenario)"
+    )
+
+
+def plot_learning_curve(
+    curve: list[dict[str, Any]], path: str | Path, title: str = "", window: int = 20
+) -> Path:
+    """Distinct users per training episode with a moving average (the paper's Fig. 2); atomic PNG."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    import numpy as np
+
+    fig, ax = plt.subplots(figsize=(6.4, 4.0), dpi=100)
+    if curve:
+        ep = np.array([r["episode"] for r in curve])
+        u = np.array([r["distinct_users"] for r in curve], dtype=float)
+        ax.plot(ep, u, lw=0.6, alpha=0.45, color="tab:blue", label="per episode (ε-greedy)")
+        if len(u) >= window:
+            ma = np.convolve(u, np.ones(window) / window, mode="valid")
+            ax.plot(ep[window - 1 :], ma, lw=1.8, color="tab:blue", label=f"moving mean ({window})")
+    ax.set_xlabel("training episode")
+    ax.set_ylabel("distinct users covered")
+    ax.set_title(title or "learning curve")
+    ax.grid(alpha=0.3)
+    ax.legend(loc="lower right", fontsize=8)
+    fig.tight_layout()
+    path = Path(path)
+    with atomic_path(path, suffix=".png") as tmp:
+        fig.savefig(tmp, format="png")
+    plt.close(fig)
+    return path
+
+
+def _fmt(x: float | None, nd: int = 1) -> str:
+    return "n/a" if x is None or (isinstance(x, float) and math.isnan(x)) else f"{x:.{nd}f}"
+
+
+def render_report(
+    run: Path,
+    cfg: TrainConfig,
+    results: dict[str, dict[str, Any]],
+    train_info: dict[str, Any],
+    timings: dict[str, float],
+    figures: list[str],
+) -> str:
+    """The text of ``report.md``."""
+    any_res = next(iter(results.values()))
+    scn = any_res["scenario"]
+    n_users = any_res["n_users"]
+    lines = [
+        f"# DQN on `{scn}` — dqn-{cfg.net}, preset `{cfg.preset}`, seed {cfg.seed}",
+        "",
+        f"{any_res['n_uavs']} UAV(s), {n_users} users, {any_res['slots']} slots. Evaluation: "
+        f"{any_res['episodes']} episodes, seeds {any_res['seed']}..{any_res['seed'] + any_res['episodes'] - 1} "
+        "(the same user draws for every policy); deterministic DQN (argmax Q).",
+        "",
+        "| policy | distinct users (mean ± 95 % CI) | Pr(U = N) | mean first-coverage delay (slots) | fairness |",
+        "|---|---|---|---|---|",
+    ]
+    for name, res in results.items():
+        s = res["summary"]
+        und = s.get("avg_delay_undefined", 0)
+        delay = _fmt(s["avg_delay_mean"]) + (f" ({und} undefined)" if und else "")
+        lines.append(
+            f"| {name} | {_fmt(s['distinct_users_mean'])} ± {_fmt(s['distinct_users_ci95'])} | "
+            f"{_fmt(s['p_all_users'], 2)} | {delay} | {_fmt(s['fairness_mean'], 3)} |"
+        )
+    lines.append("")
+    if "dqn" in results and "greedy" in results:
+        d = results["dqn"]["summary"]["distinct_users_mean"]
+        g = results["greedy"]["summary"]["distinct_users_mean"]
+        rel = 100.0 * (d - g) / g if g else math.nan
+        lines.append(
+            f"**Ours:** DQN covers {_fmt(abs(rel))} % {'more' if rel >= 0 else 'fewer'} distinct users than greedy "
+            f"({_fmt(d)} vs {_fmt(g)}); Pr(U = {n_users}) {_fmt(results['dqn']['summary']['p_all_users'], 2)} "
+            f"vs {_fmt(results['greedy']['summary']['p_all_users'], 2)}."
+        )
+    lines += [f"**Paper:** {paper_claim(scn)}.", ""]
+    bp = train_info.get("best_probe")
+    if bp:
+        lines.append(
+            f"Best probe during training ({cfg.probe_episodes} episodes, seeds from {cfg.probe_seed}): "
+            f"{_fmt(bp['distinct_users'])} users at transition {bp['timesteps']} "
+            f"(episode {bp['episode']}); weights kept: {train_info.get('kept_best')}."
+        )
+        lines.append("")
+    lines += [
+        "## Wall time",
+        "",
+        f"- training: {_fmt(timings.get('train_s'))} s ({train_info.get('episodes_done')} episodes, "
+        f"{train_info.get('timesteps')} transitions)",
+    ]
+    for k, v in timings.items():
+        if k.startswith("eval_"):
+            lines.append(f"- evaluation of {k[5:]}: {_fmt(v)} s")
+    lines += [
+        "",
+        "## Files",
+        "",
+        "- `model.zip` (with `uavmulti.json`), `checkpoints/`, `tb/` (TensorBoard)",
+        "- `learning_curve.csv`, `learning_curve.png` (distinct users per training episode, Fig. 2)",
+    ]
+    lines += [f"- `results_{n}.json`" for n in results]
+    lines += [
+        f"- `{Path(f).relative_to(run) if Path(f).is_relative_to(run) else f}`" for f in figures
+    ]
+    lines += ["", "## Hyperparameters", "", "| field | value |", "|---|---|"]
+    for k, v in asdict(cfg).items():
+        lines.append(f"| {k} | `{v}` |")
+    lines.append("")
+    return "\n".join(lines)
+
+
+def _plots(paths: list[Path], out_dir: Path) -> tuple[list[str], str | None]:
+    try:
+        from .plots import plot_results
+    except ImportError:
+        return [], "uavmulti.plots is not available: no ccdf/cdf figures"
+    try:
+        files = plot_results([str(p) for p in paths], str(out_dir))
+    except Exception as exc:  # a plotting failure must not lose the evaluation
+        return [], f"plot_results failed: {type(exc).__name__}: {exc}"
+    return [str(f) for f in (files or [])], None
+
+
+def evaluate_and_report(run: Path, cfg: TrainConfig, train_wall_s: float | None = None) -> Path:
+    """Evaluate ``run/model.zip`` and ``cfg.baselines`` on ``cfg.eval_episodes`` episodes from
+    ``cfg.eval_seed``; write the results files, figures and ``report.md``; return its path."""
+    from .evaluation import evaluate
+    from .training import scenario_overrides
+
+    run = Path(run)
+    over = scenario_overrides(cfg) or None
+    results: dict[str, dict[str, Any]] = {}
+    timings: dict[str, float] = {}
+    paths: list[Path] = []
+    for name in ["dqn", *cfg.baselines]:
+        t0 = time.perf_counter()
+        kw = {"model": str(run / "model.zip")} if name == "dqn" else None
+        out = run / f"results_{name}.json"
+        results[name] = evaluate(
+            cfg.scenario,
+            name,
+            episodes=cfg.eval_episodes,
+            seed=cfg.eval_seed,
+            n_uavs=cfg.n_uavs,
+            out=out,
+            progress=cfg.progress,
+            policy_kwargs=kw,
+            overrides=over,
+        )
+        timings[f"eval_{name}"] = time.perf_counter() - t0
+        paths.append(out)
+    info_path = run / "train_info.json"
+    train_info = read_json(info_path) if info_path.is_file() else {}
+    timings["train_s"] = (
+        train_wall_s if train_wall_s is not None else train_info.get("train_wall_s", math.nan)
+    )
+    figures, note = _plots(paths, run / "figures")
+    text = render_report(run, cfg, results, train_info, timings, figures)
+    if note:
+        text += f"\nNote: {note}.\n"
+    report = run / "report.md"
+    atomic_write_text(report, text)
+    return report
