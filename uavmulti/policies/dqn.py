@@ -9,6 +9,7 @@ The policy sees only the observations: one batched forward pass over the UAVs pe
 
 from __future__ import annotations
 
+import warnings
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -70,7 +71,11 @@ class DQNPolicy(Policy):
         self.meta = read_model_metadata(self.path)
         torch.set_num_threads(1)
         try:
-            self.model = DQN.load(self.path, device="cpu")
+            with warnings.catch_warnings():
+                # SB3 re-creates an n-step model with its saved NStepReplayBuffer and then warns
+                # that n_steps is "ignored"; the buffer is not used for prediction.
+                warnings.filterwarnings("ignore", message=r"`n_steps=\d+` is ignored")
+                self.model = DQN.load(self.path, device="cpu")
         except Exception as exc:  # a corrupt or foreign zip
             raise ValueError(
                 f"model {self.path}: cannot be loaded ({type(exc).__name__}: {exc})"
