@@ -29,7 +29,9 @@ MODES: list[tuple[str, dict]] = [
 ]
 
 
-def env_steps_per_s(scenario: str, n_uavs: int, overrides: dict, steps: int, seed: int = 0) -> float:
+def env_steps_per_s(
+    scenario: str, n_uavs: int, overrides: dict, steps: int, seed: int = 0
+) -> float:
     """Parallel-API steps per second (one step moves all N UAVs), resets included."""
     env = parallel_env(scenario, n_uavs=n_uavs, **overrides)
     rng = np.random.default_rng(seed)
@@ -57,8 +59,19 @@ def train_steps_per_s(scenario: str, n_uavs: int, obs: str, episodes: int) -> tu
     slots = parallel_env(scenario, n_uavs=n_uavs).slots
     with tempfile.TemporaryDirectory() as tmp:
         cfg = preset(
-            "default", scenario=scenario, n_uavs=n_uavs, obs=obs, net="mlp", episodes=episodes, seed=0,
-            out=tmp, eval_episodes=0, eval_every=0, checkpoint_every=0, progress=False, tensorboard=False,
+            "default",
+            scenario=scenario,
+            n_uavs=n_uavs,
+            obs=obs,
+            net="mlp",
+            episodes=episodes,
+            seed=0,
+            out=tmp,
+            eval_episodes=0,
+            eval_every=0,
+            checkpoint_every=0,
+            progress=False,
+            tensorboard=False,
             **MULTI_TRAIN,
         )
         t0 = time.perf_counter()
@@ -77,13 +90,16 @@ def main() -> None:
     ap.add_argument("--train-episodes", type=int, default=100)
     args = ap.parse_args()
     ns = [int(x) for x in args.ns.split(",")]
-    print(f"scenario {args.scenario}, {args.steps} steps x {args.repeats} repeats (median), random actions")
+    print(
+        f"scenario {args.scenario}, {args.steps} steps x {args.repeats} repeats (median), random actions"
+    )
     print(f"{'N':>3} {'mode':<10} {'env steps/s':>12} {'UAV steps/s':>12} {'vs paper':>9}")
     for n in ns:
         base = None
         for label, ov in MODES:
             sps = statistics.median(
-                env_steps_per_s(args.scenario, n, ov, args.steps, seed=r) for r in range(args.repeats)
+                env_steps_per_s(args.scenario, n, ov, args.steps, seed=r)
+                for r in range(args.repeats)
             )
             base = sps if base is None else base
             print(f"{n:>3} {label:<10} {sps:>12,.0f} {sps * n:>12,.0f} {sps / base:>9.2f}")

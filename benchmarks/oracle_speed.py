@@ -30,14 +30,23 @@ from uavmulti.oracle import solve_episode
 
 PAPER = [f"paper/{v}_k{k}" for v in ("large_var", "small_var", "mobile") for k in (4, 8)]
 WIDE = [s.replace("paper/", "paper_wide/") for s in PAPER]
-MULTI = [("paper/large_var_k8", 2), ("paper/large_var_k8", 4), ("paper_wide/large_var_k8", 2),
-         ("multi/k8_four_uavs", None)]
+MULTI = [
+    ("paper/large_var_k8", 2),
+    ("paper/large_var_k8", 4),
+    ("paper_wide/large_var_k8", 2),
+    ("multi/k8_four_uavs", None),
+]
 GROUPS = {"paper": [(s, None) for s in PAPER], "wide": [(s, None) for s in WIDE], "multi": MULTI}
 
 
 def run_setting(
-    scenario: str, n_uavs: int | None, episodes: int, seed: int, limit: float | None,
-    delay_limit: float | None, effort: float,
+    scenario: str,
+    n_uavs: int | None,
+    episodes: int,
+    seed: int,
+    limit: float | None,
+    delay_limit: float | None,
+    effort: float,
 ) -> dict:
     env = CoverageParallelEnv(scenario, n_uavs=n_uavs)
     times, proved, dproved, users, ubs, delays, nodes = [], [], [], [], [], [], []
@@ -61,7 +70,9 @@ def run_setting(
         "delay_proved": sum(dproved) / episodes,
         "users": statistics.fmean(users),
         "upper": statistics.fmean(ubs),
-        "delay": statistics.fmean(d for d in delays if not math.isnan(d)) if any(not math.isnan(d) for d in delays) else math.nan,
+        "delay": statistics.fmean(d for d in delays if not math.isnan(d))
+        if any(not math.isnan(d) for d in delays)
+        else math.nan,
         "nodes": statistics.median(nodes),
         "methods": ", ".join(f"{m}×{c}" for m, c in methods.most_common()),
     }
@@ -71,22 +82,42 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--episodes", type=int, default=10)
     ap.add_argument("--seed", type=int, default=0)
-    ap.add_argument("--time-limit", type=float, default=None,
-                    help="optional wall-clock cap in seconds per episode (not reproducible)")
+    ap.add_argument(
+        "--time-limit",
+        type=float,
+        default=None,
+        help="optional wall-clock cap in seconds per episode (not reproducible)",
+    )
     ap.add_argument("--effort", type=float, default=1.0, help="scale of the work budgets")
-    ap.add_argument("--delay-time-limit", type=float, default=None, help="seconds for the delay search")
-    ap.add_argument("--groups", nargs="+", choices=sorted(GROUPS), default=["paper", "wide", "multi"])
+    ap.add_argument(
+        "--delay-time-limit", type=float, default=None, help="seconds for the delay search"
+    )
+    ap.add_argument(
+        "--groups", nargs="+", choices=sorted(GROUPS), default=["paper", "wide", "multi"]
+    )
     args = ap.parse_args()
     hdr = f"{'setting':44} {'median s':>8} {'p90 s':>7} {'proved':>7} {'D prov':>7} {'users':>6} {'bound':>6} {'delay':>6} {'nodes':>7}  methods"
     for g in args.groups:
-        print(f"\n## {g} (episodes {args.episodes}, seed {args.seed}, effort {args.effort}, "
-              f"time limit {args.time_limit})")
+        print(
+            f"\n## {g} (episodes {args.episodes}, seed {args.seed}, effort {args.effort}, "
+            f"time limit {args.time_limit})"
+        )
         print(hdr)
         for scn, k in GROUPS[g]:
-            r = run_setting(scn, k, args.episodes, args.seed, args.time_limit, args.delay_time_limit,
-                            args.effort)
-            print(f"{r['setting']:44} {r['median_s']:8.2f} {r['p90_s']:7.2f} {r['proved']:7.0%} "
-                  f"{r['delay_proved']:7.0%} {r['users']:6.1f} {r['upper']:6.1f} {r['delay']:6.2f} {r['nodes']:7.0f}  {r['methods']}", flush=True)
+            r = run_setting(
+                scn,
+                k,
+                args.episodes,
+                args.seed,
+                args.time_limit,
+                args.delay_time_limit,
+                args.effort,
+            )
+            print(
+                f"{r['setting']:44} {r['median_s']:8.2f} {r['p90_s']:7.2f} {r['proved']:7.0%} "
+                f"{r['delay_proved']:7.0%} {r['users']:6.1f} {r['upper']:6.1f} {r['delay']:6.2f} {r['nodes']:7.0f}  {r['methods']}",
+                flush=True,
+            )
 
 
 if __name__ == "__main__":

@@ -30,7 +30,9 @@ def test_parallel_api_and_seed(scenario, mode, k):
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         parallel_api_test(uavmulti.parallel_env(scenario, n_uavs=k, obs=mode), num_cycles=200)
-        parallel_seed_test(lambda: uavmulti.parallel_env(scenario, n_uavs=k, obs=mode), num_cycles=100)
+        parallel_seed_test(
+            lambda: uavmulti.parallel_env(scenario, n_uavs=k, obs=mode), num_cycles=100
+        )
 
 
 # --------------------------------------------------------------------------------------------
@@ -151,8 +153,12 @@ def first_slot(env, policy: str, seed: int) -> tuple[int, float, dict[str, int]]
 
 K2_ENVS = {
     "crowded": uavmulti.parallel_env(crowded(2)),
-    "k8_random": uavmulti.parallel_env("multi/k8_four_uavs", n_uavs=2, start="random", reward_mode="team"),
-    "k8_center": uavmulti.parallel_env("multi/k8_four_uavs", n_uavs=2, start="center", reward_mode="team"),
+    "k8_random": uavmulti.parallel_env(
+        "multi/k8_four_uavs", n_uavs=2, start="random", reward_mode="team"
+    ),
+    "k8_center": uavmulti.parallel_env(
+        "multi/k8_four_uavs", n_uavs=2, start="center", reward_mode="team"
+    ),
 }
 
 
@@ -200,22 +206,55 @@ def test_smoke_multi_uav_training(tmp_path):
     from uavmulti.training import preset, read_model_metadata, train
 
     cfg = preset(
-        "default", scenario="multi/k8_four_uavs", n_uavs=2, obs="team", net="mlp", episodes=8,
-        seed=0, learning_starts=100, eval_every=160, probe_episodes=2, eval_episodes=0,
-        checkpoint_every=0, progress=False, tensorboard=False, out=str(tmp_path / "run"),
+        "default",
+        scenario="multi/k8_four_uavs",
+        n_uavs=2,
+        obs="team",
+        net="mlp",
+        episodes=8,
+        seed=0,
+        learning_starts=100,
+        eval_every=160,
+        probe_episodes=2,
+        eval_episodes=0,
+        checkpoint_every=0,
+        progress=False,
+        tensorboard=False,
+        out=str(tmp_path / "run"),
     )
     run = train(cfg)
     meta = read_model_metadata(run / "model.zip")
     assert meta["n_uavs"] == 2 and meta["obs_mode"] == "team" and meta["obs_shape"] == [10, 8]
-    res = evaluate("multi/k8_four_uavs", "dqn", episodes=3, seed=0, n_uavs=2,
-                   policy_kwargs={"model": str(run / "model.zip")}, overrides={"obs": "team"})
+    res = evaluate(
+        "multi/k8_four_uavs",
+        "dqn",
+        episodes=3,
+        seed=0,
+        n_uavs=2,
+        policy_kwargs={"model": str(run / "model.zip")},
+        overrides={"obs": "team"},
+    )
     assert res["n_uavs"] == 2 and len(res["per_episode"]["distinct_users"]) == 3
-    again = evaluate("multi/k8_four_uavs", "dqn", episodes=3, seed=0, n_uavs=2,
-                     policy_kwargs={"model": str(run / "model.zip")}, overrides={"obs": "team"})
+    again = evaluate(
+        "multi/k8_four_uavs",
+        "dqn",
+        episodes=3,
+        seed=0,
+        n_uavs=2,
+        policy_kwargs={"model": str(run / "model.zip")},
+        overrides={"obs": "team"},
+    )
     assert again["per_episode"] == res["per_episode"]
     with pytest.raises(ValueError, match="UAVs|shape"):  # team observations are sized by N
-        evaluate("multi/k8_four_uavs", "dqn", episodes=1, seed=0, n_uavs=3,
-                 policy_kwargs={"model": str(run / "model.zip")}, overrides={"obs": "team"})
+        evaluate(
+            "multi/k8_four_uavs",
+            "dqn",
+            episodes=1,
+            seed=0,
+            n_uavs=3,
+            policy_kwargs={"model": str(run / "model.zip")},
+            overrides={"obs": "team"},
+        )
 
 
 # --------------------------------------------------------------------------------------------
@@ -239,15 +278,35 @@ def test_scaling_study_baselines_only(tmp_path):
     from uavmulti.evaluation import evaluate
     from uavmulti.scaling import scaling_study
 
-    data = scaling_study("multi/k8_four_uavs", "1,2", out=tmp_path, log=None, train=False,
-                         eval_episodes=3, overrides={"slots": 5, "start": "center"})
+    data = scaling_study(
+        "multi/k8_four_uavs",
+        "1,2",
+        out=tmp_path,
+        log=None,
+        train=False,
+        eval_episodes=3,
+        overrides={"slots": 5, "start": "center"},
+    )
     assert data["policies"] == ["greedy-seq", "greedy", "random"] and data["ns"] == [1, 2]
-    for name in ("scaling.json", "scaling.md", "scaling.png", "distinct_users_vs_n.png",
-                 "p_all_users_vs_n.png", "delay_vs_n.png", "fairness_vs_n.png"):
+    for name in (
+        "scaling.json",
+        "scaling.md",
+        "scaling.png",
+        "distinct_users_vs_n.png",
+        "p_all_users_vs_n.png",
+        "delay_vs_n.png",
+        "fairness_vs_n.png",
+    ):
         assert (tmp_path / name).stat().st_size > 0
     assert not list(tmp_path.glob(".*tmp*"))  # atomic writes leave no temporaries
-    direct = evaluate("multi/k8_four_uavs", "greedy", episodes=3, seed=0, n_uavs=2,
-                      overrides={"slots": 5, "start": "center"})
+    direct = evaluate(
+        "multi/k8_four_uavs",
+        "greedy",
+        episodes=3,
+        seed=0,
+        n_uavs=2,
+        overrides={"slots": 5, "start": "center"},
+    )
     row = data["results"]["greedy"]["2"]
     assert row["distinct_users"] == direct["summary"]["distinct_users_mean"]
     assert row["p_all_users_low"] <= row["p_all_users"] <= row["p_all_users_high"]
@@ -260,9 +319,20 @@ def test_scaling_study_with_training(tmp_path):
     from uavmulti.scaling import scaling_study
 
     data = scaling_study(
-        "multi/k8_four_uavs", [1, 2], out=tmp_path, log=None, episodes=4, eval_episodes=2,
-        baselines=("greedy",), overrides={"slots": 5},
-        train_kwargs={"learning_starts": 10, "eval_every": 0, "checkpoint_every": 0, "tensorboard": False},
+        "multi/k8_four_uavs",
+        [1, 2],
+        out=tmp_path,
+        log=None,
+        episodes=4,
+        eval_episodes=2,
+        baselines=("greedy",),
+        overrides={"slots": 5},
+        train_kwargs={
+            "learning_starts": 10,
+            "eval_every": 0,
+            "checkpoint_every": 0,
+            "tensorboard": False,
+        },
     )
     assert data["policies"] == ["dqn", "greedy"]
     assert (tmp_path / "n2" / "dqn" / "model.zip").is_file()
@@ -277,12 +347,30 @@ def test_multi_uav_script_baselines_only_and_bad_input(tmp_path):
 
     script = Path(__file__).resolve().parents[1] / "train" / "multi_uav.py"
     ok = subprocess.run(
-        [sys.executable, str(script), "--scaling", "1,2", "--no-train", "--eval-episodes", "2",
-         "--slots", "4", "--out", str(tmp_path), "--no-progress"],
-        capture_output=True, text=True, timeout=120,
+        [
+            sys.executable,
+            str(script),
+            "--scaling",
+            "1,2",
+            "--no-train",
+            "--eval-episodes",
+            "2",
+            "--slots",
+            "4",
+            "--out",
+            str(tmp_path),
+            "--no-progress",
+        ],
+        capture_output=True,
+        text=True,
+        timeout=120,
     )
     assert ok.returncode == 0, ok.stderr
     assert (tmp_path / "scaling.md").is_file() and "scaling study" in ok.stdout
-    bad = subprocess.run([sys.executable, str(script), "--scaling", "1,x", "--no-train"],
-                         capture_output=True, text=True, timeout=120)
+    bad = subprocess.run(
+        [sys.executable, str(script), "--scaling", "1,x", "--no-train"],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
     assert bad.returncode == 2 and bad.stderr.count("\n") == 1 and "--scaling" in bad.stderr

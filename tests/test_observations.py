@@ -14,7 +14,9 @@ from uavmulti.world import Lattice, coverage
 MODES = ("paper", "team", "map")
 
 
-def tiny(k: int = 3, radius: float | None = None, slots: int = 3, history: int = 2, **obs) -> Scenario:
+def tiny(
+    k: int = 3, radius: float | None = None, slots: int = 3, history: int = 2, **obs
+) -> Scenario:
     """200 m × 200 m, 2 cells a side (n = 4, half = 50 m); 4 users, all at (50, 50)."""
     starts = [[0, 0], [200, 0], [100, 100]][:k]
     return Scenario.model_validate(
@@ -142,7 +144,11 @@ def test_map_hand_worked():
     a, b = o1["uav_0"], o1["uav_1"]
     assert a[0, 1, 1] == 1 and a[0].sum() == 1
     assert a[1, 1, 1] == pytest.approx(1 / 3) and a[1, 4, 0] == pytest.approx(1 / 3)
-    assert b[0, 4, 0] == 1 and b[1, 1, 1] == pytest.approx(2 / 3) and b[1].sum() == pytest.approx(2 / 3)
+    assert (
+        b[0, 4, 0] == 1
+        and b[1, 1, 1] == pytest.approx(2 / 3)
+        and b[1].sum() == pytest.approx(2 / 3)
+    )
     visited = np.zeros((n1, n1))
     visited[1, 1] = visited[4, 0] = 1
     np.testing.assert_array_equal(a[2], visited)

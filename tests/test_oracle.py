@@ -25,7 +25,9 @@ from uavmulti.policies import make_policy
 from uavmulti.world import N_ACTIONS
 
 
-def tiny(n_users: int = 7, slots: int = 5, n_uavs: int = 1, mobile: bool = False, start: str = "center") -> Scenario:
+def tiny(
+    n_users: int = 7, slots: int = 5, n_uavs: int = 1, mobile: bool = False, start: str = "center"
+) -> Scenario:
     """3×3 cells of 100 m (25 hover points), users in three loose clusters."""
     data: dict = {
         "name": "tiny",
@@ -83,7 +85,9 @@ CASES = [(1, False, 6), (1, True, 5), (2, False, 2), (2, False, 3), (2, True, 3)
 
 @pytest.mark.parametrize(("n_uavs", "mobile", "slots"), CASES)
 def test_equals_brute_force(n_uavs: int, mobile: bool, slots: int) -> None:
-    env = CoverageParallelEnv(tiny(n_users=10, slots=slots, n_uavs=n_uavs, mobile=mobile, start="random"))
+    env = CoverageParallelEnv(
+        tiny(n_users=10, slots=slots, n_uavs=n_uavs, mobile=mobile, start="random")
+    )
     for seed in range(4):
         env.reset(seed=seed)
         best_users, neg_total = brute_force(env)
@@ -126,7 +130,10 @@ def test_not_all_users_coverable() -> None:
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize(("scenario", "n_uavs", "slots"), [("paper/large_var_k4", 1, 15), ("paper_wide/mobile_k4", 1, 15), ("multi/k4_two_uavs", 2, 10)])
+@pytest.mark.parametrize(
+    ("scenario", "n_uavs", "slots"),
+    [("paper/large_var_k4", 1, 15), ("paper_wide/mobile_k4", 1, 15), ("multi/k4_two_uavs", 2, 10)],
+)
 def test_oracle_beats_baselines(scenario: str, n_uavs: int, slots: int) -> None:
     env = CoverageParallelEnv(scenario, n_uavs=n_uavs, slots=slots)
     policies = [make_policy(p) for p in ("random", "greedy", "greedy-seq")]
@@ -160,10 +167,14 @@ def test_evaluate_gap_and_oracle_policy() -> None:
     orc = evaluate(scn, "oracle", episodes=3, seed=0)
     op = orc["per_episode"]
     assert op["distinct_users"] == per["oracle_distinct_users"]
-    assert all(op["optimal"]) and all(u >= d for u, d in zip(op["upper_bound"], op["distinct_users"], strict=True))
+    assert all(op["optimal"]) and all(
+        u >= d for u, d in zip(op["upper_bound"], op["distinct_users"], strict=True)
+    )
     assert all(d >= g for d, g in zip(op["distinct_users"], per["distinct_users"], strict=True))
     assert "solve_seconds" not in op  # wall-clock: would break bit-for-bit results
-    assert all(isinstance(n, int) for n in op["nodes"]) and all(isinstance(m, str) for m in op["method"])
+    assert all(isinstance(n, int) for n in op["nodes"]) and all(
+        isinstance(m, str) for m in op["method"]
+    )
 
 
 def _fields(sol: OracleSolution) -> dict:
@@ -198,7 +209,9 @@ def test_evaluate_oracle_is_reproducible() -> None:
     g2 = evaluate("paper/large_var_k8", "greedy", gap=True, **kw)
     assert json.dumps(g1, sort_keys=True) == json.dumps(g2, sort_keys=True)
     per = g1["per_episode"]
-    assert all(o >= d for o, d in zip(per["oracle_distinct_users"], per["distinct_users"], strict=True))
+    assert all(
+        o >= d for o, d in zip(per["oracle_distinct_users"], per["distinct_users"], strict=True)
+    )
 
 
 def test_time_limit_is_an_optional_cap() -> None:
@@ -212,7 +225,13 @@ def test_time_limit_is_an_optional_cap() -> None:
 
 @pytest.mark.parametrize(
     "kwargs",
-    [{"time_limit": -1}, {"time_limit": 0}, {"delay_time_limit": -1.0}, {"effort": 0}, {"effort": math.inf}],
+    [
+        {"time_limit": -1},
+        {"time_limit": 0},
+        {"delay_time_limit": -1.0},
+        {"effort": 0},
+        {"effort": math.inf},
+    ],
 )
 def test_bad_limits(kwargs: dict) -> None:
     name = next(iter(kwargs))

@@ -73,7 +73,11 @@ def _field_docs(cls: type) -> dict[str, str]:
     docs: dict[str, str] = {}
     for node, nxt in zip(body, body[1:], strict=False):
         if isinstance(node, ast.AnnAssign) and isinstance(node.target, ast.Name):
-            if isinstance(nxt, ast.Expr) and isinstance(nxt.value, ast.Constant) and isinstance(nxt.value.value, str):
+            if (
+                isinstance(nxt, ast.Expr)
+                and isinstance(nxt.value, ast.Constant)
+                and isinstance(nxt.value.value, str)
+            ):
                 docs[node.target.id] = nxt.value.value.strip()
     return docs
 
@@ -87,11 +91,18 @@ def _argparse(argv: list[str] | None) -> Args:
     for f in dataclasses.fields(Args):
         flag = "--" + f.name.replace("_", "-")
         kind = str(f.type)
-        if kind == "bool" and f.name.startswith("no_"):  # BooleanOptionalAction reads --no-x as x=False
+        if kind == "bool" and f.name.startswith(
+            "no_"
+        ):  # BooleanOptionalAction reads --no-x as x=False
             parser.add_argument(flag, action="store_true", default=f.default, help=docs.get(f.name))
             continue
         if kind == "bool":
-            parser.add_argument(flag, action=argparse.BooleanOptionalAction, default=f.default, help=docs.get(f.name))
+            parser.add_argument(
+                flag,
+                action=argparse.BooleanOptionalAction,
+                default=f.default,
+                help=docs.get(f.name),
+            )
             continue
         conv: Any = int if kind.startswith("int") else float if kind.startswith("float") else str
         parser.add_argument(flag, type=conv, default=f.default, help=docs.get(f.name))
@@ -127,10 +138,20 @@ def run_one(args: Args) -> Path:
 
     torch.set_num_threads(1)
     cfg = preset(
-        args.preset, scenario=args.scenario, n_uavs=args.n_uavs, obs=args.obs, net=args.net, seed=args.seed,
-        episodes=args.episodes, eval_episodes=200 if args.eval_episodes is None else args.eval_episodes,
-        eval_seed=args.eval_seed, out=args.out, runs_dir=args.runs_dir, progress=args.progress,
-        overrides=scenario_overrides(args) or None, baselines=["greedy-seq", "greedy", "random"],
+        args.preset,
+        scenario=args.scenario,
+        n_uavs=args.n_uavs,
+        obs=args.obs,
+        net=args.net,
+        seed=args.seed,
+        episodes=args.episodes,
+        eval_episodes=200 if args.eval_episodes is None else args.eval_episodes,
+        eval_seed=args.eval_seed,
+        out=args.out,
+        runs_dir=args.runs_dir,
+        progress=args.progress,
+        overrides=scenario_overrides(args) or None,
+        baselines=["greedy-seq", "greedy", "random"],
         **(MULTI_TRAIN if args.preset == "default" else {}),  # see uavmulti.scaling.MULTI_TRAIN
     )
     t0 = time.perf_counter()
@@ -152,9 +173,16 @@ def run_scaling(args: Args) -> Path:
     ns = parse_ns(args.scaling or "")
     train_kwargs: dict[str, Any] = dict(MULTI_TRAIN) if args.preset == "default" else {}
     options: dict[str, Any] = {
-        "train": not args.no_train, "preset": args.preset, "obs": args.obs, "net": args.net, "seed": args.seed,
-        "eval_episodes": 50 if args.eval_episodes is None else args.eval_episodes, "eval_seed": args.eval_seed,
-        "overrides": scenario_overrides(args), "train_kwargs": train_kwargs, "reuse": args.reuse,
+        "train": not args.no_train,
+        "preset": args.preset,
+        "obs": args.obs,
+        "net": args.net,
+        "seed": args.seed,
+        "eval_episodes": 50 if args.eval_episodes is None else args.eval_episodes,
+        "eval_seed": args.eval_seed,
+        "overrides": scenario_overrides(args),
+        "train_kwargs": train_kwargs,
+        "reuse": args.reuse,
         "progress": args.progress,
     }
     if args.episodes is not None:

@@ -63,8 +63,14 @@ if TYPE_CHECKING:
     from .env import CoverageParallelEnv
 
 __all__ = [
-    "BB_NODES", "DELAY_BB_NODES", "LOCAL_EVALS", "MILP_NODES", "Instance", "OracleSolution",
-    "build_instance", "solve_episode",
+    "BB_NODES",
+    "DELAY_BB_NODES",
+    "LOCAL_EVALS",
+    "MILP_NODES",
+    "Instance",
+    "OracleSolution",
+    "build_instance",
+    "solve_episode",
 ]
 
 # Work budgets per episode at ``effort=1`` (measured on the dev box, benchmarks/oracle_speed.py).
@@ -181,9 +187,15 @@ def build_instance(env: CoverageParallelEnv) -> Instance:
     nw = max(1, -(-env.n_users // _WORD))
     cov_words = np.stack([_words(r, nw) for r in cov_int])
     return Instance(
-        n_uavs=env.n_uavs, slots=env.slots, n_users=env.n_users, points=pts,
-        start=[index[tuple(map(int, p))] for p in st.pos], succ=succ, moving=moving,
-        cov_int=cov_int, cov_words=cov_words,
+        n_uavs=env.n_uavs,
+        slots=env.slots,
+        n_users=env.n_users,
+        points=pts,
+        start=[index[tuple(map(int, p))] for p in st.pos],
+        succ=succ,
+        moving=moving,
+        cov_int=cov_int,
+        cov_words=cov_words,
     )
 
 
@@ -310,7 +322,11 @@ def beam_search(
 
 
 def coordinate_descent(
-    inst: Instance, plan: list[list[int]], rounds: int = 2, clock: _Clock = _NO_CLOCK, **beam_kw: int
+    inst: Instance,
+    plan: list[list[int]],
+    rounds: int = 2,
+    clock: _Clock = _NO_CLOCK,
+    **beam_kw: int,
 ) -> list[list[int]]:
     """Re-plan one UAV at a time against the others' coverage while that improves the plan.
 
@@ -700,7 +716,9 @@ def milp_solve(
     dmin = np.min([inst.dist_from(s) for s in inst.start], axis=0)
     succ = inst.succ
     # distinct moves per point (an out-of-area action duplicates stay)
-    moves = [sorted({int(q): a for a, q in reversed(list(enumerate(succ[p])))}.items()) for p in range(P)]
+    moves = [
+        sorted({int(q): a for a, q in reversed(list(enumerate(succ[p])))}.items()) for p in range(P)
+    ]
     rows: list[int] = []
     cols: list[int] = []
     vals: list[float] = []
@@ -800,12 +818,19 @@ def milp_solve(
     c = np.zeros(nvar)
     c[ys] = -1.0
     a_mat = coo_matrix((vals, (rows, cols)), shape=(len(lo), nvar)).tocsr()
-    options: dict[str, float | int | bool] = {"node_limit": int(node_limit), "disp": False, "mip_rel_gap": 1e-6}
+    options: dict[str, float | int | bool] = {
+        "node_limit": int(node_limit),
+        "disp": False,
+        "mip_rel_gap": 1e-6,
+    }
     if time_limit is not None:
         options["time_limit"] = max(0.1, float(time_limit))
     res = milp(
-        c, constraints=LinearConstraint(a_mat, np.array(lo), np.array(hi)),
-        integrality=np.array(integ), bounds=Bounds(0, np.array(ub_var)), options=options,
+        c,
+        constraints=LinearConstraint(a_mat, np.array(lo), np.array(hi)),
+        integrality=np.array(integ),
+        bounds=Bounds(0, np.array(ub_var)),
+        options=options,
     )
     n_nodes = int(getattr(res, "mip_node_count", 0) or 0)
     dual = getattr(res, "mip_dual_bound", None)
@@ -825,10 +850,15 @@ def milp_solve(
     return min(ub, len(ys)), plan, proved, n_nodes
 
 
-def _flow_plan(inst: Instance, x: list[dict[int, int]], arcs: list[list[tuple[int, int, int]]], xv: np.ndarray) -> list[list[int]]:
+def _flow_plan(
+    inst: Instance, x: list[dict[int, int]], arcs: list[list[tuple[int, int, int]]], xv: np.ndarray
+) -> list[list[int]]:
     """Actions of the K walks in a MILP solution."""
     K, T = inst.n_uavs, inst.slots
-    lut = [{int(q): a for a, q in reversed(list(enumerate(inst.succ[p])))} for p in range(inst.n_points)]
+    lut = [
+        {int(q): a for a, q in reversed(list(enumerate(inst.succ[p])))}
+        for p in range(inst.n_points)
+    ]
     plan = [[0] * K for _ in range(T)]
     if K == 1:
         cur = inst.start[0]
@@ -939,7 +969,11 @@ def solve_episode(
             ub, bound_by = users, "sequence-bb"
     left = clock.left()
     size = milp_size(inst)
-    milp_ok = size * inst.n_users <= MILP_MAX_TINY if left is None else left > 0.5 and size <= MILP_MAX_VARS
+    milp_ok = (
+        size * inst.n_users <= MILP_MAX_TINY
+        if left is None
+        else left > 0.5 and size <= MILP_MAX_VARS
+    )
     if users < ub and milp_ok:
         mub, mplan, _proved, n = milp_solve(inst, max(1, int(MILP_NODES * effort)), left)
         nodes += n
@@ -969,7 +1003,14 @@ def solve_episode(
             take(beam_search(inst, width=wide[0], per_pos=wide[1]), "beam")
     ub = max(ub, users)
     return OracleSolution(
-        actions=plan, distinct_users=users, upper_bound=ub, optimal=users == ub,
-        avg_delay=_delay(users, total), solve_seconds=time.perf_counter() - t0,
-        method=f"{method}/{bound_by}", delay_optimal=delay_opt, nodes=nodes, evals=evals,
+        actions=plan,
+        distinct_users=users,
+        upper_bound=ub,
+        optimal=users == ub,
+        avg_delay=_delay(users, total),
+        solve_seconds=time.perf_counter() - t0,
+        method=f"{method}/{bound_by}",
+        delay_optimal=delay_opt,
+        nodes=nodes,
+        evals=evals,
     )

@@ -82,7 +82,9 @@ def parse_ns(text: str | Sequence[int]) -> list[int]:
         try:
             ns = [int(x) for x in text.split(",") if x.strip()]
         except ValueError:
-            raise ValueError(f"--scaling: expected comma-separated UAV counts such as 1,2,4,8, got {text!r}") from None
+            raise ValueError(
+                f"--scaling: expected comma-separated UAV counts such as 1,2,4,8, got {text!r}"
+            ) from None
     if not ns or any(n < 1 for n in ns):
         raise ValueError(f"--scaling: expected positive UAV counts, got {text!r}")
     return sorted(set(ns))
@@ -209,16 +211,25 @@ def scaling_study(
                     timings[str(n)]["train_s"] = wall
                     kw, over = {"model": str(model)}, {**over, "obs": cfg.obs}
                 res = evaluate(
-                    scn, pol, episodes=cfg.eval_episodes, seed=cfg.eval_seed, n_uavs=n, out=path,
-                    progress=cfg.progress, policy_kwargs=kw, overrides=over or None,
+                    scn,
+                    pol,
+                    episodes=cfg.eval_episodes,
+                    seed=cfg.eval_seed,
+                    n_uavs=n,
+                    out=path,
+                    progress=cfg.progress,
+                    policy_kwargs=kw,
+                    overrides=over or None,
                 )
             timings[str(n)][pol] = time.perf_counter() - t0
             n_users = res["n_users"]
             table[pol][str(n)] = _summary_of(res)
             if log is not None:
                 s = table[pol][str(n)]
-                log(f"N={n:<3} {pol:<10} users {s['distinct_users']:6.2f} ± {s['distinct_users_ci95']:.2f}  "
-                    f"Pr(all) {s['p_all_users']:.2f}  delay {s['avg_delay']:.2f}  F {s['fairness']:.3f}")
+                log(
+                    f"N={n:<3} {pol:<10} users {s['distinct_users']:6.2f} ± {s['distinct_users_ci95']:.2f}  "
+                    f"Pr(all) {s['p_all_users']:.2f}  delay {s['avg_delay']:.2f}  F {s['fairness']:.3f}"
+                )
     data = {
         "scenario": scn.name,
         "ns": cfg.ns,
@@ -227,8 +238,16 @@ def scaling_study(
         "eval_episodes": cfg.eval_episodes,
         "eval_seed": cfg.eval_seed,
         "trained": cfg.train,
-        "dqn": {"preset": cfg.preset, "obs": cfg.obs, "net": cfg.net, "episodes": cfg.episodes, "seed": cfg.seed,
-                "train_kwargs": cfg.train_kwargs} if cfg.train else None,
+        "dqn": {
+            "preset": cfg.preset,
+            "obs": cfg.obs,
+            "net": cfg.net,
+            "episodes": cfg.episodes,
+            "seed": cfg.seed,
+            "train_kwargs": cfg.train_kwargs,
+        }
+        if cfg.train
+        else None,
         "overrides": cfg.overrides,
         "policies": policies,
         "results": table,
@@ -276,8 +295,10 @@ def scaling_markdown(data: Mapping[str, Any]) -> str:
     ]
     if data.get("dqn"):
         d = data["dqn"]
-        lines.append(f"DQN: one network shared by the N UAVs, obs `{d['obs']}`, net `{d['net']}`, "
-                     f"{d['episodes']} training episodes, seed {d['seed']}.")
+        lines.append(
+            f"DQN: one network shared by the N UAVs, obs `{d['obs']}`, net `{d['net']}`, "
+            f"{d['episodes']} training episodes, seed {d['seed']}."
+        )
     lines += [
         "",
         "| N | policy | distinct users | Pr(U = N_users) [95 % CI] | mean delay (slots) | undefined delays | fairness F_T |",
@@ -314,12 +335,16 @@ def _draw(ax, data: Mapping[str, Any], metric: str) -> None:
         rows = [data["results"][pol].get(str(n)) for n in data["ns"]]
         if any(r is None for r in rows):
             continue
-        m, lo, hi = (np.array(v, dtype=float) for v in zip(*(_band(r, metric) for r in rows), strict=True))
+        m, lo, hi = (
+            np.array(v, dtype=float) for v in zip(*(_band(r, metric) for r in rows), strict=True)
+        )
         style = _STYLE.get(pol, {})
         ax.plot(ns, m, label=pol, **style)
         ok = np.isfinite(lo) & np.isfinite(hi)
         if ok.any():
-            ax.fill_between(ns[ok], lo[ok], hi[ok], alpha=0.2, color=style.get("color"), linewidth=0)
+            ax.fill_between(
+                ns[ok], lo[ok], hi[ok], alpha=0.2, color=style.get("color"), linewidth=0
+            )
     if metric == "distinct_users" and data.get("n_users"):
         ax.axhline(data["n_users"], color="black", linestyle="--", linewidth=0.8, label="N_users")
     if metric in ("p_all_users", "fairness"):

@@ -37,10 +37,15 @@ class OraclePolicy(Policy):
     privileged = True
 
     def __init__(
-        self, time_limit: float | None = None, delay_time_limit: float | None = None, effort: float = 1.0
+        self,
+        time_limit: float | None = None,
+        delay_time_limit: float | None = None,
+        effort: float = 1.0,
     ) -> None:
         if time_limit is not None and not time_limit > 0:
-            raise ValueError(f"oracle time_limit: expected a positive number of seconds, got {time_limit!r}")
+            raise ValueError(
+                f"oracle time_limit: expected a positive number of seconds, got {time_limit!r}"
+            )
         if delay_time_limit is not None and not delay_time_limit >= 0:
             raise ValueError(
                 f"oracle delay_time_limit: expected a number of seconds ≥ 0, got {delay_time_limit!r}"
@@ -58,7 +63,10 @@ class OraclePolicy(Policy):
 
         super().reset(env, seed)
         self.solution = solve_episode(
-            env, time_limit=self.time_limit, delay_time_limit=self.delay_time_limit, effort=self.effort
+            env,
+            time_limit=self.time_limit,
+            delay_time_limit=self.delay_time_limit,
+            effort=self.effort,
         )
         self._slot = 0
 
@@ -83,6 +91,8 @@ class OraclePolicy(Policy):
 
     def describe(self) -> dict[str, Any]:
         return {
-            "name": self.name, "time_limit": self.time_limit,
-            "delay_time_limit": self.delay_time_limit, "effort": self.effort,
+            "name": self.name,
+            "time_limit": self.time_limit,
+            "delay_time_limit": self.delay_time_limit,
+            "effort": self.effort,
         }
