@@ -132,6 +132,16 @@ def _one(args: Args, scenario: str, net: str | None, out: str | None) -> Path:
     run = train(cfg)
     report = run / "report.md"
     where = report if report.is_file() else run
+    if report.is_file():  # the results table of the report, then where everything is
+        lines = report.read_text(encoding="utf-8").splitlines()
+        first = next((i for i, ln in enumerate(lines) if ln.startswith("|")), len(lines))
+        end = next(
+            (i for i in range(first, len(lines)) if not lines[i].startswith("|")), len(lines)
+        )
+        print("\n".join(lines[first:end]), flush=True)
+        figures = sorted((run / "figures").glob("*.png")) if (run / "figures").is_dir() else []
+        if figures:
+            print(f"figures: {', '.join(str(f) for f in figures)}")
     print(f"{scenario} dqn-{cfg.net}: {time.perf_counter() - t0:.0f} s -> {where}", flush=True)
     return run
 
