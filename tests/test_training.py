@@ -245,8 +245,11 @@ def test_script_reports_bad_input_with_exit_2(capsys) -> None:
     assert mod.main(["--scenario", "paper/nope", "--episodes", "1"]) == 2
     err = capsys.readouterr().err.strip()
     assert err.startswith("error:") and "\n" not in err
-    docs = mod._field_docs(mod.Args)
-    assert {f.name for f in mod.dataclasses.fields(mod.Args)} == set(docs)
+    from dataclasses import fields
+
+    from uavmulti.dataclass_cli import field_docs
+
+    assert {f.name for f in fields(mod.Args)} == set(field_docs(mod.Args))
 
 
 @pytest.mark.slow

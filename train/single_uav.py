@@ -14,15 +14,12 @@ Arguments are parsed with ``tyro`` when it is installed, else with argparse buil
 
 from __future__ import annotations
 
-import argparse
-import ast
-import dataclasses
-import inspect
 import sys
 import time
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+
+from uavmulti.dataclass_cli import parse_dataclass
 
 #: The paper's six scenarios: (scenario, nets) — the mobile ones with both CNN and RNN (Figs. 7-8).
 PAPER_RUNS: list[tuple[str, tuple[str | None, ...]]] = [
@@ -65,50 +62,8 @@ class Args:
     """show progress bars"""
 
 
-def _field_docs(cls: type) -> dict[str, str]:
-    """The docstring under each field of a dataclass (as tyro reads them)."""
-    tree = ast.parse(inspect.getsource(cls))
-    body = tree.body[0].body  # type: ignore[attr-defined]
-    docs: dict[str, str] = {}
-    for node, nxt in zip(body, body[1:], strict=False):
-        if isinstance(node, ast.AnnAssign) and isinstance(node.target, ast.Name):
-            if (
-                isinstance(nxt, ast.Expr)
-                and isinstance(nxt.value, ast.Constant)
-                and isinstance(nxt.value.value, str)
-            ):
-                docs[node.target.id] = nxt.value.value.strip()
-    return docs
-
-
-def _argparse(argv: list[str] | None) -> Args:
-    """argparse generated from :class:`Args` (types, defaults and help from the dataclass)."""
-    docs = _field_docs(Args)
-    parser = argparse.ArgumentParser(
-        description=__doc__.split("\n\n")[0], formatter_class=argparse.ArgumentDefaultsHelpFormatter
-    )
-    for f in dataclasses.fields(Args):
-        flag = "--" + f.name.replace("_", "-")
-        kind = str(f.type)
-        if kind == "bool":
-            parser.add_argument(
-                flag,
-                action=argparse.BooleanOptionalAction,
-                default=f.default,
-                help=docs.get(f.name),
-            )
-            continue
-        conv: Any = int if kind.startswith("int") else float if kind.startswith("float") else str
-        parser.add_argument(flag, type=conv, default=f.default, help=docs.get(f.name))
-    return Args(**vars(parser.parse_args(argv)))
-
-
 def parse_args(argv: list[str] | None = None) -> Args:
-    try:
-        import tyro
-    except ImportError:
-        return _argparse(argv)
-    return tyro.cli(Args, args=argv)
+    return parse_dataclass(Args, argv, description=__doc__.split("\n\n")[0])
 
 
 def _one(args: Args, scenario: str, net: str | None, out: str | None) -> Path:

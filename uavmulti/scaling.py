@@ -115,7 +115,7 @@ class ScalingConfig:
     preset: str = "default"
     obs: str = "team"
     net: str = "mlp"
-    episodes: int = 1000
+    episodes: int = 3000
     seed: int = 0
     eval_episodes: int = 50
     eval_seed: int = 0

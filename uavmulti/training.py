@@ -277,7 +277,9 @@ def _probe_env(cfg: TrainConfig, n_uavs: int | None = None) -> CoverageParallelE
 def model_metadata(cfg: TrainConfig, env: CoverageParallelEnv, **extra: Any) -> dict[str, Any]:
     """What a model was made for: scenario, observation mode and shape, actions, network, version."""
     space = env.observation_space(env.possible_agents[0])
-    other = _probe_env(cfg, n_uavs=env.n_uavs + 1)
+    # the same scenario with one more UAV (a start list fits one N only: the start does not
+    # change the observation's shape, so probe from the centre)
+    other = CoverageParallelEnv(env.scenario.replace(start="center"), n_uavs=env.n_uavs + 1)
     depends = tuple(other.observation_space(other.possible_agents[0]).shape) != tuple(space.shape)
     return {
         "format": METADATA_FORMAT,
