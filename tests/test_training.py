@@ -146,6 +146,20 @@ def test_a_model_for_another_observation_shape_is_refused(tmp_path: Path) -> Non
             policy_kwargs={"model": str(model)},
         )
     assert "\n" not in str(err.value)
+    # the same observation shape but another scenario: refused unless asked for
+    with pytest.raises(
+        ValueError, match=r"made for scenario 'paper/large_var_k4'.*paper/mobile_k4"
+    ):
+        evaluate("paper/mobile_k4", "dqn", episodes=1, policy_kwargs={"model": str(model)})
+    moved = evaluate(
+        "paper/mobile_k4",
+        "dqn",
+        episodes=1,
+        policy_kwargs={"model": str(model), "allow_other_scenario": True},
+    )
+    assert (
+        moved["scenario"] == "paper/mobile_k4" and len(moved["per_episode"]["distinct_users"]) == 1
+    )
     # a zip that is not a uavmulti model
     bare = tmp_path / "bare.zip"
     with zipfile.ZipFile(model) as src, zipfile.ZipFile(bare, "w") as dst:

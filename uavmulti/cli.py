@@ -192,6 +192,8 @@ def _policy_kwargs(args: argparse.Namespace) -> dict[str, Any]:
         if args.policy != "dqn":
             raise CLIError(f"--model is for --policy dqn, not {args.policy!r}")
         kwargs["model"] = args.model
+        if getattr(args, "allow_other_scenario", False):
+            kwargs["allow_other_scenario"] = True
     if args.policy == "oracle" and args.oracle_time_limit is not None:
         kwargs["time_limit"] = args.oracle_time_limit
     return kwargs
@@ -350,6 +352,11 @@ def build_parser(argv: Sequence[str] = ()) -> argparse.ArgumentParser:
     )
     p.add_argument("--model", default=None, metavar="FILE", help="model file (policy dqn)")
     p.add_argument(
+        "--allow-other-scenario",
+        action="store_true",
+        help="evaluate a dqn model on a scenario other than the one it was trained on",
+    )
+    p.add_argument(
         "--gap",
         action="store_true",
         help="also solve each episode with the oracle and report the gap",
@@ -406,6 +413,11 @@ def build_parser(argv: Sequence[str] = ()) -> argparse.ArgumentParser:
         "--n-uavs", type=_positive_int, default=None, metavar="K", help="override uavs.count"
     )
     p.add_argument("--model", default=None, metavar="FILE", help="model file (policy dqn)")
+    p.add_argument(
+        "--allow-other-scenario",
+        action="store_true",
+        help="evaluate a dqn model on a scenario other than the one it was trained on",
+    )
     p.add_argument(
         "--set", action="append", metavar="KEY=VALUE", help="override a scenario field (repeatable)"
     )

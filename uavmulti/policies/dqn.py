@@ -23,9 +23,24 @@ if TYPE_CHECKING:
 __all__ = ["DQNPolicy", "check_compatible"]
 
 
-def check_compatible(meta: dict[str, Any], env: CoverageParallelEnv, path: str | Path) -> None:
-    """A one-line ValueError when the model described by ``meta`` does not fit ``env``."""
+def check_compatible(
+    meta: dict[str, Any],
+    env: CoverageParallelEnv,
+    path: str | Path,
+    allow_other_scenario: bool = False,
+) -> None:
+    """A one-line ValueError when the model described by ``meta`` does not fit ``env``.
+
+    A model trained on another scenario is refused too (it would run, but answer another
+    question) unless ``allow_other_scenario`` (CLI ``--allow-other-scenario``): then only the
+    observation mode and shape, the action set and the team size must fit (transfer studies).
+    """
     agent = env.possible_agents[0]
+    if not allow_other_scenario and meta.get("scenario") != env.scenario.name:
+        raise ValueError(
+            f"model {path}: made for scenario {meta.get('scenario')!r}, the env is "
+            f"{env.scenario.name!r} (pass --allow-other-scenario to evaluate it there anyway)"
+        )
     space = env.observation_space(agent)
     mode = env.scenario.observation.mode
     shape = [int(s) for s in space.shape]
@@ -58,7 +73,11 @@ class DQNPolicy(Policy):
     privileged = False
 
     def __init__(
-        self, model: str | Path | None = None, deterministic: bool = True, **_: Any
+        self,
+        model: str | Path | None = None,
+        deterministic: bool = True,
+        allow_other_scenario: bool = False,
+        **_: Any,
     ) -> None:
         if model is None:
             raise ValueError("policy 'dqn': needs a model file (--model runs/.../model.zip)")
@@ -83,13 +102,14 @@ class DQNPolicy(Policy):
         self.q_net = self.model.q_net
         self.q_net.train(False)
         self.deterministic = bool(deterministic)
+        self.allow_other_scenario = bool(allow_other_scenario)
         self.epsilon = float(self.model.exploration_final_eps)
         self._checked: int | None = None
 
     def reset(self, env: CoverageParallelEnv, seed: int | None) -> None:
         super().reset(env, seed)
         if self._checked != id(env):
-            check_compatible(self.meta, env, self.path)
+            check_compatible(self.meta, env, self.path, self.allow_other_scenario)
             self._checked = id(env)
 
     def act(self, env: CoverageParallelEnv, observations: dict[str, np.ndarray]) -> dict[str, int]:
