@@ -302,6 +302,46 @@ def _command_of(argv: Sequence[str]) -> str | None:
     return None
 
 
+def _add_episode_args(
+    p: argparse.ArgumentParser, policies: list[str], seed_help: str, episodes: bool
+) -> None:
+    """The arguments that ``evaluate`` and ``render`` share: what to run, with which policy."""
+    p.add_argument("scenario", metavar="SCENARIO", help="a YAML file or a bundled name")
+    p.add_argument(
+        "--policy",
+        required=True,
+        choices=policies,
+        metavar="P",
+        help=f"one of {', '.join(policies)}",
+    )
+    if episodes:
+        p.add_argument("--episodes", type=_positive_int, default=100, help="episodes (default 100)")
+    p.add_argument("--seed", type=_int, default=0, help=seed_help)
+    p.add_argument(
+        "--n-uavs", type=_positive_int, default=None, metavar="K", help="override uavs.count"
+    )
+    p.add_argument("--model", default=None, metavar="FILE", help="model file (policy dqn)")
+    p.add_argument(
+        "--allow-other-scenario",
+        action="store_true",
+        help="evaluate a dqn model on a scenario other than the one it was trained on",
+    )
+    p.add_argument(
+        "--oracle-time-limit",
+        type=_positive_float,
+        default=None,
+        metavar="SEC",
+        help="optional wall-clock cap per episode for the oracle (with --gap or --policy oracle); "
+        "results are then not reproducible (default: deterministic work budgets)",
+    )
+    p.add_argument(
+        "--set",
+        action="append",
+        metavar="KEY=VALUE",
+        help="override a scenario field, e.g. slots=20 (repeatable)",
+    )
+
+
 def build_parser(argv: Sequence[str] = ()) -> argparse.ArgumentParser:
     """The argument parser; ``argv`` decides whether the (heavy) ``train`` options are loaded."""
     from . import __version__
@@ -337,43 +377,13 @@ def build_parser(argv: Sequence[str] = ()) -> argparse.ArgumentParser:
         description="Run a policy on episodes with seeds seed..seed+E-1 and write the "
         "results JSON (SPEC §6); prints a short table.",
     )
-    p.add_argument("scenario", metavar="SCENARIO", help="a YAML file or a bundled name")
-    p.add_argument(
-        "--policy",
-        required=True,
-        choices=policies,
-        metavar="P",
-        help=f"one of {', '.join(policies)}",
-    )
-    p.add_argument("--episodes", type=_positive_int, default=100, help="episodes (default 100)")
-    p.add_argument("--seed", type=_int, default=0, help="episode i uses seed SEED+i (default 0)")
-    p.add_argument(
-        "--n-uavs", type=_positive_int, default=None, metavar="K", help="override uavs.count"
-    )
-    p.add_argument("--model", default=None, metavar="FILE", help="model file (policy dqn)")
-    p.add_argument(
-        "--allow-other-scenario",
-        action="store_true",
-        help="evaluate a dqn model on a scenario other than the one it was trained on",
+    _add_episode_args(
+        p, policies, seed_help="episode i uses seed SEED+i (default 0)", episodes=True
     )
     p.add_argument(
         "--gap",
         action="store_true",
         help="also solve each episode with the oracle and report the gap",
-    )
-    p.add_argument(
-        "--oracle-time-limit",
-        type=_positive_float,
-        default=None,
-        metavar="SEC",
-        help="optional wall-clock cap per episode for the oracle (with --gap or --policy oracle); "
-        "results are then not reproducible (default: deterministic work budgets)",
-    )
-    p.add_argument(
-        "--set",
-        action="append",
-        metavar="KEY=VALUE",
-        help="override a scenario field, e.g. slots=20 (repeatable)",
     )
     p.add_argument("--out", required=True, metavar="FILE.json", help="results file to write")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
@@ -400,35 +410,7 @@ def build_parser(argv: Sequence[str] = ()) -> argparse.ArgumentParser:
         description="Run one episode and draw the area, hover points, users, coverage "
         "circles and trajectories; a .gif output animates slot by slot.",
     )
-    p.add_argument("scenario", metavar="SCENARIO", help="a YAML file or a bundled name")
-    p.add_argument(
-        "--policy",
-        required=True,
-        choices=policies,
-        metavar="P",
-        help=f"one of {', '.join(policies)}",
-    )
-    p.add_argument("--seed", type=_int, default=0, help="episode seed (default 0)")
-    p.add_argument(
-        "--n-uavs", type=_positive_int, default=None, metavar="K", help="override uavs.count"
-    )
-    p.add_argument("--model", default=None, metavar="FILE", help="model file (policy dqn)")
-    p.add_argument(
-        "--allow-other-scenario",
-        action="store_true",
-        help="evaluate a dqn model on a scenario other than the one it was trained on",
-    )
-    p.add_argument(
-        "--set", action="append", metavar="KEY=VALUE", help="override a scenario field (repeatable)"
-    )
-    p.add_argument(
-        "--oracle-time-limit",
-        type=_positive_float,
-        default=None,
-        metavar="SEC",
-        help="optional wall-clock cap for the oracle's solve (--policy oracle); results are then "
-        "not reproducible (default: deterministic work budgets)",
-    )
+    _add_episode_args(p, policies, seed_help="episode seed (default 0)", episodes=False)
     p.add_argument("--fps", type=_positive_int, default=4, help="GIF frames per second (default 4)")
     p.add_argument("--out", required=True, metavar="FILE.png|FILE.gif", help="image to write")
     p.set_defaults(func=cmd_render)
