@@ -67,26 +67,14 @@ def _positive_float(text: str) -> float:
 
 
 def parse_overrides(items: Sequence[str] | None) -> dict[str, Any]:
-    """``["slots=20", "reward_mode=team"]`` -> ``{"slots": 20, "reward_mode": "team"}``.
+    """:func:`uavmulti.config.parse_overrides`, its errors as :class:`CLIError`."""
+    from .config import ScenarioError
+    from .config import parse_overrides as parse
 
-    Values are read with ``yaml.safe_load`` (``20`` an int, ``true`` a bool, ``[[0, 0]]`` a list).
-    The names are those of :meth:`uavmulti.Scenario.replace`.
-    """
-    import yaml
-
-    out: dict[str, Any] = {}
-    for item in items or []:
-        key, sep, raw = item.partition("=")
-        key = key.strip()
-        if not sep or not key:
-            raise CLIError(f"--set {item!r}: expected key=value (e.g. slots=20)")
-        try:
-            out[key] = yaml.safe_load(raw) if raw.strip() else None
-        except yaml.YAMLError:
-            raise CLIError(f"--set {item!r}: cannot read the value {raw!r}") from None
-        if key == "start" and isinstance(out[key], list):
-            out[key] = [tuple(p) if isinstance(p, list) else p for p in out[key]]
-    return out
+    try:
+        return parse(items)
+    except ScenarioError as exc:
+        raise CLIError(str(exc)) from None
 
 
 def _scenario_with_overrides(name: str, overrides: dict[str, Any]):

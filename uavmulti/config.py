@@ -9,7 +9,7 @@ file, the field path and what was expected.
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Annotated, Any, Literal
 
@@ -39,6 +39,7 @@ __all__ = [
     "UsersConfig",
     "bundled_scenarios",
     "load_scenario",
+    "parse_overrides",
     "SCENARIO_DIR",
 ]
 
@@ -346,6 +347,28 @@ def _validate(data: Any, source: str) -> Scenario:
 
 def _raise(message: str) -> Scenario:
     raise ScenarioError(" ".join(message.split()))
+
+
+def parse_overrides(items: Sequence[str] | None) -> dict[str, Any]:
+    """``["slots=20", "reward_mode=team"]`` -> ``{"slots": 20, "reward_mode": "team"}``.
+
+    The ``--set`` options of the CLI and the training scripts. Values are read with
+    ``yaml.safe_load`` (``20`` an int, ``true`` a bool, ``[[0, 0]]`` a list of points); the names
+    are those of :meth:`Scenario.replace`. A malformed item raises :class:`ScenarioError`.
+    """
+    out: dict[str, Any] = {}
+    for item in items or []:
+        key, sep, raw = item.partition("=")
+        key = key.strip()
+        if not sep or not key:
+            raise ScenarioError(f"--set {item!r}: expected key=value (e.g. slots=20)")
+        try:
+            out[key] = yaml.safe_load(raw) if raw.strip() else None
+        except yaml.YAMLError:
+            raise ScenarioError(f"--set {item!r}: cannot read the value {raw!r}") from None
+        if key == "start" and isinstance(out[key], list):
+            out[key] = [tuple(p) if isinstance(p, list) else p for p in out[key]]
+    return out
 
 
 def bundled_scenarios() -> list[str]:

@@ -37,7 +37,7 @@ from typing import Any
 import numpy as np
 
 from . import __version__
-from .config import load_scenario
+from .config import load_scenario, parse_overrides
 from .env import CoverageParallelEnv
 from .io import atomic_path, atomic_write_text, read_json, write_json
 
@@ -864,18 +864,9 @@ def add_train_arguments(parser: argparse.ArgumentParser) -> argparse.ArgumentPar
     return parser
 
 
-def _parse_override(text: str) -> tuple[str, Any]:
-    import yaml
-
-    key, sep, value = text.partition("=")
-    if not sep or not key:
-        raise ValueError(f"--set {text!r}: expected FIELD=VALUE")
-    return key.strip(), yaml.safe_load(value)
-
-
 def config_from_args(args: argparse.Namespace) -> TrainConfig:
     """A :class:`TrainConfig` from parsed :func:`add_train_arguments` arguments."""
-    overrides = dict(_parse_override(s) for s in getattr(args, "overrides", []) or [])
+    overrides = parse_overrides(getattr(args, "overrides", None))
     return preset(
         args.preset,
         scenario=args.scenario,
