@@ -50,6 +50,15 @@ CASES: dict[str, tuple[list[str], list[str]]] = {
         ["--episodes", "1", "--scenarios", "paper/large_var_k4", "--horizons", "1"],
         ["| paper/large_var_k4 |", "lookahead h=1", "users / greedy"],
     ),
+    "radio_speed.py": (
+        ["--repeats", "1", "--steps", "100", "--greedy-episodes", "1", "--ns", "1"],
+        ["| disk ", "| gauss-markov ", "random, N=1", "greedy, N=1", "x disk: worst"],
+    ),
+    "sweep_speed.py": (
+        ["--repeats", "1", "--episodes", "1", "--dqn-episodes", "1", "--backends", "w1,w2,ray"]
+        + ["--from", "tests/experiments/data/paper_results"],
+        ["runs identical (wall times aside): yes", "Ray overhead per cell", "| 64 |"],
+    ),
     "multi_quality.py": (
         [
             "--scenario",

@@ -113,7 +113,14 @@ def test_sigint_stops_the_pool_and_resume_finishes(tmp_path: Path) -> None:
     )
     path, out = _file(tmp_path, text), tmp_path / "out"
     cmd = [sys.executable, "-m", "uavmulti", "sweep", str(path), "--out", str(out)]
-    proc = subprocess.Popen([*cmd, "--workers", "2"], stderr=subprocess.PIPE, text=True)
+    # the child starts with Ctrl-C's default action whatever this process inherited (a
+    # process started with SIGINT ignored, as under nohup, rightly keeps ignoring it)
+    proc = subprocess.Popen(
+        [*cmd, "--workers", "2"],
+        stderr=subprocess.PIPE,
+        text=True,
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
+    )
     assert proc.stderr is not None
     lines = []
     for line in proc.stderr:

@@ -111,6 +111,10 @@ def test_one_and_two_local_workers_give_the_same_table(tmp_path: Path) -> None:
     assert info["model"] == "model.zip"
     summary = (tmp_path / "w1" / "summary.md").read_text()
     assert summary == (tmp_path / "w2" / "summary.md").read_text()
+    figures = sorted((tmp_path / "w1" / "figures").glob("*.png"))
+    assert len(figures) == 2 * 3  # per scenario: learning curves, ccdf, delay cdf
+    for fig in figures:  # the same bytes on 1 and 2 workers
+        assert fig.read_bytes() == (tmp_path / "w2" / "figures" / fig.name).read_bytes()
     assert "| paper/mobile_k4 | 1 | dqn-default | 2 |" in summary
 
 

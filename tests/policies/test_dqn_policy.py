@@ -105,6 +105,19 @@ def test_a_recorded_scenario_is_compared_field_by_field(tmp_path: Path) -> None:
     policy.reset(CoverageParallelEnv(SCENARIO, slots=30), 0)
 
 
+def test_a_record_saved_before_newer_scenario_fields_is_read_with_their_defaults(
+    tmp_path: Path,
+) -> None:
+    scn = load_scenario(SCENARIO).model_dump(mode="json")
+    old = {k: v for k, v in scn.items() if k != "coverage"}  # a record from before `coverage`
+    old["uavs"] = {k: v for k, v in scn["uavs"].items() if k not in ("altitude", "capacity")}
+    assert old != scn
+    policy = make_policy("dqn", model=str(_crafted(tmp_path, scenario_config=old)))
+    policy.reset(CoverageParallelEnv(SCENARIO), 0)  # the same scenario: accepted
+    with pytest.raises(ValueError, match="uavs.capacity: trained with null, the env has 5"):
+        policy.reset(CoverageParallelEnv(SCENARIO, capacity=5), 0)
+
+
 def test_a_model_of_an_unbundled_scenario_keeps_its_recorded_settings(tmp_path: Path) -> None:
     custom = load_scenario(SCENARIO).replace(name="my/custom")
     model = _crafted(tmp_path, scenario="my/custom", overrides={"slots": 20}, slots=20)

@@ -83,7 +83,12 @@ def test_mixed_covers_what_the_generalist_needs() -> None:
 def test_every_bundled_scenario_lies_inside_mixed() -> None:
     fam = _family()
     for name in bundled_scenarios():
-        assert fam.contains(load_scenario(name)) is None, name
+        scn = load_scenario(name)
+        if name.startswith("radio/"):  # the channel, capacity or mobility models: no family's
+            why = fam.contains(scn)
+            assert why is not None and why.startswith(("coverage.", "uavs.", "users.mobility"))
+            continue
+        assert fam.contains(scn) is None, name
 
 
 def test_same_seed_same_scenario_other_seed_other_scenario() -> None:

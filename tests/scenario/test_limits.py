@@ -71,8 +71,49 @@ def measured_peak(scn: Scenario) -> int:
             "uavs": {"slots": 500},
         },
         {"uavs": {"coverage_radius": 300}, "users": {"count": 800}},
+        {
+            "coverage": {"model": "a2g"},
+            "uavs": {"altitudes": [60, 100, 140]},
+            "users": {"count": 800},
+        },
+        {
+            "coverage": {"model": "a2g", "los": "random"},
+            "uavs": {"altitudes": [60, 100, 140], "slots": 200},
+            "users": {"count": 500},
+        },
+        {
+            "users": {"count": 500, "mobility": {"model": "random_waypoint", "speed": [5, 20]}},
+            "uavs": {"slots": 300},
+        },
+        {
+            "coverage": {"model": "a2g"},
+            "users": {"count": 300, "mobility": {"model": "gauss_markov"}},
+            "uavs": {"altitude": 100, "slots": 200},
+        },
+        {
+            "coverage": {"model": "a2g"},
+            "uavs": {"altitudes": [60, 140], "slots": 200},
+            "users": {"count": 500, "mobility": {"speed": 2}},
+        },
+        {"uavs": {"capacity": 5, "count": 3}, "users": {"count": 2000}},
     ],
-    ids=["default", "users", "cells", "slots+history", "team", "map", "mobile", "jitter", "radius"],
+    ids=[
+        "default",
+        "users",
+        "cells",
+        "slots+history",
+        "team",
+        "map",
+        "mobile",
+        "jitter",
+        "radius",
+        "a2g-levels",
+        "a2g-random-los",
+        "random-waypoint",
+        "gauss-markov-a2g",
+        "drift-a2g-levels",
+        "capacity",
+    ],
 )
 def test_estimate_covers_what_an_episode_allocates(kw):
     scn = scenario(**kw)

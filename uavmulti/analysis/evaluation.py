@@ -9,7 +9,9 @@ at the end. Runs of at most ``inline_episodes`` episodes also keep the per-episo
 JSON (format 1, unchanged); longer runs keep in memory only the scalars the summary needs
 (:data:`~uavmulti.analysis.results.SUMMARY_FIELDS`, 8 bytes each per episode), so their memory
 does not grow with the trajectories and curves, and write a format-2 JSON. Without ``out``
-everything stays in memory and the returned dict carries ``per_episode``.
+everything stays in memory and the returned dict carries ``per_episode``. With altitude levels
+each episode also records its ``altitudes`` (metres, per slot and UAV), and a scenario with the
+radio or motion options gets its ``scenario_model`` block (:mod:`.results`).
 """
 
 from __future__ import annotations
@@ -32,6 +34,7 @@ from .results import (
     build_results,
     build_streamed_results,
     episodes_path,
+    scenario_model,
 )
 
 __all__ = ["EpisodeResult", "episode_record", "run_episode", "evaluate"]
@@ -49,6 +52,8 @@ class EpisodeResult:
     total_reward: float  # summed over slots and UAVs
     trajectory: list[list[tuple[int, int]]]  # start + each slot, half-cell coordinates
     extra: dict[str, Any] = field(default_factory=dict)
+    #: with altitude levels: start + each slot, each UAV's altitude in metres; else None
+    altitudes: list[list[float]] | None = None
 
 
 def run_episode(env: CoverageParallelEnv, policy: Policy, seed: int | None) -> EpisodeResult:
@@ -62,6 +67,10 @@ def run_episode(env: CoverageParallelEnv, policy: Policy, seed: int | None) -> E
         total += sum(rewards.values())
     st = env.world
     assert st is not None
+    altitudes = None
+    if env.rules.n_levels > 1:
+        levels = env.scenario.altitude_levels
+        altitudes = [[levels[lv] for lv in row] for row in st.levels_trajectory]
     return EpisodeResult(
         seed=seed,
         distinct_users=st.distinct_users,
@@ -71,14 +80,18 @@ def run_episode(env: CoverageParallelEnv, policy: Policy, seed: int | None) -> E
         total_reward=total,
         trajectory=[list(p) for p in st.trajectory],
         extra=policy.episode_info(),
+        altitudes=altitudes,
     )
 
 
 def episode_record(res: EpisodeResult) -> dict[str, Any]:
-    """One episode as a record: the per-episode fields in file order, then the extras."""
+    """One episode as a record: the per-episode fields in file order (``altitudes`` after the
+    trajectory, with altitude levels only), then the extras."""
     rec: dict[str, Any] = {"seed": res.seed}
     for k in _KEYS:
         rec[k] = getattr(res, k)
+    if res.altitudes is not None:
+        rec["altitudes"] = res.altitudes
     rec.update(res.extra)
     return rec
 
@@ -172,7 +185,8 @@ def evaluate(
     env = CoverageParallelEnv(scn, n_uavs=n_uavs, **(overrides or {}))
     pol = make_policy(policy, **(policy_kwargs or {})) if isinstance(policy, str) else policy
     inline = out is None or episodes <= inline_episodes
-    per: dict[str, list[Any]] = {k: [] for k in ("seed", *_KEYS)}
+    keys = (*_KEYS, "altitudes") if env.rules.n_levels > 1 else _KEYS
+    per: dict[str, list[Any]] = {k: [] for k in ("seed", *keys)}
     columns = _SummaryColumns()
     it = range(episodes)
     if progress:
@@ -192,7 +206,7 @@ def evaluate(
                 lines.write(_record_line(episode_record(res)))
             if inline:
                 per["seed"].append(seed + i)
-                for k in _KEYS:
+                for k in keys:
                     per[k].append(getattr(res, k))
                 for k, v in res.extra.items():
                     per.setdefault(k, []).append(v)
@@ -210,6 +224,7 @@ def evaluate(
         slots=env.slots,
         seed=seed,
         overrides=overrides,
+        model=scenario_model(env.scenario),
     )
     if inline:
         results = build_results(**ident, per_episode=per)

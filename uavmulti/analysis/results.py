@@ -9,6 +9,14 @@ it, ``evaluate`` streams one JSON line per episode, as the episode ends, into
 object per line (``seed``, ``distinct_users``, ``avg_delay`` — ``null`` when undefined —,
 ``fairness``, ``total_reward``, ``coverage_curve``, ``trajectory`` and the policy's extras).
 
+Scenarios with the radio and motion options (``docs/model.md``) add what a reader needs to tell
+such a run from the paper's, and only then, so that a file of a scenario without them has exactly
+the bytes it always had: ``scenario_model`` (:func:`scenario_model`, after ``slots``) with
+``coverage_model``, the channel, ``los``, the altitudes and ground radii for the air-to-ground
+channel, ``capacity`` when a UAV's capacity is limited, ``mobility`` for users on tracks; and
+with altitude levels the per-episode ``altitudes`` (after ``trajectory``): per slot (start
+first) each UAV's altitude in metres.
+
 Two layouts, told apart by ``format``:
 
 - **format 1** (runs of at most :data:`INLINE_EPISODES` episodes, and every file written before
@@ -61,6 +69,7 @@ __all__ = [
     "iter_episodes",
     "load_results",
     "read_episodes",
+    "scenario_model",
     "summarize",
 ]
 
@@ -92,6 +101,38 @@ REQUIRED_FIELDS: tuple[str, ...] = (
     "per_episode.avg_delay",
     "per_episode.fairness",
 )
+
+
+def scenario_model(scenario: Any) -> dict[str, Any] | None:
+    """The ``scenario_model`` block of a results file for a :class:`uavmulti.Scenario`: only the
+    radio and motion options that differ from the paper's (disk coverage, one fixed altitude, no
+    capacity, cluster drift); ``None`` when there is none (the file then has no such block).
+
+    ``coverage_model`` ``"a2g"`` comes with ``environment`` (a preset's name, or its parameters),
+    ``channel`` (a, b, eta_los_db, eta_nlos_db, frequency_hz, threshold_db), ``los``,
+    ``altitudes_m``, ``start_altitude_m`` and ``radii_m`` (the mean-loss ground radius per
+    level); then ``capacity`` (users per UAV and slot) and ``mobility`` (the users' model name).
+    """
+    out: dict[str, Any] = {}
+    cov = scenario.coverage
+    if cov.model != "disk":
+        env = cov.environment
+        out["coverage_model"] = cov.model
+        out["environment"] = env if isinstance(env, str) else env.model_dump()
+        ch = scenario.channel
+        out["channel"] = {k: float(v) for k, v in ch._asdict().items()}
+        out["los"] = cov.los
+        levels = scenario.altitude_levels
+        out["altitudes_m"] = list(levels)
+        out["start_altitude_m"] = levels[scenario.start_level]
+        out["radii_m"] = list(scenario.radii)
+    if scenario.capacity is not None:
+        out["capacity"] = scenario.capacity
+    mobility = scenario.users.mobility
+    model = getattr(mobility, "model", "drift") if mobility is not None else "drift"
+    if model != "drift":
+        out["mobility"] = model
+    return out or None
 
 
 def summarize(per_episode: Mapping[str, list[Any]], n_users: int) -> dict[str, Any]:
@@ -135,10 +176,12 @@ def build_results(
     seed: int,
     per_episode: dict[str, list[Any]],
     overrides: Mapping[str, Any] | None = None,
+    model: Mapping[str, Any] | None = None,
 ) -> dict[str, Any]:
     """The results dict of one evaluation, keys in file order (the same run gives the same bytes).
 
     ``per_episode["avg_delay"]`` may hold NaN for an undefined delay: it becomes ``None``.
+    ``model``: the ``scenario_model`` block (:func:`scenario_model`; none when ``None``).
     """
     per = dict(per_episode)
     per["avg_delay"] = [None if d is None or math.isnan(d) else d for d in per["avg_delay"]]
@@ -151,6 +194,10 @@ def build_results(
         "n_uavs": n_uavs,
         "n_users": n_users,
         "slots": slots,
+    }
+    if model:
+        results["scenario_model"] = dict(model)
+    results |= {
         "episodes": len(per["distinct_users"]),
         "seed": seed,
         "per_episode": per,
@@ -173,6 +220,7 @@ def build_streamed_results(
     episodes_file: str,
     columns: Mapping[str, Any],
     overrides: Mapping[str, Any] | None = None,
+    model: Mapping[str, Any] | None = None,
 ) -> dict[str, Any]:
     """The format-2 results dict: ``columns`` holds the :data:`SUMMARY_FIELDS` per episode
     (any sequences; an undefined delay NaN or ``None``), ``episodes_file`` the JSON Lines name.
@@ -193,6 +241,10 @@ def build_streamed_results(
         "n_uavs": n_uavs,
         "n_users": n_users,
         "slots": slots,
+    }
+    if model:
+        results["scenario_model"] = dict(model)
+    results |= {
         "episodes": len(du),
         "seed": seed,
         "episodes_file": episodes_file,
@@ -233,10 +285,10 @@ def iter_episodes(path: str | os.PathLike[str]) -> Iterator[dict[str, Any]]:
 
 
 def read_episodes(
-    path: str | os.PathLike[str], skip: Collection[str] = ("trajectory",)
+    path: str | os.PathLike[str], skip: Collection[str] = ("trajectory", "altitudes")
 ) -> dict[str, list[Any]]:
     """A JSON Lines file as per-episode lists (the format-1 ``per_episode`` block), leaving out
-    the fields in ``skip`` (by default the trajectories, which no figure needs)."""
+    the fields in ``skip`` (by default the trajectories and altitudes, which no figure needs)."""
     per: dict[str, list[Any]] = {}
     for i, rec in enumerate(iter_episodes(path)):
         for k, v in rec.items():
@@ -255,6 +307,14 @@ def _is_number_or_null(v: Any) -> bool:
     return v is None or (isinstance(v, (int, float)) and not isinstance(v, bool))
 
 
+def _is_altitude_path(a: Any) -> bool:
+    return isinstance(a, list) and all(
+        isinstance(row, list)
+        and all(_is_number_or_null(h) and h is not None and h > 0 for h in row)
+        for row in a
+    )
+
+
 def _get(data: Mapping[str, Any], dotted: str) -> Any:
     node: Any = data
     for part in dotted.split("."):
@@ -265,7 +325,7 @@ def _get(data: Mapping[str, Any], dotted: str) -> Any:
 
 
 def load_results(
-    path: str | os.PathLike[str], skip: Collection[str] = ("trajectory",)
+    path: str | os.PathLike[str], skip: Collection[str] = ("trajectory", "altitudes")
 ) -> dict[str, Any]:
     """Read and check a results file; ``ValueError`` naming the file and the field otherwise.
 
@@ -328,7 +388,7 @@ def check_results(data: Mapping[str, Any], source: str = "results") -> dict[str,
     n = len(per["distinct_users"])
     if n == 0:
         raise ValueError(f"{source}: per_episode.distinct_users is empty")
-    for f in ("avg_delay", "fairness", "coverage_curve", "gap_ratio"):
+    for f in ("avg_delay", "fairness", "coverage_curve", "gap_ratio", "altitudes"):
         if f in per and (not isinstance(per[f], list) or len(per[f]) != n):
             raise ValueError(
                 f"{source}: per_episode.{f}: expected a list of {n} values like distinct_users"
@@ -338,6 +398,14 @@ def check_results(data: Mapping[str, Any], source: str = "results") -> dict[str,
     for f in ("avg_delay", "fairness", "gap_ratio"):
         if f in per and not all(_is_number_or_null(v) for v in per[f]):
             raise ValueError(f"{source}: per_episode.{f}: expected numbers (or null)")
+    if "altitudes" in per and not all(_is_altitude_path(a) for a in per["altitudes"]):
+        raise ValueError(
+            f"{source}: per_episode.altitudes: expected per episode a list of slots, each a list "
+            f"of positive altitudes (metres, one per UAV)"
+        )
+    model = data.get("scenario_model")
+    if model is not None and not isinstance(model, Mapping):
+        raise ValueError(f"{source}: scenario_model: expected an object, got {model!r}")
     out = dict(data)
     out["_path"] = source
     if "n_users" not in out:

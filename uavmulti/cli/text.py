@@ -9,27 +9,68 @@ from ..analysis.metrics import format_mean_ci
 __all__ = ["describe_scenario", "results_table"]
 
 
+def _motion(scn: Any) -> str:
+    u = scn.users
+    if not u.moving:
+        return "stationary users"
+    mob = u.mobility
+    if mob is not None and mob.model == "random_waypoint":
+        (v0, v1), (p0, p1) = mob.speed, mob.pause
+        return f"random-waypoint users ({v0:g}–{v1:g} m/slot, pause {p0}–{p1} slots)"
+    if mob is not None and mob.model == "gauss_markov":
+        return (
+            f"Gauss–Markov users (α = {mob.alpha:g}, {mob.speed:g} m/slot at "
+            f"{mob.direction:.3f} rad, noise {mob.speed_std:g} m/slot and "
+            f"{mob.direction_std:g} rad)"
+        )
+    if mob is not None and all(c.velocity is None for c in u.clusters):
+        motion = f"mobile users ({mob.speed:g} m/slot at {mob.direction:.3f} rad"
+        return motion + (f", jitter {mob.jitter_std:g} m/slot)" if mob.jitter_std else ")")
+    return "mobile users (per-cluster velocities)"
+
+
+def _metres(values: Any) -> str:
+    return " / ".join(f"{v:.4g}" for v in values) + " m"
+
+
+def _radius(scn: Any) -> str:
+    """``R = 50 m``; for the air-to-ground channel its settings and the radius per altitude."""
+    cov, levels = scn.coverage, scn.altitude_levels
+    if cov.model != "a2g":
+        alt = f" at altitude {levels[0]:g} m" if levels else ""
+        return f"R = {scn.coverage_radius:g} m{alt}"
+    env = cov.environment
+    name = (
+        env
+        if isinstance(env, str)
+        else (f"a = {env.a:g}, b = {env.b:g}, η = {env.eta_los_db:g}/{env.eta_nlos_db:g} dB")
+    )
+    text = (
+        f"a2g channel ({name}, {cov.frequency_hz / 1e9:g} GHz, threshold "
+        f"{cov.threshold_db:g} dB, LoS {cov.los}): R = {_metres(scn.radii)} at "
+        f"{_metres(levels)} altitude"
+    )
+    if len(levels) > 1:
+        text += f" (start {levels[scn.start_level]:g} m, actions 9 climb, 10 descend)"
+    if scn.los_radii is not None:
+        text += f", LoS / NLoS R = {', '.join(f'{a:.4g}/{b:.4g}' for a, b in scn.los_radii)} m"
+    return text
+
+
 def describe_scenario(scn: Any) -> str:
-    """The one-line summary ``validate`` prints for a scenario."""
+    """The one-line summary ``validate`` prints for a scenario (the radio and motion settings
+    only where they are not the defaults)."""
     u, a = scn.users, scn.uavs
     k = a.count
-    if u.moving:
-        mob = u.mobility
-        if mob is not None and all(c.velocity is None for c in u.clusters):
-            motion = f"mobile users ({mob.speed:g} m/slot at {mob.direction:.3f} rad"
-            motion += f", jitter {mob.jitter_std:g} m/slot)" if mob.jitter_std else ")"
-        else:
-            motion = "mobile users (per-cluster velocities)"
-    else:
-        motion = "stationary users"
     if isinstance(a.start, str):
         start = f"start {a.start}"
     else:
         start = "start " + " ".join(f"({x:g}, {y:g})" for x, y in a.start)
+    cap = f", capacity {scn.capacity} users per UAV" if scn.capacity is not None else ""
     return (
         f"{scn.name}: {k} UAV{'s' if k != 1 else ''}, {u.count} users, {len(u.clusters)} clusters, "
-        f"{a.slots} slots, R = {scn.coverage_radius:g} m, {scn.area.side:g} m × {scn.area.side:g} m "
-        f"in {scn.area.cells_per_side}×{scn.area.cells_per_side} cells, {start}, {motion}, "
+        f"{a.slots} slots, {_radius(scn)}{cap}, {scn.area.side:g} m × {scn.area.side:g} m "
+        f"in {scn.area.cells_per_side}×{scn.area.cells_per_side} cells, {start}, {_motion(scn)}, "
         f"observation {scn.observation.mode}"
     )
 

@@ -8,9 +8,9 @@ setting). The model, term by term, is in ``docs/model.md``; this docstring is th
 | | |
 |---|---|
 | Agents | ``uav_0`` … ``uav_{K-1}`` (K = ``uavs.count`` or ``n_uavs``) |
-| Action space | ``Discrete(9)``: 0 stay, 1 N (0,+l), 2 NE (+l/2,+l/2), 3 E (+l,0), 4 SE, 5 S, 6 SW, 7 W, 8 NW |
-| Observation space | ``paper`` (default): ``Box(0, 1, (H, 5), float32)``; ``team``: ``Box(-1, 1, (H, 6 + 2(K-1)))`` (low -1 on the relative positions); ``map``: ``Box(0, 1, (5 or 6, n+1, n+1))``; one object shared by every UAV |
-| State space | ``Box(0, 1, (2K + 2 + P,), float32)`` (below) |
+| Action space | ``Discrete(9)``: 0 stay, 1 N (0,+l), 2 NE (+l/2,+l/2), 3 E (+l,0), 4 SE, 5 S, 6 SW, 7 W, 8 NW; with ``uavs.altitudes`` (A > 1 levels) ``Discrete(11)``: also 9 climb (one level up), 10 descend (one level down) |
+| Observation space | ``paper`` (default): ``Box(0, 1, (H, 5), float32)``; ``team``: ``Box(-1, 1, (H, 6 + 2(K-1)))`` (low -1 on the relative positions); ``map``: ``Box(0, 1, (5 or 6, n+1, n+1))``; one object shared by every UAV; with A > 1 levels each mode also shows altitudes (below) |
+| State space | ``Box(0, 1, (2K + 2 + P,), float32)``, ``(2K + 2 + P + K,)`` with A > 1 levels (below) |
 | Parallel API | yes; ``uavmulti.env(...)`` is the AEC version |
 | Import | ``uavmulti.parallel_env(scenario, n_uavs=None, render_mode=None, **overrides)`` |
 
@@ -20,6 +20,17 @@ cells). In every slot each UAV takes one action, then the users move (if the sce
 are mobile), then a user is *covered* in the slot if it lies within ``coverage_radius`` of a UAV.
 The rules live in :mod:`uavmulti.sim` (:class:`uavmulti.sim.step.WorldRules`, ``env.rules``);
 this class checks actions and speaks PettingZoo.
+
+## Altitude (``uavs.altitudes``)
+With a list of A ≥ 2 altitudes (the air-to-ground channel, ``coverage.model: a2g``) each UAV flies
+at one level, starting at ``scenario.start_level``; action 9 climbs one level and 10 descends one,
+keeping the ground hover point (so neither is a new point). A climb at the top or a descent at the
+bottom is refused like a move out of the area: the UAV stays and the penalty term applies. A UAV
+covers the users within the ground radius of its level (``scenario.radii``; with ``los: random``
+per user and slot, :mod:`uavmulti.sim`). The *normalised altitude* shown to agents is
+h / max(altitudes) ∈ (0, 1] (0 never means a level, so it can also mark "no UAV"). With one
+altitude (or the disk model) there are 9 actions and every space, value and ``info`` is exactly
+that of a scenario without altitudes.
 
 ## Observation (per UAV, ``paper`` mode)
 H rows (``observation.history``, default 10), newest last:
@@ -32,8 +43,9 @@ contents never change (copy one to modify it).
 A fresh float32 vector in ``state_space``: ``[0:2K]`` every UAV's position ``(x/L, y/L)`` in UAV
 order; ``[2K]`` distinct users covered so far by the team / N; ``[2K+1]`` the remaining energy
 (T − t)/T; ``[2K+2:]`` one flag per hover point, in :meth:`uavmulti.lattice.Lattice.points` order
-(corners, then centres): 1 when a UAV hovered there in a slot so far. ``uavmulti.env(...).state()``
-(AEC) gives the same vector.
+(corners, then centres): 1 when a UAV hovered there in a slot so far; with A > 1 levels
+``[2K+2+P:]`` every UAV's normalised altitude in UAV order (0 for a family's missing UAVs).
+``uavmulti.env(...).state()`` (AEC) gives the same vector.
 
 ## Rewards (the paper's Eq. 1; each term is in ``info[agent]``)
 ``r = new_users + new_point + fairness + penalty + overlap``:
@@ -45,7 +57,12 @@ order; ``[2K]`` distinct users covered so far by the team / N; ``[2K+1]`` the re
 - ``fairness`` F_t: Jain's index of the users' cumulative coverage counts (0 until someone is
   covered), shared by all UAVs (``reward.fairness: false`` drops it);
 - ``penalty`` p_t: P (−1) when the action would have left the area; the UAV then stays;
-- ``overlap``: ``reward.overlap_penalty`` (default 0) when another UAV hovers at the same point.
+- ``overlap``: ``reward.overlap_penalty`` (default 0) when another UAV hovers at the same point
+  (the same ground point, whatever the altitudes).
+
+With A > 1 levels ``info[agent]`` also holds ``altitude`` (metres, after the slot); with
+``uavs.capacity`` it holds ``served``, the users this UAV served in the slot (at most the
+capacity; the served sets replace the covered sets in every reward term, :mod:`uavmulti.sim`).
 
 ## Starting state
 Users are drawn i.i.d. from the scenario's Gaussian mixture (truncated to the area by default);
@@ -77,10 +94,15 @@ family's largest team, and each episode's ``agents`` its first K (PettingZoo all
 SuperSuit does not: to train on a family whose team size varies, fix it with ``n_uavs``, which
 fixes ``family.uavs``). Spaces are fixed at construction: a family must not draw a quantity an
 observation's shape depends on (``team`` needs a fixed team size; checked when it loads). Keyword
-overrides apply to the family (:meth:`uavmulti.scenario.ScenarioFamily.replace`).
+overrides apply to the family (:meth:`uavmulti.scenario.ScenarioFamily.replace`). The action space
+and the altitude parts of the spaces are fixed too: a draw with another number of actions or
+altitude levels than the family's largest draw is refused (``ValueError``, one line).
 
 ## Version history
 - v0: initial release; ``state()`` and ``state_space``; observations are read-only.
+- v0 (radio): with ``uavs.altitudes`` actions 9 climb and 10 descend, altitudes in every
+  observation mode and in the state, ``info`` ``altitude`` and (with a capacity) ``served``;
+  scenarios without these keep every space and value.
 """
 
 from __future__ import annotations
@@ -93,10 +115,11 @@ import numpy as np
 from gymnasium import spaces
 from pettingzoo import ParallelEnv
 
-from ..lattice import N_ACTIONS, node_id
+from ..lattice import node_id
 from ..scenario import Scenario, ScenarioFamily, family_rng, load_scenario
 from ..sim.state import WorldState
 from ..sim.step import WorldRules
+from .altitudes import altitude_fractions, radio_setup, setup_text
 from .observations import ObservationMode, make_observation_mode
 from .rendering import EpisodeView, render_frame, world_view
 
@@ -144,7 +167,9 @@ class CoverageParallelEnv(ParallelEnv):
         self._index = {a: i for i, a in enumerate(self.possible_agents)}
         self.obs_mode: ObservationMode = make_observation_mode(scn, self.n_uavs, lat)
         self._obs_space = self.obs_mode.space
-        self._act_space = spaces.Discrete(N_ACTIONS)
+        self.n_actions = rules.n_actions
+        self._n_levels = rules.n_levels
+        self._act_space = spaces.Discrete(self.n_actions)
         self.observation_spaces = {a: self._obs_space for a in self.possible_agents}
         self.action_spaces = {a: self._act_space for a in self.possible_agents}
         # state(): K positions, covered fraction, remaining energy, a visited flag per hover point
@@ -152,9 +177,18 @@ class CoverageParallelEnv(ParallelEnv):
         self._point_of_node = np.full(lat.n_nodes, -1, dtype=np.int64)
         self._point_of_node[node_id(pts[:, 0], pts[:, 1], lat.n)] = np.arange(len(pts))
         self._point_of_node.setflags(write=False)
+        self._n_points = len(pts)
+        # with altitude levels: one normalised altitude per UAV after the visited flags
+        n_alt = self.n_uavs if self._n_levels > 1 else 0
         self.state_space = spaces.Box(
-            0.0, 1.0, shape=(2 * self.n_uavs + 2 + len(pts),), dtype=np.float32
+            0.0, 1.0, shape=(2 * self.n_uavs + 2 + len(pts) + n_alt,), dtype=np.float32
         )
+        self._alt_norm = altitude_fractions(scn)
+        #: the extra ``info`` keys: (altitudes in metres or None, whether ``served`` is reported)
+        self._info_altitudes = scn.altitude_levels if self._n_levels > 1 else None
+        self._info_served = rules.capacity is not None
+        self._extra = self._info_altitudes is not None or self._info_served
+        self._radio = radio_setup(scn, rules)  # every family draw must have the same
         self._rng = np.random.default_rng()
         self.world: WorldState | None = None
 
@@ -182,7 +216,14 @@ class CoverageParallelEnv(ParallelEnv):
             base = "unseeded" if self._family_seed is None else self._family_seed
             name = f"{fam.name}#{base}+{self._family_draws}"
         scn = fam.draw(self._family_rng, name=name)
-        self._use_rules(scn, self.rules.for_scenario(scn))
+        rules = self.rules.for_scenario(scn)
+        got = radio_setup(scn, rules)
+        if got != self._radio:
+            raise ValueError(
+                f"{fam.name}: draw {name!r} has {setup_text(got)}, the env was built for "
+                f"{setup_text(self._radio)} (spaces are fixed at construction)"
+            )
+        self._use_rules(scn, rules)
 
     def episode_info(self) -> dict[str, Any]:
         """The drawn scenario's key figures for a family's episode (``scenario``, ``n_clusters``,
@@ -211,9 +252,10 @@ class CoverageParallelEnv(ParallelEnv):
         and the greedy look-ahead use this; a real UAV would not know it)."""
         return self._require_state().users_at(t)
 
-    def cover_bits(self, pos: list[tuple[int, int]], t: int) -> list[int]:
-        """Coverage bitsets of hover points ``pos`` (half-cell coordinates) in slot t."""
-        return self._require_state().coverage.points(pos, t)
+    def cover_bits(self, pos: list[tuple[int, int]], t: int, level: int = 0) -> list[int]:
+        """Coverage bitsets of hover points ``pos`` (half-cell coordinates) in slot t, for a UAV
+        at altitude level ``level`` (0, the only one, without altitude levels)."""
+        return self._require_state().coverages[level].points(pos, t)
 
     # ---------------------------------------------------------------- API
     def reset(self, seed: int | None = None, options: dict | None = None) -> tuple[dict, dict]:
@@ -228,9 +270,10 @@ class CoverageParallelEnv(ParallelEnv):
 
     def _actions_list(self, actions: Mapping[str, Any]) -> list[int]:
         out: list[int] = []
+        n_act = self.n_actions
         for a in self.agents:
             act = actions.get(a) if isinstance(actions, dict) else None
-            if type(act) is int and 0 <= act < N_ACTIONS:  # the common case, checked cheaply
+            if type(act) is int and 0 <= act < n_act:  # the common case, checked cheaply
                 out.append(act)
                 continue
             try:
@@ -239,12 +282,12 @@ class CoverageParallelEnv(ParallelEnv):
                 raise ValueError(f"actions: no action for agent {a!r}") from None
             try:
                 ai = int(act)
-                ok = ai == act and 0 <= ai < N_ACTIONS
+                ok = ai == act and 0 <= ai < n_act
             except (TypeError, ValueError):
                 ok = False
             if not ok:
                 raise ValueError(
-                    f"actions[{a!r}]: expected an integer in 0..{N_ACTIONS - 1}, got {act!r}"
+                    f"actions[{a!r}]: expected an integer in 0..{n_act - 1}, got {act!r}"
                 )
             out.append(ai)
         if len(actions) != self.n_uavs:
@@ -296,9 +339,21 @@ class CoverageParallelEnv(ParallelEnv):
                 }
                 for i, a in enumerate(agents)
             }
+        if self._extra:
+            self._extra_info(st, infos)
         if done:
             self.agents = []
         return observations, rewards, terminations, truncations, infos
+
+    def _extra_info(self, st: WorldState, infos: dict[str, dict[str, Any]]) -> None:
+        """``altitude`` (metres) with altitude levels, ``served`` with a capacity (docstring)."""
+        levels, served = self._info_altitudes, self._info_served
+        for i, a in enumerate(self.agents):
+            info = infos[a]
+            if levels is not None:
+                info["altitude"] = levels[st.level[i]]
+            if served:
+                info["served"] = st.last_cov[i].bit_count()
 
     def state(self) -> np.ndarray:
         """The global state (module docstring): a fresh float32 array in ``state_space``."""
@@ -312,13 +367,17 @@ class CoverageParallelEnv(ParallelEnv):
         out[2 * k + 1] = (self.slots - st.t) / self.slots
         if st.visited:
             out[2 * k + 2 + self._point_of_node[list(st.visited)]] = 1.0
+        if self._n_levels > 1:
+            a0 = 2 * k + 2 + self._n_points
+            out[a0 : a0 + len(st.level)] = [self._alt_norm[lv] for lv in st.level]
         return out
 
     # ---------------------------------------------------------------- look-ahead for the greedy baselines
     def action_rewards(
         self, agent: int | str, committed: Mapping[int, int] | None = None
     ) -> list[float]:
-        """Eq. 1 reward that UAV ``agent`` would get for each of the 9 actions in the coming slot.
+        """Eq. 1 reward that UAV ``agent`` would get for each of its actions (9, or 11 with
+        altitude levels) in the coming slot.
 
         :meth:`uavmulti.sim.step.WorldRules.action_rewards` on this env's world: the env's own
         reward code term by term, with the users where they will be in that slot. ``committed``
@@ -344,6 +403,9 @@ class CoverageParallelEnv(ParallelEnv):
             "mixture",
             "_point_of_node",
             "_act_space",
+            "_alt_norm",
+            "_info_altitudes",
+            "_radio",
         }
     )
 
@@ -368,7 +430,14 @@ class CoverageParallelEnv(ParallelEnv):
     def episode_view(self, t: int | None = None) -> EpisodeView:
         """What a picture of slot ``t`` (default: now) shows (:mod:`uavmulti.envs.rendering`)."""
         return world_view(
-            self.world, self.lattice, self.radius, self.slots, scenario=self.scenario.name, t=t
+            self.world,
+            self.lattice,
+            self.radius,
+            self.slots,
+            scenario=self.scenario.name,
+            t=t,
+            radii=self.rules.radii,
+            altitudes=self.scenario.altitude_levels if self._n_levels > 1 else None,
         )
 
     def render(self) -> np.ndarray | None:

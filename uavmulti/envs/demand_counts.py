@@ -16,7 +16,16 @@ walk, drawn at reset).
   a difference array over (slot, node) of the uncovered users' runs advances the count by one
   slot with one addition, and a newly covered user's runs are taken out of it;
 - otherwise (a random walk): each slot scatters the uncovered users' positions in slot s into the
-  nodes within R of them (:func:`node_pairs` and a ``bincount``).
+  nodes within R of them (:func:`node_pairs` and a ``bincount``);
+- users on tracks (``users.mobility`` random waypoint or Gauss–Markov) or a random line of sight
+  per user and slot (``coverage.los: random``), where no fixed radius describes coverage: the
+  counts are read from the episode's own coverage bitsets
+  (:class:`~uavmulti.sim.coverage.EpisodeCoverage`), one table for the whole episode when
+  ``coverage.static`` says one serves every slot, else the table of slot s, each node's bitset
+  less the users covered so far, counted (``"bitsets"``).
+
+With altitude levels there is one counter per level (``level``): it reads the coverage of that
+level (``world.coverages[level]``, whose radius is that level's).
 
 With several UAVs each UAV's map can leave out the users its teammates will cover in slot s from
 where they stand (:meth:`DemandCounter.excluded`): a user covered from several UAVs' current nodes
@@ -85,12 +94,14 @@ class DemandCounter:
 
     ``counts(state)`` is valid for any later state of the episode reset last, however many slots
     were played in between (it works from ``state.tally.covered`` and ``state.t``).
-    ``strategy`` says how the counts are kept: ``"static"``, ``"intervals"`` or ``"scatter"``.
+    ``strategy`` says how the counts are kept: ``"static"``, ``"intervals"``, ``"scatter"`` or
+    ``"bitsets"``. ``level``: the altitude level whose coverage (and ``radius``) it counts.
     """
 
-    def __init__(self, lattice: Lattice, radius: float) -> None:
+    def __init__(self, lattice: Lattice, radius: float, level: int = 0) -> None:
         self.lattice = lattice
         self.radius = float(radius)
+        self.level = int(level)
         self.n_nodes = lattice.n_nodes
         #: changes whenever :meth:`counts` may return different numbers (callers cache on it)
         self.version = 0
@@ -108,10 +119,18 @@ class DemandCounter:
         self._removed = 0  # bitset: users already taken out of the counts
         self.version += 1
         nn = self.n_nodes
+        cover = state.coverages[self.level]
+        if state.track is not None or state.los_u is not None:
+            self.strategy = "bitsets"
+            self._cover = cover
+            self._full = (1 << n) - 1
+            self._table = cover.nodes(range(nn), 0) if cover.static else None
+            self._count = None  # static: the counts, kept until a user is covered
+            return
         events = None
         if state.velocity is not None and state.jitter_cum is None:
-            events = getattr(state.coverage, "events", None)
-        if state.velocity is None:
+            events = cover.events
+        if cover.static:
             self.strategy = "static"
             x0, y0 = np.ascontiguousarray(xy0[:, 0]), np.ascontiguousarray(xy0[:, 1])
             rows, nodes = node_pairs(self.lattice, x0, y0, self.radius)
@@ -171,7 +190,9 @@ class DemandCounter:
     def _take_out(self, delta: int) -> None:
         """Remove the users of bitset ``delta`` (newly covered) from the running counts."""
         users = bit_indices(delta, self.n_users)
-        if self.strategy == "static":
+        if self.strategy == "bitsets":
+            self._count = None
+        elif self.strategy == "static":
             np.subtract.at(self._count, self._pair_nodes[self._span(users)], 1)
         elif self.strategy == "intervals":
             r = self._span(users)
@@ -198,6 +219,8 @@ class DemandCounter:
         if self.strategy == "static":
             return self._count
         s = self.slot_of(state)
+        if self.strategy == "bitsets":
+            return self._bitset_counts(s)
         if self.strategy == "intervals":
             if s != self._s:
                 self.version += 1
@@ -213,10 +236,40 @@ class DemandCounter:
         _, nodes = node_pairs(self.lattice, x, y, self.radius)
         return np.bincount(nodes, minlength=self.n_nodes)
 
+    def _slot_table(self, s: int) -> list[int]:
+        """Bitsets: every node's coverage bitset in slot s (the episode's one table if static)."""
+        if self._table is not None:
+            return self._table
+        return self._cover.nodes(range(self.n_nodes), s)
+
+    def _bitset_counts(self, s: int) -> np.ndarray:
+        """Bitsets: the per-node count of the users not covered so far in slot s."""
+        if self._count is not None:  # static table, no user covered since the last count
+            return self._count
+        alive = self._full & ~self._removed
+        table = self._slot_table(s)
+        out = np.fromiter(
+            ((b & alive).bit_count() for b in table), dtype=np.int64, count=self.n_nodes
+        )
+        if self._table is not None:
+            self._count = out
+        else:
+            self.version += 1  # another slot's table: callers may not reuse their maps
+        return out
+
     def counts_of(self, groups: Sequence[np.ndarray], state: WorldState) -> np.ndarray:
         """(G, n_nodes) int64: row g the demand of the users ``groups[g]`` (user indices) alone in
         :meth:`slot_of`."""
         nn, g = self.n_nodes, len(groups)
+        if self.strategy == "bitsets":
+            table = self._slot_table(self.slot_of(state))
+            out = np.zeros((g, nn), dtype=np.int64)
+            for row, users in zip(out, groups, strict=True):
+                mask = 0
+                for u in users.tolist():
+                    mask |= 1 << u
+                row[:] = np.fromiter(((b & mask).bit_count() for b in table), np.int64, count=nn)
+            return out
         users = np.concatenate(groups) if g > 1 else groups[0]
         label = np.repeat(np.arange(g) * nn, [len(x) for x in groups])
         if self.strategy == "static":
@@ -246,9 +299,15 @@ class DemandCounter:
         """Per UAV the bitset of uncovered users its teammates claim in slot s from ``nodes``
         (their current nodes): covered from another UAV's node, and the lowest-indexed UAV
         covering the user is not this one. ``near[i]`` (ascending UAV indices, i among them)
-        restricts UAV i's claims to those UAVs: exact for every user that only they can cover."""
+        restricts UAV i's claims to those UAVs: exact for every user that only they can cover.
+        Each UAV covers at its own altitude level (``state.level``)."""
         alive = ~state.tally.covered
-        cov = [c & alive for c in state.coverage.nodes(list(nodes), s)]
+        covers = state.coverages
+        if len(covers) == 1:
+            raw = state.coverage.nodes(list(nodes), s)
+        else:
+            raw = [covers[lv].nodes([q], s)[0] for q, lv in zip(nodes, state.level, strict=True)]
+        cov = [c & alive for c in raw]
         if near is None:
             claimed = 0
             own = []

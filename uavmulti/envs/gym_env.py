@@ -2,7 +2,10 @@
 
 ``gymnasium.make("uavmulti/Coverage-v0", scenario="paper/large_var_k4")``; keyword overrides of
 scenario fields pass through (``slots=20``). Observation, action, reward and episode end are
-those of :class:`uavmulti.envs.coverage.CoverageParallelEnv` for ``uav_0``; ``info`` holds the reward terms.
+those of :class:`uavmulti.envs.coverage.CoverageParallelEnv` for ``uav_0``; ``info`` holds the reward terms
+(and ``altitude`` / ``served`` where the scenario has altitude levels / a capacity). The action
+space is the parallel env's: ``Discrete(9)``, or ``Discrete(11)`` (9 climb, 10 descend) with
+``uavs.altitudes``.
 
 Observations are copies the caller owns (writable, sharing memory with nothing): the parallel
 env hands out read-only views of one episode buffer whose consecutive windows overlap in memory,

@@ -30,6 +30,15 @@ a UAV only learns where users are by serving them), divided by N, 4 remaining en
 as a constant plane, and, with ``observation.hotspot_prior: true``, 5 the scenario's prior: the
 truncated Gaussian mixture's mass inside each node's coverage disk (at t = 0; mobile clusters are
 not tracked), normalised to a maximum of 1.
+
+**Altitude levels** (``uavs.altitudes``, A ≥ 2 levels): every mode also shows altitudes as the
+*normalised altitude* h / max(altitudes) ∈ (0, 1] (:mod:`uavmulti.envs.altitudes`), after its
+other features so that every index above keeps its meaning: ``paper`` rows gain a 6th feature,
+this UAV's altitude; ``team`` rows gain this UAV's altitude and then the K−1 teammates' (in the
+order of their relative positions), ``5 + 2·(K−1) + 1 + K`` features; ``map`` gains two planes
+after the others, this UAV's altitude (a constant plane) and the teammates' altitudes (per node
+the sum of the normalised altitudes of the OTHER UAVs there, / K, like channel 1); ``demand``:
+:mod:`uavmulti.envs.demand`. With one altitude (or the disk model) nothing is added.
 """
 
 from __future__ import annotations
@@ -46,6 +55,7 @@ from ..scenario import Scenario
 from ..sim.density import hotspot_prior
 from ..sim.rewards import credit_new_users
 from ..sim.state import WorldState
+from .altitudes import altitude_fractions
 from .demand import DemandObservation
 
 __all__ = [
@@ -57,6 +67,7 @@ __all__ = [
     "make_observation_mode",
     "relative_positions",
     "identical_observations",
+    "altitude_fractions",
 ]
 
 
@@ -128,6 +139,10 @@ class PaperObservation(_EpisodeWindow):
     def __init__(self, scenario: Scenario, n_uavs: int, lattice: Lattice) -> None:
         super().__init__(scenario, n_uavs, lattice)
         self.history = scenario.observation.history
+        #: normalised altitude per level, or None without altitude levels (5 features)
+        self._alt = altitude_fractions(scenario) or None
+        if self._alt is not None:
+            self.n_features = 6
         # x/L, y/L, covered/N, visited ∈ {0,1}, remaining/T: all in [0, 1]
         self.space = spaces.Box(0.0, 1.0, shape=(self.history, self.n_features), dtype=np.float32)
         self._scale_xy = lattice.half / lattice.side
@@ -137,14 +152,25 @@ class PaperObservation(_EpisodeWindow):
         h, k = self.history, state.n_uavs
         self._new_episode(k, state.slots)
         sc = self._scale_xy
-        self._buf[:, :h] = np.array(
-            [[x * sc, y * sc, 0.0, 0.0, 1.0] for x, y in state.pos], dtype=np.float32
-        )[:, None, :]
+        rows = [[x * sc, y * sc, 0.0, 0.0, 1.0] for x, y in state.pos]
+        if self._alt is not None:
+            for row, lv in zip(rows, state.level, strict=True):
+                row.append(self._alt[lv])
+        self._buf[:, :h] = np.array(rows, dtype=np.float32)[:, None, :]
         return self._view[:, :h]
 
     def step(self, state: WorldState) -> np.ndarray:
         t, h, sc = state.t, self.history, self._scale_xy
         inv_n, rem = 1.0 / state.xy0.shape[0], (state.slots - t) / state.slots
+        alt = self._alt
+        if alt is not None:
+            self._buf[:, h - 1 + t] = [
+                (x * sc, y * sc, c.bit_count() * inv_n, float(v), rem, alt[lv])
+                for (x, y), c, v, lv in zip(
+                    state.pos, state.last_cov, state.last_revisit, state.level, strict=True
+                )
+            ]
+            return self._view[:, t : t + h]
         if len(state.pos) == 1:  # the paper's case: one tuple into one row is ~2x cheaper
             (x, y), c, v = state.pos[0], state.last_cov[0], state.last_revisit[0]
             self._buf[0, h - 1 + t] = (x * sc, y * sc, c.bit_count() * inv_n, float(v), rem)
@@ -194,7 +220,9 @@ class TeamObservation(_EpisodeWindow):
         super().__init__(scenario, n_uavs, lattice)
         self.history = scenario.observation.history
         self.n_rel = 2 * (n_uavs - 1)
-        self.n_features = 5 + self.n_rel + 1
+        #: normalised altitude per level, or None without altitude levels (no altitude features)
+        self._alt = altitude_fractions(scenario) or None
+        self.n_features = 5 + self.n_rel + 1 + (n_uavs if self._alt is not None else 0)
         low = np.zeros(self.n_features, dtype=np.float32)
         low[5 : 5 + self.n_rel] = -1.0
         low = np.broadcast_to(low, (self.history, self.n_features)).copy()
@@ -221,6 +249,7 @@ class TeamObservation(_EpisodeWindow):
             cov = [c.bit_count() * inv_n for c in state.last_cov]
             rev = [1.0 if v else 0.0 for v in state.last_revisit]
             rem = (state.slots - state.t) / state.slots
+        alt = self._alt
         rows = []
         for i, (xi, yi) in enumerate(pos):
             row = [xi * sc, yi * sc, cov[i], rev[i], rem]
@@ -235,6 +264,10 @@ class TeamObservation(_EpisodeWindow):
                 row.append((xj - xi) * inv)
                 row.append((yj - yi) * inv)
             row.append(self._index_list[i])
+            if alt is not None:  # this UAV's altitude, then the others' in the order above
+                level = state.level
+                row.append(alt[level[i]])
+                row.extend(alt[level[j]] for _, j in near)
             rows.append(row)
         return rows
 
@@ -267,6 +300,12 @@ class MapObservation(ObservationMode):
         self.n_nodes = self.side_nodes * self.side_nodes
         self.use_prior = bool(scenario.observation.hotspot_prior)
         self.n_channels = 6 if self.use_prior else 5
+        #: normalised altitude per level, or None without altitude levels (no altitude planes)
+        self._alt = np.array(altitude_fractions(scenario) or (), dtype=np.float64)
+        if self._alt.size:
+            #: this UAV's altitude (a constant plane), the teammates' altitudes per node / K
+            self.ALT_OWN, self.ALT_OTHERS = self.n_channels, self.n_channels + 1
+            self.n_channels += 2
         shape = (self.n_channels, self.side_nodes, self.side_nodes)
         self.space = spaces.Box(0.0, 1.0, shape=shape, dtype=np.float32)
         self._prior = hotspot_prior(scenario, lattice).ravel() if self.use_prior else None
@@ -287,6 +326,12 @@ class MapObservation(ObservationMode):
         out[:, self.ENERGY] = (state.slots - state.t) / state.slots
         if self._prior is not None:
             out[:, self.PRIOR] = self._prior
+        if self._alt.size:
+            alt = self._alt[np.asarray(state.level, dtype=np.int64)]  # (K,) float64
+            out[:, self.ALT_OWN] = alt[:, None]
+            total = np.bincount(nodes, weights=alt, minlength=self.n_nodes)
+            out[:, self.ALT_OTHERS] = total / k
+            out[idx, self.ALT_OTHERS, nodes] = (total[nodes] - alt) / k
         return _read_only(out.reshape(k, self.n_channels, self.side_nodes, self.side_nodes))
 
     def reset(self, state: WorldState) -> np.ndarray:

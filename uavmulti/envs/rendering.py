@@ -12,6 +12,11 @@ Rendering works on plain episode data, never on the env class:
   an (H, W, 3) uint8 image;
 - :func:`save_episode_png` / :func:`save_episode_gif` write a still or an animation atomically.
 
+With altitude levels (``uavs.altitudes``) every footprint is drawn at the ground radius of the
+level the UAV flew at in that slot (``scenario.radii``), and each UAV's current altitude is written
+beside its marker and in the legend. With a random line of sight (``coverage.los: random``) a
+footprint is the mean radius of its level: the per-user radius varies from slot to slot.
+
 Everything is drawn on a fresh :class:`matplotlib.figure.Figure` with the Agg canvas (no pyplot,
 no global matplotlib state), so the same state gives the same pixels.
 """
@@ -74,6 +79,11 @@ class EpisodeView:
     trajectory: np.ndarray  # (t + 1, K, 2): the start and each slot's hover points
     scenario: str = ""
     started: bool = True  # False: before the first reset (area and hover points only)
+    #: (t + 1, K) ground coverage radius of each UAV in each slot (altitude levels), else None:
+    #: every footprint has ``radius``
+    radii: np.ndarray | None = None
+    #: (t + 1, K) altitude of each UAV in each slot, metres (altitude levels), else None
+    altitudes: np.ndarray | None = None
 
     @property
     def n_users(self) -> int:
@@ -101,10 +111,14 @@ def world_view(
     slots: int,
     scenario: str = "",
     t: int | None = None,
+    radii: Sequence[float] | None = None,
+    altitudes: Sequence[float] | None = None,
 ) -> EpisodeView:
     """The view of an episode's state at slot ``t`` (0 = before slot 1; default: now).
 
-    ``world`` None (before the first reset): the area and hover points only.
+    ``world`` None (before the first reset): the area and hover points only. ``radii`` and
+    ``altitudes``: per altitude level the ground radius and the altitude (metres); with more than
+    one level the view gives each UAV's radius and altitude per slot (``world.levels_trajectory``).
     """
     points = lattice.points_m()
     if world is None:
@@ -128,6 +142,12 @@ def world_view(
         raise ValueError(f"t: expected a slot in 0..{world.t}, got {t}")
     first = world.first_slot()
     traj = np.asarray(world.trajectory[: t + 1], dtype=np.float64).reshape(t + 1, -1, 2)
+    radius_per, alt_per = None, None
+    if radii is not None and len(radii) > 1:
+        lv = np.asarray(world.levels_trajectory[: t + 1], dtype=np.int64).reshape(t + 1, -1)
+        radius_per = np.asarray(radii, dtype=np.float64)[lv]
+        if altitudes is not None:
+            alt_per = np.asarray(altitudes, dtype=np.float64)[lv]
     return EpisodeView(
         side=lattice.side,
         cells=lattice.cells,
@@ -140,6 +160,8 @@ def world_view(
         covered=(first > 0) & (first <= t),
         trajectory=traj * lattice.half,
         scenario=scenario,
+        radii=radius_per,
+        altitudes=alt_per,
     )
 
 
@@ -174,7 +196,9 @@ def draw_episode(
     Area and cell grid; the hover points (small red crosses); users in their positions of slot
     t, covered so far (green) or not (grey), for mobile users also their faint start positions
     (``show_start``); coverage circles of radius R at every hover point a UAV visited in slots
-    1..t; each UAV's trajectory in its own colour, a square at the start and a triangle now.
+    1..t (with altitude levels: of the radius of the level it flew at there); each UAV's
+    trajectory in its own colour, a square at the start and a triangle now (with its altitude
+    written beside it when the view has altitudes).
     """
     from matplotlib.collections import LineCollection, PatchCollection
     from matplotlib.patches import Circle, Rectangle
@@ -194,9 +218,14 @@ def draw_episode(
     # coverage circles at the hover points visited in slots 1..t, per UAV
     for k in range(view.n_uavs):
         colour = UAV_COLOURS[k % len(UAV_COLOURS)]
-        pts = np.unique(view.trajectory[1:, k, :], axis=0) if view.t > 0 else np.zeros((0, 2))
-        if pts.size:
+        if view.radii is None:
+            pts = np.unique(view.trajectory[1:, k, :], axis=0) if view.t > 0 else np.zeros((0, 2))
             circles = [Circle((float(x), float(y)), view.radius) for x, y in pts]
+        else:  # one circle per (hover point, radius) flown, at that level's radius
+            xyr = np.column_stack([view.trajectory[1:, k, :], view.radii[1:, k]])
+            pts = np.unique(xyr, axis=0)
+            circles = [Circle((float(x), float(y)), float(r)) for x, y, r in pts]
+        if pts.size:
             ax.add_collection(
                 PatchCollection(
                     circles,
@@ -255,6 +284,7 @@ def draw_episode(
     for k in range(view.n_uavs):
         colour = UAV_COLOURS[k % len(UAV_COLOURS)]
         path = view.trajectory[:, k, :]
+        now_alt = None if view.altitudes is None else float(view.altitudes[-1, k])
         ax.plot(
             path[:, 0],
             path[:, 1],
@@ -274,7 +304,11 @@ def draw_episode(
             markersize=8,
             markeredgecolor="black",
             zorder=6,
-            label=f"UAV {k} (■ start, ▲ now)" if view.n_uavs <= 6 else None,
+            label=(
+                f"UAV {k} (■ start, ▲ now" + ("" if now_alt is None else f", {now_alt:g} m") + ")"
+                if view.n_uavs <= 6
+                else None
+            ),
         )
         ax.plot(
             path[-1, 0],
@@ -285,6 +319,16 @@ def draw_episode(
             markeredgecolor="black",
             zorder=6,
         )
+        if now_alt is not None:
+            ax.annotate(
+                f"{now_alt:g} m",
+                (float(path[-1, 0]), float(path[-1, 1])),
+                xytext=(6, 6),
+                textcoords="offset points",
+                fontsize=7,
+                color=colour,
+                zorder=7,
+            )
 
     ax.set_xlabel("x (m)")
     ax.set_ylabel("y (m)")

@@ -1,4 +1,9 @@
-"""``summary.md``: the table aggregated across seeds, with interval estimates across seeds.
+"""The aggregate step: ``summary.md`` (the table across seeds), then figures and reproduction.
+
+:func:`write_aggregate` writes ``summary.md`` (below), the figures (:mod:`.figures`) and, where
+the sweep has the paper's claims, ``reproduction.md`` (:mod:`.reproduction`).
+
+``summary.md``: the table aggregated across seeds, with interval estimates across seeds.
 
 Per (scenario, n_uavs, policy), over the seeds' per-cell means: the mean with a 95 % percentile
 bootstrap interval (resampling seeds), and the IQM (interquartile mean: the mean of the middle
@@ -6,8 +11,8 @@ half, ``int(n/4)`` values cut at each end as in rliable). Across scenarios, per 
 policy), the share of users covered (distinct users / N, so that scenarios of different N
 compare) with a bootstrap stratified by scenario (seeds resampled within each scenario; the
 statistic is the mean over scenarios of the per-scenario means) and the IQM of all the cells.
-The bootstrap uses :data:`BOOTSTRAP` resamples from a fixed generator: the same table gives the
-same summary. With one seed an interval is undefined (``n/a``). Wall times are left out.
+The statistics are :mod:`.stats`'s (re-exported here): :data:`BOOTSTRAP` resamples from a fixed
+generator, so the same table gives the same summary. With one seed an interval is undefined (``n/a``). Wall times are left out.
 """
 
 from __future__ import annotations
@@ -20,46 +25,23 @@ from typing import Any
 import numpy as np
 
 from ..io import atomic_write_text
+from .celldata import load_cell_data
+from .cells import Cell
+from .figures import write_figures
+from .reproduction import write_reproduction
+from .stats import BOOTSTRAP, bootstrap_ci, bootstrap_statistic, iqm, stratified_bootstrap_ci
+from .store import finished
 
-__all__ = ["BOOTSTRAP", "bootstrap_ci", "iqm", "stratified_bootstrap_ci", "summary_markdown"]
-
-#: Bootstrap resamples.
-BOOTSTRAP = 2000
-_SEED = 0
-
-
-def iqm(values: Sequence[float]) -> float:
-    """The interquartile mean of ``values`` (NaN when empty)."""
-    x = np.sort(np.asarray(values, dtype=np.float64))
-    if x.size == 0:
-        return math.nan
-    cut = int(x.size * 0.25)
-    return float(x[cut : x.size - cut].mean())
-
-
-def stratified_bootstrap_ci(
-    groups: Sequence[Sequence[float]], level: float = 0.95
-) -> tuple[float, float]:
-    """Percentile interval of the mean over groups of the group means, seeds resampled within
-    each group; (nan, nan) when no group has two values."""
-    arrays = [np.asarray(g, dtype=np.float64) for g in groups if len(g)]
-    if not arrays or all(a.size < 2 for a in arrays):
-        return math.nan, math.nan
-    rng = np.random.default_rng(_SEED)
-    stat = np.zeros(BOOTSTRAP)
-    for a in arrays:
-        idx = rng.integers(0, a.size, size=(BOOTSTRAP, a.size))
-        stat += a[idx].mean(axis=1)
-    stat /= len(arrays)
-    alpha = (1 - level) / 2
-    lo, hi = np.quantile(stat, [alpha, 1 - alpha])
-    return float(lo), float(hi)
-
-
-def bootstrap_ci(values: Sequence[float], level: float = 0.95) -> tuple[float, float]:
-    """Percentile bootstrap interval of the mean of ``values`` (:func:`stratified_bootstrap_ci`
-    with one group)."""
-    return stratified_bootstrap_ci([values], level)
+__all__ = [
+    "BOOTSTRAP",
+    "bootstrap_ci",
+    "bootstrap_statistic",
+    "iqm",
+    "stratified_bootstrap_ci",
+    "summary_markdown",
+    "write_aggregate",
+    "write_summary",
+]
 
 
 def _num(v: Any) -> float:
@@ -147,3 +129,17 @@ def summary_markdown(name: str, rows: list[dict[str, Any]], total: int) -> str:
 def write_summary(path: Path, name: str, rows: list[dict[str, Any]], total: int) -> None:
     """Write :func:`summary_markdown` to ``path`` atomically."""
     atomic_write_text(path, summary_markdown(name, rows, total))
+
+
+def write_aggregate(
+    out: Path, name: str, cells: Sequence[Cell], rows: list[dict[str, Any]]
+) -> list[Path]:
+    """The aggregate step of the sweep ``name`` in ``out`` over its finished ``cells`` (table
+    ``rows``): ``summary.md``, the figures (:mod:`.figures`) and, for a sweep with the paper's
+    claims, ``reproduction.md`` (:mod:`.reproduction`); the files written."""
+    write_summary(out / "summary.md", name, rows, len(cells))
+    data = [load_cell_data(out, c) for c in cells if finished(out, c)]
+    written = [out / "summary.md", *write_figures(out, data)]
+    if write_reproduction(out / "reproduction.md", name, cells, data):
+        written.append(out / "reproduction.md")
+    return written

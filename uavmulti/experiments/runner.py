@@ -3,7 +3,9 @@
 :func:`run_sweep` checks every finished cell against the sweep (:func:`.store.check_finished`),
 removes what an interrupted run left, runs the remaining cells on the backend, writes each
 cell's folder as it arrives and, at the end (also after Ctrl-C or failed cells), ``table.csv``
-and ``summary.md`` over the finished cells, and ``sweep.json`` (the cells' definitions).
+and the aggregate (``summary.md``, ``figures/``, ``reproduction.md``:
+:func:`.aggregate.write_aggregate`) over the finished cells, and ``sweep.json`` (the cells'
+definitions). :func:`aggregate_sweep` rewrites the table and the aggregate alone.
 """
 
 from __future__ import annotations
@@ -15,14 +17,14 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from ..io import write_json
-from .aggregate import write_summary
+from .aggregate import write_aggregate
 from .backends import check_backend, run_cells
 from .cells import Cell, expand
 from .spec import Sweep
 from .store import CELLS, check_finished, clean_temporary, finished, write_cell
 from .table import cell_row, write_table
 
-__all__ = ["SweepOutcome", "progress", "run_sweep"]
+__all__ = ["SweepOutcome", "aggregate_sweep", "progress", "run_sweep"]
 
 
 @dataclass
@@ -47,7 +49,21 @@ def progress(msg: str) -> None:
 def _finish(out: Path, sweep: Sweep, cells: list[Cell]) -> None:
     rows = [cell_row(out, c) for c in cells if finished(out, c)]
     write_table(out / "table.csv", rows)
-    write_summary(out / "summary.md", sweep.name, rows, len(cells))
+    write_aggregate(out, sweep.name, cells, rows)
+
+
+def aggregate_sweep(sweep: Sweep, out: str | Path) -> int:
+    """Rewrite the table, summary, figures and reproduction of ``sweep`` in ``out`` from its
+    finished cells, running none; how many cells are finished."""
+    out = Path(out)
+    if not out.is_dir():
+        raise ValueError(f"--out {out}: no such sweep folder")
+    cells = expand(sweep)
+    done = [c for c in cells if finished(out, c)]
+    for c in done:
+        check_finished(out, c)
+    _finish(out, sweep, cells)
+    return len(done)
 
 
 def run_sweep(

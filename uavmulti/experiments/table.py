@@ -60,11 +60,36 @@ def _fmt(v: Any) -> str:
     return str(v)
 
 
+def _read_json(path: Path) -> dict[str, Any]:
+    try:
+        data = json.loads(path.read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        raise ValueError(f"{path}: no such file") from None
+    except json.JSONDecodeError as exc:
+        raise ValueError(
+            f"{path}: not a JSON results file (line {exc.lineno}: {exc.msg})"
+        ) from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ValueError(f"{path}: cannot read ({exc.__class__.__name__})") from None
+    if not isinstance(data, dict):
+        raise ValueError(f"{path}: expected a JSON object")
+    return data
+
+
 def cell_row(out: Path, cell: Cell) -> dict[str, Any]:
-    """The table row of the finished ``cell`` in ``out`` (read from its folder)."""
+    """The table row of the finished ``cell`` in ``out`` (read from its folder); a one-line
+    ValueError naming the file and the field when a file is unreadable."""
     folder = cell_dir(out, cell.id)
-    res = json.loads((folder / "results.json").read_text(encoding="utf-8"))
-    rec = json.loads((folder / "cell.json").read_text(encoding="utf-8"))
+    res = _read_json(folder / "results.json")
+    rec = _read_json(folder / "cell.json")
+    try:
+        return _row(cell, res, rec)
+    except (KeyError, TypeError) as exc:
+        field = exc.args[0] if isinstance(exc, KeyError) else "summary"
+        raise ValueError(f"{folder / 'results.json'}: missing field {field!r}") from None
+
+
+def _row(cell: Cell, res: dict[str, Any], rec: dict[str, Any]) -> dict[str, Any]:
     s = res["summary"]
     n_users = res["n_users"]
     episodes = res["episodes"]

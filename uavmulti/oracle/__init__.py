@@ -1,8 +1,10 @@
 """The offline oracle: the best plan of K UAVs for one episode and a proven upper bound.
 
-Modules, one search each: :mod:`.instance` (the episode as arrays, plan values, the reachability
-bound), :mod:`.beam`, :mod:`.sequences` (visit-sequence evaluation and local search),
-:mod:`.branch_and_bound`, :mod:`.milp`, and :mod:`.solve` (the driver :func:`solve_episode`).
+Modules, one search each: :mod:`.instance` (the episode as arrays of UAV states — hover point and
+altitude level —, plan values with the capacity rule, the reachability bound), :mod:`.beam` (and
+its exhaustive form), :mod:`.sequences` (visit-sequence evaluation and local search),
+:mod:`.branch_and_bound`, :mod:`.milp`, :mod:`.rollout` (receding horizon, for capacitated
+episodes), and :mod:`.solve` (the driver :func:`solve_episode`).
 """
 
 from __future__ import annotations

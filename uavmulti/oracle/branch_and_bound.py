@@ -1,8 +1,10 @@
-"""Visit-sequence branch and bound: the exact search for one UAV and stationary users.
+"""Visit-sequence branch and bound: the exact search for one UAV and static coverage.
 
-Depth-first over sequences of useful hover points (points that cover someone and are reachable),
-travel between them by lattice shortest paths. It is exact: the useful first visits of any
-trajectory form such a sequence, and the sequence reaches each of them no later. Bounds: the
+Depth-first over sequences of useful states (hover point and level, :mod:`.instance`: states that
+cover someone and are reachable), travel between them by shortest paths (planar moves plus level
+changes). It is exact: the useful first visits of any trajectory form such a sequence, and the
+sequence reaches each of them no later. Without a capacity only (a state's gain is the set of
+users it covers); on the uncapacitated instance its optimum bounds the capacitated one. Bounds: the
 users of the points reachable in the remaining slots, and the sum of the r largest point gains
 for r remaining slots; for the delay, the earliest possible arrival of each user still needed.
 (point, covered) states dominated in (arrival slot, Σ delay) are cut.
@@ -45,8 +47,8 @@ def sequence_search(
     ``primary_only``: look only for more users than the incumbent (a finished search then proves
     the incumbent's number of users optimal). ``clock``: an optional extra wall-clock cap.
     """
-    if inst.n_uavs != 1 or inst.moving:
-        raise ValueError("sequence_search: one UAV and stationary users only")
+    if inst.n_uavs != 1 or inst.moving or inst.capacity is not None:
+        raise ValueError("sequence_search: one UAV, static coverage and no capacity only")
     T = inst.slots
     s = inst.start[0]
     row = inst.cov_int[0]

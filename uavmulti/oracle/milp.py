@@ -1,9 +1,10 @@
 """The time-expanded MILP (HiGHS through :func:`scipy.optimize.milp`): the number of users only.
 
-Binary positions per slot; one UAV: a node model (one position per slot, each reachable from a
+Binary positions (UAV states: hover point and level) per slot; one UAV: a node model (one position per slot, each reachable from a
 position of the slot before); several UAVs: an integer flow on the move arcs, which decomposes
 into K walks. ``y_n ≤ Σ`` (the positions that cover user n), maximise ``Σ y``. Any number of UAVs,
-moving users too.
+moving users and levels too; no capacity (on the uncapacitated instance its optimum bounds the
+capacitated one).
 
 Its LP relaxation is weak (the flow can split into many paths that each hover long): on the
 paper-size instances HiGHS did not improve on the trivial bound within 60 s. The solver therefore
@@ -51,6 +52,9 @@ def milp_solve(
     """
     from scipy.optimize import Bounds, LinearConstraint, milp
     from scipy.sparse import coo_matrix
+
+    if inst.capacity is not None:
+        raise ValueError("milp_solve: an instance without a capacity only")
 
     K, T, P = inst.n_uavs, inst.slots, inst.n_points
     dmin = inst.reach_distance()

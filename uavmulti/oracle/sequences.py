@@ -1,20 +1,25 @@
 """Visit sequences: one UAV's useful hover points in order, their evaluation and local search.
 
-A UAV's *visit sequence* is the list of hover points, in order, where it first adds users; between
-two of them it flies a lattice shortest path (diagonal moves while both coordinates differ, then
+A UAV's *visit sequence* is the list of states (hover point and level,
+:mod:`uavmulti.oracle.instance`), in order, where it first adds users; between two of them it flies
+a shortest path (first the level changes, then diagonal moves while both coordinates differ, then
 axial ones), and after the last it stays. :class:`_SeqEval` scores a sequence (stationary users:
 each point's users count at its arrival slot; moving users, or other UAVs' coverage as a
 background: slot by slot, as the env does). :func:`improve_sequence` searches the neighbourhood
 of a sequence (insertion of points that add users, removal, 2-opt, relocation, swap), first for
 (users, −tour length) to make room, then for (users, −Σ delay); :func:`improve_plan` runs it for
 each UAV in turn, the others' coverage fixed. Work is bounded by counted evaluations.
+
+Coverage gains here are sets of covered users, so these searches need an instance without a
+capacity (:meth:`~uavmulti.oracle.instance.Instance.uncapacitated`); given one with a capacity they
+raise ``ValueError`` rather than score plans wrongly.
 """
 
 from __future__ import annotations
 
 from ..lattice import MOVES
 from .clock import NO_CLOCK, Clock
-from .instance import Instance, plan_value
+from .instance import CLIMB, DESCEND, Instance, plan_value
 
 __all__ = [
     "LOCAL_EVALS",
@@ -29,12 +34,21 @@ __all__ = [
 LOCAL_EVALS = 20_000
 
 
+def _no_capacity(inst: Instance) -> None:
+    if inst.capacity is not None:
+        raise ValueError("visit-sequence searches need an instance without a capacity")
+
+
 def _path_actions(inst: Instance, a: int, b: int) -> list[int]:
-    """Actions of a shortest path from point ``a`` to point ``b`` (empty if a == b)."""
+    """Actions of a shortest path from state ``a`` to state ``b`` (empty if a == b): the level
+    changes first, then the planar moves."""
     x, y = (int(v) for v in inst.points[a])
     bx, by = (int(v) for v in inst.points[b])
     lut = {(int(dx), int(dy)): i for i, (dx, dy) in enumerate(MOVES)}
     out = []
+    if inst.levels is not None:
+        dl = int(inst.levels[b]) - int(inst.levels[a])
+        out.extend([CLIMB] * dl if dl > 0 else [DESCEND] * -dl)
     while (x, y) != (bx, by):
         dx, dy = bx - x, by - y
         if dx and dy:
@@ -49,7 +63,7 @@ def _path_actions(inst: Instance, a: int, b: int) -> list[int]:
 
 
 def _path_points(inst: Instance, a: int, b: int) -> list[int]:
-    """Points after each step of a shortest path from ``a`` to ``b`` (empty if a == b)."""
+    """States after each step of a shortest path from ``a`` to ``b`` (empty if a == b)."""
     out, cur = [], a
     for act in _path_actions(inst, a, b):
         cur = int(inst.succ[cur, act])
@@ -58,7 +72,7 @@ def _path_points(inst: Instance, a: int, b: int) -> list[int]:
 
 
 def plan_sequence(inst: Instance, plan: list[list[int]], k: int = 0) -> list[int]:
-    """UAV ``k``'s hover points that add users (first visits, in order)."""
+    """UAV ``k``'s states that add users (first visits, in order)."""
     pos, covered, seq = inst.start[k], 0, []
     for t, acts in enumerate(plan, start=1):
         pos = int(inst.succ[pos, acts[k]])
@@ -79,6 +93,7 @@ class _SeqEval:
     """
 
     def __init__(self, inst: Instance, bg: list[int] | None = None, uav: int = 0) -> None:
+        _no_capacity(inst)
         self.inst = inst
         self.dist = inst.distances()
         self.exact_slots = inst.moving or bg is not None
@@ -239,6 +254,7 @@ def improve_plan(
 
     ``max_evals`` sequence evaluations per UAV and round. Returns the plan and the evaluations used.
     """
+    _no_capacity(inst)
     K, T = inst.n_uavs, inst.slots
     best = plan_value(inst, plan)
     used = 0

@@ -28,6 +28,24 @@ The searches, cheapest first (each in its own module):
   (:mod:`uavmulti.oracle.branch_and_bound`), which proves the number of users and then the delay;
 * the time-expanded MILP, on tiny instances (:mod:`uavmulti.oracle.milp`).
 
+Altitude levels change none of this: a UAV's state is (hover point, level), climb and descend are
+two more moves, and every search above runs on states (:mod:`uavmulti.oracle.instance`). Coverage
+that changes from slot to slot (moving users, users on tracks, random line of sight) is a row per
+slot; every search reads it as it reads moving users.
+
+**Capacity** (at most C users served by one UAV in a slot; :func:`_solve_capacity`). Served users
+are a subset of covered ones, so the best plan *without* the capacity covers at least as many
+users as any plan with it: the whole search above, run on the uncapacitated instance, gives a
+sound upper bound (tightened to ``K·T·C``, the most that K UAVs can serve in T slots). The plan
+itself is the best by the capacitated value among the uncapacitated plan, beams that apply the
+env's serving rule (:mod:`uavmulti.oracle.beam`) and receding-horizon rollouts
+(:mod:`uavmulti.oracle.rollout`), improved by coordinate descent for several UAVs. On instances small enough, the exhaustive
+recursion (:func:`~uavmulti.oracle.beam.exact_search`) runs first and proves the plan best for
+both objectives. The chosen plan is replayed through the env's own rules (``env.rules.step`` on
+a copy of the episode), and those are the numbers reported; a replay that disagrees with the
+oracle's own scoring raises ``AssertionError``. ``optimal`` is True only where the replayed users
+equal the bound.
+
 Timings and proved fractions: ``benchmarks/oracle_speed.py``.
 
 Determinism: every search is bounded by counted work, not by time: beam widths, local-search
@@ -41,16 +59,18 @@ wall-clock cap on top; results under such a cap depend on the machine and its lo
 
 from __future__ import annotations
 
+import copy
 import math
 import time
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
-from .beam import SMALL_BEAM, WIDE_BEAM, beam_search, coordinate_descent
+from .beam import EXACT_STATES, SMALL_BEAM, WIDE_BEAM, beam_search, coordinate_descent, exact_search
 from .branch_and_bound import BB_NODES, DELAY_BB_NODES, sequence_search
 from .clock import Clock
-from .instance import build_instance, plan_value, trivial_bound
+from .instance import Instance, build_instance, plan_value, trivial_bound
 from .milp import MILP_MAX_TINY, MILP_MAX_VARS, MILP_NODES, milp_size, milp_solve
+from .rollout import ROLLOUT_HORIZONS, rollout
 from .sequences import LOCAL_EVALS, improve_plan, sequence_plan
 
 if TYPE_CHECKING:
@@ -134,8 +154,18 @@ def solve_episode(
     if not effort > 0 or math.isinf(effort):
         raise ValueError(f"oracle effort: expected a positive finite number, got {effort!r}")
     clock = Clock(limit)
-    local_evals = max(1, int(LOCAL_EVALS * effort))
     inst = build_instance(env)
+    if inst.capacity is None:
+        sol = _solve(inst, clock, dlimit, effort)
+    else:
+        sol = _solve_capacity(env, inst, clock, dlimit, effort)
+    sol.solve_seconds = time.perf_counter() - t0
+    return sol
+
+
+def _solve(inst: Instance, clock: Clock, dlimit: float | None, effort: float) -> OracleSolution:
+    """The searches on an instance without a capacity (see :func:`solve_episode`)."""
+    local_evals = max(1, int(LOCAL_EVALS * effort))
     ub = trivial_bound(inst)
     k1_static = inst.n_uavs == 1 and not inst.moving
     plan = beam_search(inst, width=SMALL_BEAM[0], per_pos=SMALL_BEAM[1])
@@ -218,7 +248,80 @@ def solve_episode(
         upper_bound=ub,
         optimal=users == ub,
         avg_delay=_delay(users, total),
-        solve_seconds=time.perf_counter() - t0,
+        solve_seconds=0.0,
+        method=f"{method}/{bound_by}",
+        delay_optimal=delay_opt,
+        nodes=nodes,
+        evals=evals,
+    )
+
+
+def _replay(env: CoverageParallelEnv, plan: list[list[int]]) -> tuple[int, int]:
+    """(distinct users, Σ first-coverage slot) of ``plan`` played by the env's own rules on a copy
+    of the episode (the env itself is not stepped)."""
+    world = copy.deepcopy(env.world)
+    assert world is not None
+    total = 0
+    for t, acts in enumerate(plan, start=1):
+        env.rules.step(world, acts)
+        total += t * world.newly[-1].bit_count()
+    return world.distinct_users, total
+
+
+def _solve_capacity(
+    env: CoverageParallelEnv, inst: Instance, clock: Clock, dlimit: float | None, effort: float
+) -> OracleSolution:
+    """The searches with a capacity (see the module docstring)."""
+    plan = exact_search(inst, EXACT_STATES)
+    nodes = evals = 0
+    delay_opt = False
+    if plan is not None:  # exhaustive: the plan is the best of all, for both objectives
+        users, total = plan_value(inst, plan)
+        ub, method, bound_by, delay_opt = users, "exact", "exact", True
+    else:
+        # the bound: the best plan without a capacity covers at least as many users
+        sol_u = _solve(inst.uncapacitated(), clock, 0, effort)
+        nodes, evals = sol_u.nodes, sol_u.evals
+        ub_cap = trivial_bound(inst)
+        ub, bound_by = sol_u.upper_bound, "uncapacitated-" + sol_u.method.split("/")[-1]
+        if ub_cap < ub:
+            ub, bound_by = ub_cap, "capacity"
+        plan = sol_u.actions
+        users, total = plan_value(inst, plan)
+        method = "uncapacitated"
+
+        def take(cand: list[list[int]], name: str) -> None:
+            nonlocal plan, users, total, method
+            v = plan_value(inst, cand)
+            if (v[0], -v[1]) > (users, -total):
+                plan, (users, total), method = cand, v, name
+
+        take(beam_search(inst, width=SMALL_BEAM[0], per_pos=SMALL_BEAM[1]), "beam")
+        wide = (max(SMALL_BEAM[0], WIDE_BEAM[0] // inst.n_uavs), WIDE_BEAM[1])
+        if (users < ub or dlimit != 0) and not clock.expired():
+            take(beam_search(inst, width=wide[0], per_pos=wide[1]), "beam")
+            if inst.n_uavs > 1 and not clock.expired():
+                take(coordinate_descent(inst, plan, clock=clock), "beam+cd")
+        before = method
+        for h in ROLLOUT_HORIZONS:
+            if users < ub and not clock.expired():
+                take(rollout(inst, h), f"rollout{h}")
+        if method != before and inst.n_uavs > 1 and not clock.expired():
+            take(coordinate_descent(inst, plan, clock=clock), method + "+cd")
+    replayed = _replay(env, plan)
+    if replayed != (users, total):
+        raise AssertionError(
+            f"oracle: the plan scores {users} users (Σ delay {total}) by the oracle's serving rule "
+            f"but {replayed[0]} (Σ delay {replayed[1]}) by the env's (a bug in the oracle)"
+        )
+    _check_bound(users, ub, bound_by)
+    return OracleSolution(
+        actions=plan,
+        distinct_users=users,
+        upper_bound=ub,
+        optimal=users == ub,
+        avg_delay=_delay(users, total),
+        solve_seconds=0.0,
         method=f"{method}/{bound_by}",
         delay_optimal=delay_opt,
         nodes=nodes,

@@ -30,6 +30,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from ..scenario import (
+    Scenario,
     ScenarioError,
     ScenarioFamily,
     bundled_families,
@@ -59,7 +60,12 @@ def _trained_scenario(meta: dict[str, Any]) -> dict[str, Any] | None:
     named in the model)."""
     recorded = meta.get("scenario_config")
     if isinstance(recorded, dict):
-        return recorded
+        # read again with today's schema, so that fields added since the model was saved
+        # (with their defaults) compare equal; a record the schema refuses is compared as is
+        try:
+            return Scenario.model_validate(recorded).model_dump(mode="json")
+        except (ValueError, TypeError):
+            return recorded
     name = meta.get("scenario")
     if name not in bundled_scenarios():
         return None

@@ -7,8 +7,10 @@ hover points and credit split of the UAVs that decided before it.
 
 Both score actions with the world's own look-ahead,
 :meth:`uavmulti.sim.step.WorldRules.action_rewards` on ``env.world`` (the env's reward code term by
-term; :meth:`CoverageParallelEnv.action_rewards` is the same call). They are privileged: the
-look-ahead uses where the users are, as the paper's greedy does.
+term; :meth:`CoverageParallelEnv.action_rewards` is the same call): one value per action of the
+env, 9 moves or, with altitude levels, 11 (climb and descend too), with the channel's coverage and
+the capacity rule applied as the env's step applies them. They are privileged: the look-ahead uses
+where the users are, as the paper's greedy does.
 """
 
 from __future__ import annotations

@@ -1,10 +1,20 @@
 """``lookahead``: a receding-horizon planner over h slots (a strong non-learned baseline).
 
-In every slot each UAV enumerates all 9^h action sequences of the next h slots (the env's move
-rule: a move that would leave the area leaves the UAV where it is), scores each by the number of
-distinct not-yet-covered users it would cover within those slots, and carries out the first
-action of the best one; the next slot plans again (receding horizon). Near the end of the
+In every slot each UAV enumerates all A^h action sequences of the next h slots (A = 9 moves, or 11
+with altitude levels: climb and descend too; the env's move rule: a move that would leave the area,
+a climb at the top or a descent at the bottom leaves the UAV where it is), scores each by the
+number of distinct not-yet-covered users it would cover within those slots, and carries out the
+first action of the best one; the next slot plans again (receding horizon). Near the end of the
 battery the horizon shrinks to the slots left.
+
+**Capacity** (at most C users served by one UAV in a slot): a sequence's users in each slot are
+those the env would serve of the users it newly covers (all of them, or the C nearest,
+:meth:`~uavmulti.policies.planning.PlanningView.serve`), so one UAV's claimed values are exactly
+what the env gives. With several UAVs the env serves in UAV order within each slot, and a later
+UAV can serve, earlier in the horizon, a user that an earlier UAV's plan counts on; the sequential
+search cannot see that, so the plans' ``new_per_slot`` and ``covers`` are then those of the env's
+own rules replaying the chosen sequences on a copy of the episode (``env.rules.step``): the
+actions are the search's, the reported values the env's, never an estimate.
 
 **Information.** The planner is *privileged* like the greedy baselines and the oracle: it reads
 the users' positions in the coming slots (their draws, drift and jitter included) and the set
@@ -27,30 +37,30 @@ already covered, so two UAVs are never credited with the same users. A joint sea
 9^(h·K) combinations would be exact for the team but is out of reach beyond tiny K and h
 (K = 4, h = 2 is 9^8 ≈ 43 million sequences per slot); the sequential search costs K·9^h.
 
-Cost: 9 + 81 + … + 9^h candidate nodes per UAV and slot, scored with packed bitsets
+Cost: A + A² + … + A^h candidate states per UAV and slot, scored with packed bitsets
 (:mod:`uavmulti.policies.planning`). h ≤ :data:`MAX_HORIZON`; h = 4 already scores 7,380
-sequences per UAV and slot.
+sequences per UAV and slot with 9 actions (16,104 with 11).
 """
 
 from __future__ import annotations
 
+import copy
 import numbers
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from ..lattice import N_ACTIONS
 from .base import Policy, register_policy
 from .planning import PlanningView, int_of_words, unpack_users, words_of
 
 if TYPE_CHECKING:
     from ..envs.coverage import CoverageParallelEnv
 
-__all__ = ["DEFAULT_HORIZON", "MAX_HORIZON", "LookaheadPolicy", "Plan", "search"]
+__all__ = ["DEFAULT_HORIZON", "MAX_HORIZON", "LookaheadPolicy", "Plan", "replayed", "search"]
 
 DEFAULT_HORIZON = 2
-#: Largest accepted horizon (9^5 = 59,049 sequences per UAV and slot).
+#: Largest accepted horizon (9^5 = 59,049 sequences per UAV and slot; 11^5 = 161,051 with levels).
 MAX_HORIZON = 5
 
 
@@ -69,23 +79,27 @@ class Plan:
 
 
 def search(view: PlanningView, node: int, t: int, h: int, taken: np.ndarray) -> Plan:
-    """The best of the 9^h action sequences of a UAV at grid node ``node`` after slot ``t``.
+    """The best of the A^h action sequences of a UAV in state ``node`` (its grid node, plus
+    ``level · (n+1)²`` with levels) after slot ``t``.
 
     ``taken``: (W,) uint64 users that count as covered already (covered so far, plus those the
     earlier UAVs' plans will cover). Objective and tie-breaks: see the module docstring.
     """
     free = ~taken
+    n_act = view.n_actions
     nodes = np.array([node], dtype=np.int64)
     seen = np.zeros((1, view.words), dtype=np.uint64)
     counts: list[np.ndarray] = []
     for j in range(h):
-        # level j+1 of the sequence tree: each parent's 9 children are contiguous, so a leaf's
-        # index written in base 9 is its action sequence, first action most significant
+        # level j+1 of the sequence tree: each parent's A children are contiguous, so a leaf's
+        # index written in base A is its action sequence, first action most significant
         nodes = view.moves[nodes].reshape(-1)
-        seen = np.repeat(seen, N_ACTIONS, axis=0)
-        counts = [np.repeat(c, N_ACTIONS) for c in counts]
+        seen = np.repeat(seen, n_act, axis=0)
+        counts = [np.repeat(c, n_act) for c in counts]
         new = view.cov(t + 1 + j)[nodes] & free
         new &= ~seen
+        if view.capacity is not None:
+            new = view.serve(new, nodes, t + 1 + j)
         seen |= new
         counts.append(np.bitwise_count(new).sum(axis=1, dtype=np.int64))
     total = counts[0].copy()
@@ -110,13 +124,34 @@ def search(view: PlanningView, node: int, t: int, h: int, taken: np.ndarray) -> 
     actions = []
     s = best
     for _ in range(h):
-        s, a = divmod(s, N_ACTIONS)
+        s, a = divmod(s, n_act)
         actions.append(a)
     return Plan(
         actions=tuple(reversed(actions)),
         new_per_slot=tuple(int(c[best]) for c in counts),
         covers=int_of_words(seen[best]),
     )
+
+
+def replayed(env: CoverageParallelEnv, plans: list[Plan]) -> list[Plan]:
+    """The plans with ``new_per_slot`` and ``covers`` as the env's own rules give them when a copy
+    of the episode plays the K sequences together (each UAV credited with the users it serves
+    that nobody had served before; the env's served sets of one slot are disjoint)."""
+    world = copy.deepcopy(env.world)
+    assert world is not None
+    per: list[list[int]] = [[] for _ in plans]
+    covers = [0] * len(plans)
+    for j in range(len(plans[0].actions)):
+        before = world.tally.covered
+        env.rules.step(world, [p.actions[j] for p in plans])
+        for k, served in enumerate(world.last_cov):
+            new = served & ~before
+            per[k].append(new.bit_count())
+            covers[k] |= new
+    return [
+        Plan(actions=p.actions, new_per_slot=tuple(per[k]), covers=covers[k])
+        for k, p in enumerate(plans)
+    ]
 
 
 def _horizon(value: Any) -> int:
@@ -164,11 +199,13 @@ class LookaheadPolicy(Policy):
         h = min(self.horizon, view.slots - t)
         taken = words_of(view.covered(), view.words)
         plans = []
-        for node in world.nodes:
+        for node in view.states():
             p = search(view, node, t, h, taken)
             if p.covers:
                 taken = taken | words_of(p.covers, view.words)
             plans.append(p)
+        if view.capacity is not None and len(plans) > 1:
+            plans = replayed(env, plans)
         return plans
 
     def act(self, env: CoverageParallelEnv, observations: dict[str, np.ndarray]) -> dict[str, int]:

@@ -2,7 +2,9 @@
 reset, then replays the planned actions. Privileged: it knows every user's path in advance.
 
 Its plan is proved best only where ``episode_info()["optimal"]`` is True; elsewhere it is the best
-plan found, and another policy may cover more users in that episode.
+plan found, and another policy may cover more users in that episode. With altitude levels the plan
+uses climb and descend (actions 9 and 10); with a capacity its numbers are the env's own replay of
+the plan and the bound is that of the uncapacitated episode (see :mod:`uavmulti.oracle.solve`).
 
 With the default ``time_limit=None`` the plan is deterministic (the searches are bounded by counted
 work), so results files are reproducible bit for bit; a ``time_limit`` makes them depend on the

@@ -1,5 +1,10 @@
-"""What a search-based planner reads of one episode, as packed-word arrays: the move rule per grid
-node, and the users each grid node covers in each slot.
+"""What a search-based planner reads of one episode, as packed-word arrays: the move rule per UAV
+state, and the users each state covers in each slot.
+
+A UAV's *state* is its grid node and, with altitude levels, its level: state ``l·G + node`` for
+``G = (n+1)²`` grid nodes (with one level, the node id itself). The moves keep the level; with
+several levels action 9 climbs one level and action 10 descends one (refused at the top and at the
+bottom: the UAV stays, the env's rule).
 
 A planner that scores many candidate trajectories needs, for a grid node p and a slot t, the set
 of users a UAV at p covers in t. :class:`PlanningView` takes it, for all grid nodes of a slot at
@@ -7,12 +12,17 @@ once, from the episode's own coverage (``env.world.coverage``, an
 :class:`uavmulti.sim.coverage.EpisodeCoverage`: the tables the env steps with), and stores it as
 ``W = ceil(N / 64)`` little-endian ``uint64`` words per node (user n = bit n, the same numbering
 as the env's Python-int bitsets), so that unions and counts over thousands of candidates are a
-few numpy operations. One exception: for users that jitter the episode has no table and answers
-each slot with the all-pairs test, about 13 times slower for a whole grid; there the view calls
-:func:`uavmulti.sim.coverage.coverage_table` on the users of the slot (the same bitsets, testing
-only the nodes near each user). The moves are the lattice's move table
+few numpy operations; with levels, a slot's array stacks the levels' tables
+(``env.world.coverages``), level 0 first. One exception: for users that jitter the episode has no
+table and answers each slot with the all-pairs test, about 13 times slower for a whole grid; there
+the view calls :func:`uavmulti.sim.coverage.coverage_table` on the users of the slot (the same
+bitsets, testing only the nodes near each user). The moves are the lattice's move table
 (:func:`uavmulti.lattice.move_table`) as an index array, indexed by the lattice's node ids
-(:func:`uavmulti.lattice.node_id`).
+(:func:`uavmulti.lattice.node_id`), stacked per level.
+
+With a capacity (``capacity``: at most C users served by one UAV in a slot), :meth:`PlanningView.serve`
+keeps, of the users each candidate would newly cover, those the env would serve (all of them, or
+the C nearest: :func:`uavmulti.oracle.instance.serve_words`).
 """
 
 from __future__ import annotations
@@ -24,14 +34,17 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from ..lattice import move_table
+from ..oracle.instance import serve_words
 from ..sim.coverage import coverage_table
 
 if TYPE_CHECKING:
     from ..envs.coverage import CoverageParallelEnv
+    from ..sim.coverage import EpisodeCoverage
 
 __all__ = [
     "PlanningView",
     "int_of_words",
+    "level_moves",
     "move_targets",
     "unpack_users",
     "words_of",
@@ -71,6 +84,25 @@ def move_targets(n: int) -> np.ndarray:
     return table
 
 
+@functools.lru_cache(maxsize=8)
+def level_moves(n: int, n_levels: int) -> np.ndarray:
+    """(L·(n+1)², 11) int64, read-only: the state each action leads to from each state (state
+    ``l·(n+1)² + node``): the lattice's moves at the same level, then climb and descend (a UAV
+    at the top that climbs, or at the bottom that descends, stays)."""
+    base = move_targets(n)
+    g = base.shape[0]
+    here = np.arange(g, dtype=np.int64)
+    blocks = [
+        np.column_stack(
+            [base + lv * g, here + min(lv + 1, n_levels - 1) * g, here + max(lv - 1, 0) * g]
+        )
+        for lv in range(n_levels)
+    ]
+    table = np.concatenate(blocks)
+    table.setflags(write=False)
+    return table
+
+
 class PlanningView:
     """The users of the env's current episode, as a planner reads them (privileged: it knows
     where every user will be in every slot, as the greedy baselines and the oracle do).
@@ -84,18 +116,41 @@ class PlanningView:
             raise RuntimeError("reset() first")
         self._world = world
         lattice = env.lattice
-        self.moves = move_targets(lattice.n)
-        self.grid_xy = lattice.grid_h() * lattice.half  # ((n+1)², 2) metres, node order
+        rules = env.rules
+        self.n_levels = levels = rules.n_levels
+        self.n_actions = rules.n_actions
+        self.n_nodes = lattice.n_nodes
+        self.capacity: int | None = rules.capacity
+        grid_xy = lattice.grid_h() * lattice.half  # ((n+1)², 2) metres, node order
+        if levels == 1:
+            self.moves = move_targets(lattice.n)
+            self.grid_xy = grid_xy
+        else:
+            self.moves = level_moves(lattice.n, levels)
+            self.grid_xy = np.tile(grid_xy, (levels, 1))  # (L·(n+1)², 2): per state
         self.slots = int(world.slots)
         self.n_users = world.n_users
         self.words = max(1, (self.n_users + 63) // 64)
-        self.stationary = not world.moving
+        #: one coverage table serves every slot (stationary users, no random line of sight)
+        self.stationary = all(c.static for c in self._coverages())
         self._nodes = range(lattice.n_nodes)
         self._cov: dict[int, np.ndarray] = {}
         self._users: dict[int, np.ndarray] = {}
 
     def matches(self, env: CoverageParallelEnv) -> bool:
         return env.world is self._world
+
+    def _coverages(self) -> tuple[EpisodeCoverage, ...]:
+        """The episode's coverage per level (``world.coverage`` itself with one level)."""
+        w = self._world
+        return (w.coverage,) if self.n_levels == 1 else w.coverages
+
+    def states(self) -> list[int]:
+        """Every UAV's current state (``level · (n+1)² + node``)."""
+        w = self._world
+        if self.n_levels == 1:
+            return list(w.nodes)
+        return [lv * self.n_nodes + node for node, lv in zip(w.nodes, w.level, strict=True)]
 
     def users(self, t: int) -> np.ndarray:
         """Users' positions (N, 2) in slot t."""
@@ -106,19 +161,32 @@ class PlanningView:
         return xy
 
     def cov(self, t: int) -> np.ndarray:
-        """((n+1)², W) uint64: the users each grid node covers in slot t."""
+        """(L·(n+1)², W) uint64: the users each state covers in slot t."""
         key = 0 if self.stationary else t
         c = self._cov.get(key)
         if c is None:
-            cov = self._world.coverage
-            if cov.table is None and cov.events is None:
-                # users that jitter: the episode answers with the all-pairs test, slot by slot;
-                # coverage_table (the same bitsets) only tests the nodes near each user
-                bits = coverage_table(cov.lattice, self.users(t), cov.radius)
-            else:
-                bits = cov.nodes(self._nodes, t)
+            bits: list[int] = []
+            for cov in self._coverages():
+                if (
+                    cov.table is None
+                    and cov.events is None
+                    and cov.track is None
+                    and cov.radii is None
+                ):
+                    # users that jitter: the episode answers with the all-pairs test, slot by
+                    # slot; coverage_table (the same bitsets) only tests the nodes near each user
+                    bits += coverage_table(cov.lattice, self.users(t), cov.radius)
+                else:
+                    bits += cov.nodes(self._nodes, t)
             c = self._cov[key] = words_of_many(bits, self.words)
         return c
+
+    def serve(self, new: np.ndarray, states: np.ndarray, t: int) -> np.ndarray:
+        """Of ``new`` ((m, W): users each of m UAVs at ``states`` covers in slot t that nobody has
+        served yet), the users the env would serve: all, or with a capacity the nearest ones."""
+        if self.capacity is None:
+            return new
+        return serve_words(new, self.grid_xy[states], self.users(t), self.capacity)
 
     def covered(self) -> int:
         """Users covered in some slot so far (bitset)."""

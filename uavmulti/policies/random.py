@@ -1,4 +1,5 @@
-"""``random``: a uniform action per UAV per slot (the paper's random baseline)."""
+"""``random``: a uniform action per UAV per slot (the paper's random baseline), out of the env's
+``rules.n_actions`` (9 moves; 11 with altitude levels)."""
 
 from __future__ import annotations
 
@@ -6,7 +7,6 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from ..lattice import N_ACTIONS
 from .base import Policy, register_policy
 
 if TYPE_CHECKING:
@@ -18,5 +18,5 @@ class RandomPolicy(Policy):
     name = "random"
 
     def act(self, env: CoverageParallelEnv, observations: dict[str, np.ndarray]) -> dict[str, int]:
-        acts = self.rng.integers(0, N_ACTIONS, size=len(env.agents)).tolist()
+        acts = self.rng.integers(0, env.rules.n_actions, size=len(env.agents)).tolist()
         return dict(zip(env.agents, acts, strict=True))

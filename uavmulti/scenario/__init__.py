@@ -1,12 +1,14 @@
 """Scenarios: YAML files -> validated, frozen pydantic models (``docs/scenarios.md``).
 
-:mod:`.schema` holds the models, their defaults and :meth:`Scenario.replace`; :mod:`.checks`
-the rules across fields; :mod:`.limits` the memory budget and numeric limits; :mod:`.yamlfile`
-the strict YAML reader; :mod:`.loading` bundled names and :func:`load_scenario`;
-:mod:`.overrides` the ``--set`` parser and override names; :mod:`.sources` which file each
-scenario came from; :mod:`.errors` the one-line :class:`ScenarioError`; :mod:`.family` (with
-:mod:`.distributions`, :mod:`.family_support` and :mod:`.family_overrides`) scenario families,
-which draw a scenario per episode.
+:mod:`.schema` holds the models, their defaults and :meth:`Scenario.replace` (with :mod:`.fields`
+the number types, :mod:`.radio` the ``coverage`` section, :mod:`.mobility` the mobility models,
+:mod:`.derived` the radii per altitude); :mod:`.checks` the rules across fields
+(:mod:`.radio_checks` those of the radio and motion fields); :mod:`.limits` the memory budget
+and numeric limits; :mod:`.yamlfile` the strict YAML reader; :mod:`.loading` bundled names and
+:func:`load_scenario`; :mod:`.overrides` the ``--set`` parser and override names;
+:mod:`.sources` which file each scenario came from; :mod:`.errors` the one-line
+:class:`ScenarioError`; :mod:`.family` (with :mod:`.distributions`, :mod:`.family_support` and
+:mod:`.family_overrides`) scenario families, which draw a scenario per episode.
 """
 
 from __future__ import annotations
@@ -24,8 +26,12 @@ from .overrides import parse_overrides
 from .schema import (
     Area,
     Cluster,
+    CoverageConfig,
+    Environment,
+    GaussMarkov,
     Mobility,
     ObservationConfig,
+    RandomWaypoint,
     RewardConfig,
     Scenario,
     UAVConfig,
@@ -35,8 +41,12 @@ from .schema import (
 __all__ = [
     "Area",
     "Cluster",
+    "CoverageConfig",
+    "Environment",
+    "GaussMarkov",
     "Mobility",
     "ObservationConfig",
+    "RandomWaypoint",
     "RewardConfig",
     "SCENARIO_DIR",
     "Scenario",

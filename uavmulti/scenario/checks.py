@@ -1,10 +1,11 @@
 """The rules that relate several fields of a scenario, run whenever a :class:`Scenario` is built.
 
-Each raises :class:`~.errors.FieldRuleError` (a ``ValueError``) with a message that starts with the field path
-(``uavs.start[0]: ...``); :mod:`.loading` adds the file. Checked, in order: numbers within
-float64 arithmetic (:func:`.limits.check_numbers`), cluster means inside the area, start points
-on the hover lattice (the rule of :class:`uavmulti.lattice.Lattice`), the truncated mixture's
-mass inside the area, and the memory one episode needs (:func:`.limits.check_memory`).
+Each raises :class:`~.errors.FieldRuleError` (a ``ValueError``) with a message that starts with
+the field path (``uavs.start[0]: ...``); :mod:`.loading` adds the file. Checked, in order: the
+radio and motion fields (:func:`.radio_checks.check_radio`), numbers within float64 arithmetic
+(:func:`.limits.check_numbers`), cluster means inside the area, start points on the hover
+lattice (the rule of :class:`uavmulti.lattice.Lattice`), the truncated mixture's mass inside
+the area, and the memory one episode needs (:func:`.limits.check_memory`).
 """
 
 from __future__ import annotations
@@ -17,6 +18,7 @@ import numpy as np
 from ..lattice import Lattice
 from .errors import FieldRuleError
 from .limits import MAX_RESAMPLE_ROUNDS, check_memory, check_numbers, min_inside_mass
+from .radio_checks import check_radio
 
 #: A :class:`~uavmulti.scenario.schema.Scenario` (not imported: the schema imports this module).
 Scenario = Any
@@ -96,6 +98,7 @@ def _check_mass(scn: Scenario) -> None:
 
 def check_scenario(scn: Scenario) -> None:
     """Every cross-field rule of a scenario (module docstring); ``FieldRuleError`` on the first."""
+    check_radio(scn)
     check_numbers(scn)
     _check_means(scn)
     _check_start(scn)

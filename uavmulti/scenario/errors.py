@@ -9,7 +9,7 @@ pydantic :class:`~pydantic.ValidationError` into that line.
 from __future__ import annotations
 
 import reprlib
-from typing import Any
+from typing import Any, get_args
 
 from pydantic import BaseModel, ValidationError
 
@@ -77,27 +77,41 @@ def format_loc(loc: tuple[Any, ...]) -> str:
     return out
 
 
+def _models_in(ann: Any, tag: str | None = None) -> list[tuple[str | None, type[BaseModel]]]:
+    """The model classes of an annotation (through ``list[...]``, ``X | None``, ``Annotated``),
+    each with the union-member tag that marks it in error locations (None where untagged)."""
+    if isinstance(ann, type) and issubclass(ann, BaseModel):
+        return [(tag, ann)]
+    for meta in getattr(ann, "__metadata__", ()):
+        if isinstance(getattr(meta, "tag", None), str):
+            tag = meta.tag
+    out: list[tuple[str | None, type[BaseModel]]] = []
+    for arg in get_args(ann):
+        out += _models_in(arg, tag)
+    return out
+
+
 def _allowed_fields(root: type[BaseModel], loc: tuple[Any, ...]) -> list[str]:
     """Field names of the model that holds the (unknown) last field of ``loc``."""
     model: Any = root
-    for part in _field_parts(loc)[:-1]:
-        if isinstance(part, int):
+    parts = list(loc[:-1])
+    i = 0
+    while i < len(parts):
+        part = parts[i]
+        i += 1
+        if isinstance(part, int) or part not in _field_parts((part,)):
             continue
         field = getattr(model, "model_fields", {}).get(part)
         if field is None:
             return []
-        ann = field.annotation
-        # unwrap list[...] / X | None to the model class
-        for arg in (ann, *getattr(ann, "__args__", ())):
-            for inner in (arg, *getattr(arg, "__args__", ())):
-                if isinstance(inner, type) and issubclass(inner, BaseModel):
-                    model = inner
-                    break
-            else:
-                continue
-            break
-        else:
+        found = _models_in(field.annotation)
+        if not found:
             return []
+        model = found[0][1]
+        tagged = {t: cls for t, cls in found if t is not None}
+        if i < len(parts) and parts[i] in tagged:  # the union member the value was read as
+            model = tagged[parts[i]]
+            i += 1
     return list(getattr(model, "model_fields", {}))
 
 

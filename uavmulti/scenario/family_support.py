@@ -21,7 +21,24 @@ def _close(a: float, b: float, scale: float = 1.0) -> bool:
     return math.isclose(a, b, rel_tol=_REL, abs_tol=_REL * scale)
 
 
+def _radio(scn: Any) -> str | None:
+    """Families draw the paper's radio and motion: the disk, no altitude, no capacity, drift."""
+    if scn.coverage.model != "disk":
+        return f"coverage.model: {scn.coverage.model}, the family's coverage is the disk model"
+    if scn.altitude_levels:
+        return "uavs.altitude: set, the family's UAVs have no altitude (the disk model)"
+    if scn.capacity is not None:
+        return f"uavs.capacity: {scn.capacity}, the family's UAVs serve every user they cover"
+    m = scn.users.mobility
+    if m is not None and m.model != "drift":
+        return f"users.mobility.model: {m.model}, the family's users drift with their clusters"
+    return None
+
+
 def _fixed_parts(fam: Any, scn: Any) -> str | None:
+    why = _radio(scn)
+    if why is not None:
+        return why
     a, b = scn.area, fam.area
     if a.cells_per_side != b.cells_per_side:
         return (

@@ -17,8 +17,9 @@ torch) come on top; the oracle needs, for mobile users, another ≈ (T+1)·P·�
 
 The estimate, with N = ``users.count``, T = ``uavs.slots``, K = ``uavs.count``,
 c = ``area.cells_per_side``, n = 2c, G = (n+1)² grid nodes, P = 2c(c+1)+1 hover points,
-H = ``observation.history``, R the coverage radius, r = R / (l/2) in half cells, B = N/8 + 32
-bytes (one set of users as a Python int), is the sum of these parts, in bytes:
+H = ``observation.history``, R the coverage radius (of each altitude level for the
+air-to-ground channel), r = R / (l/2) in half cells, B = N/8 + 32 bytes (one set of users as a
+Python int), is the sum of these parts, in bytes:
 
 ================  ==========================================================================
 part              estimate
@@ -26,14 +27,21 @@ part              estimate
 lattice tables    700·G + 120·P  (per grid node: its moves and out-of-area flags)
 users             150·N  (draws, positions, clusters, velocities)
 coverage table    stationary users: 45·N·C + 72·N·h + 8·G + min(G, N·h)·B, where
-                  C = (2⌈r⌉+2)² nodes are tested per user and h = min(C, G, π(r+½)²) are hit
-moving coverage   moving users without jitter: 80·N·S² + 20·N·h'·(T+1) + N·h'·(130 + B/2)
-                  + min(G, 9·K·(T+1))·(T+1)·(8 + B); S = min(n+1, ⌈(v·T + 2R)/(l/2)⌉ + 2)
-                  is the side, in nodes, of the box a user sweeps at the fastest cluster
-                  speed v; h' = min(S², G, A + p + 1) the nodes within R + 1 m of its path,
+                  C = (2⌈r⌉+2)² nodes are tested per user and h = min(C, G, π(r+½)²) are hit;
+                  one table per altitude level, at that level's radius
+moving coverage   drifting users without jitter, per altitude level: 80·N·S²
+                  + 20·N·h'·(T+1) + N·h'·(130 + B/2) + min(G, 9·K·(T+1))·(T+1)·(8 + B);
+                  S = min(n+1, ⌈(v·T + 2R)/(l/2)⌉ + 2) is the side, in nodes, of the box a
+                  user sweeps at the fastest cluster speed v; h' = min(S², G, A + p + 1) the
+                  nodes within R + 1 m of its path,
                   A and p the area and half perimeter, in half cells, of that strip along a
                   path of length min(v·T, √2·(L + 2R))
 jitter            36·N·(T+1) + 600·N  (the cumulative random walk of every user)
+tables per slot   users on tracks (``random_waypoint``, ``gauss_markov``), ``los: random``, or jitter:
+                  a table per slot and level, (T+1)·Σ_levels (8·G + min(G, N·h)·B), plus
+                  one table's building, at the widest radius (R_LoS for ``los: random``);
+                  plus 48·N·(T+1) for the tracks, (56 + 8·L)·N·(T+1) for the LoS draws
+                  and the per-user radii of L levels
 episode record    min(T, N)·B + (T+1)·(160 + 64·K) + (⌈log2(T+1)⌉ + K + 2)·B + 16·N
                   (new users per slot, trajectory, coverage curve, the counts, the results)
 observations      paper 20·K·(H+T) + 50·H; team 4·K·(H+T)·F + 14·H·F with F = 2K+4;
@@ -42,9 +50,10 @@ observations      paper 20·K·(H+T) + 50·H; team 4·K·(H+T)·F + 14·H·F wit
 ================  ==========================================================================
 
 The constants were measured with ``tracemalloc``; ``tests/scenario/test_limits.py`` checks on
-nine kinds of scenario that the estimate is at least the measured peak of building the env and
-playing one greedy episode (it is 1 to 6 times that peak; more where a bound is loose, e.g.
-"mobile" clusters of speed 0). The bundled scenarios need under 1 % of the budget.
+fifteen kinds of scenario (the radio and motion models among them) that the estimate is at
+least the measured peak of building the env and playing one greedy episode (it is 1 to 8 times
+that peak; more where a bound is loose, e.g. "mobile" clusters of speed 0). The bundled
+scenarios need under 1 % of the budget.
 
 Time follows the same sizes, so the memory budget bounds it too. Measured here (one core): a
 greedy step costs about 55 µs per UAV (10⁵ slots: 6 s an episode), and building the coverage
@@ -154,12 +163,97 @@ def _fmt_bytes(b: float) -> str:
     return f"{b:.0f} B"
 
 
+def _drift(scn: Scenario) -> Any:
+    """The drift mobility section (None when absent or another model)."""
+    m = scn.users.mobility
+    return m if m is not None and m.model == "drift" else None
+
+
+def _jitter(scn: Scenario) -> float:
+    m = _drift(scn)
+    return m.jitter_std if m is not None else 0.0
+
+
 def _max_speed(scn: Scenario) -> float:
-    """The fastest cluster-mean speed (m/slot)."""
+    """The fastest cluster-mean speed (m/slot) of drift mobility (0 for the other models)."""
     u = scn.users
-    default = u.mobility.speed if u.mobility is not None else 0.0
+    m = _drift(scn)
+    default = m.speed if m is not None else 0.0
     speeds = [math.hypot(*c.velocity) if c.velocity is not None else default for c in u.clusters]
     return max(speeds)
+
+
+def _table(N: int, G: int, r: float, B: float) -> tuple[float, float]:
+    """(building, keeping) one coverage table of N users at radius r half cells."""
+    box = (2 * math.ceil(r) + 2) ** 2
+    hit = min(box, G, math.pi * (r + 0.5) ** 2)
+    return 45.0 * N * box + 72.0 * N * hit, 8.0 * G + min(G, N * hit) * B
+
+
+def _per_slot(scn: Scenario) -> bool:
+    """Whether the coverage is built per slot (users on tracks, a LoS draw per slot, or users
+    with a random walk, whose slots are memoised as they are asked for)."""
+    m = scn.users.mobility
+    tracks = m is not None and m.model != "drift"
+    return tracks or scn.coverage.los == "random" or _jitter(scn) > 0.0
+
+
+def _coverage_parts(
+    scn: Scenario, N: int, T: int, K: int, G: int, n: int, half: float, B: float
+) -> list[MemoryPart]:
+    """The coverage part of the estimate: one static table, moving-coverage events, the jitter
+    walk, or a table per slot (one set per altitude level)."""
+    u = scn.users
+    radii = scn.radii
+    jitter = _jitter(scn)
+    levels = ("uavs.altitudes",) if len(radii) > 1 else ()
+    if scn.channel is not None:
+        levels = (*levels, "coverage.max_path_loss_db")
+    parts = []
+    if _per_slot(scn):
+        los = scn.los_radii
+        widest = [max(pair) for pair in los] if los is not None else list(radii)
+        kept = [_table(N, G, r / half, B)[1] for r in widest]
+        build = max(_table(N, G, r / half, B)[0] for r in widest)
+        L = len(radii)
+        slots = (T + 1) * math.fsum(kept) + build
+        fields = ("users.count", "uavs.slots", *levels, "area.cells_per_side")
+        if scn.coverage.los == "random":
+            slots += (56.0 + 8.0 * L) * N * (T + 1)
+            fields = (*fields, "coverage.los")
+        if u.mobility is not None and u.mobility.model != "drift":
+            slots += 48.0 * N * (T + 1)
+            fields = (*fields, "users.mobility")
+        parts.append(MemoryPart("coverage tables per slot", slots, fields))
+        if jitter > 0.0:
+            parts.append(MemoryPart("jitter", 36.0 * N * (T + 1) + 600.0 * N, fields[:2]))
+        return parts
+    if not u.moving:
+        table = 0.0
+        for R in radii:
+            build, keep = _table(N, G, R / half, B)
+            table += build + keep
+        fields = ("users.count", "uavs.coverage_radius", *levels, "area.cells_per_side")
+        return [MemoryPart("coverage table", table, fields)]
+    if jitter > 0.0:
+        return [MemoryPart("jitter", 36.0 * N * (T + 1) + 600.0 * N, ("users.count", "uavs.slots"))]
+    events = 0.0
+    for R in radii:
+        # the length of a user's path near the area (the nodes tested are those of the grid)
+        length = min(_max_speed(scn) * T, math.sqrt(2.0) * (scn.area.side + 2 * R))
+        span = min(n + 1, math.ceil((_max_speed(scn) * T + 2 * R) / half) + 2)
+        reach = (R + 1.0) / half  # the nodes tested lie within R + 1 m of the path
+        area = 2 * reach * length / half + math.pi * reach * reach
+        near = min(span * span, G, area + (length / half + math.pi * reach) + 1)
+        lines = min(G, 9 * K * (T + 1))
+        events += (
+            80.0 * N * span * span
+            + N * near * (T + 1) * 20.0
+            + N * near * (130 + B / 2)
+            + lines * (T + 1) * (8 + B)
+        )
+    fields = ("users.count", "uavs.slots", "users.mobility", "uavs.coverage_radius", *levels)
+    return [MemoryPart("moving coverage", events, fields)]
 
 
 def episode_memory(scn: Scenario) -> list[MemoryPart]:
@@ -171,40 +265,12 @@ def episode_memory(scn: Scenario) -> list[MemoryPart]:
     G = (n + 1) ** 2
     P = 2 * c * (c + 1) + 1
     half = scn.area.side / n
-    R = scn.coverage_radius
-    r = R / half
     B = N / 8 + 32
     parts = [
         MemoryPart("lattice tables", 700.0 * G + 120.0 * P, ("area.cells_per_side",)),
         MemoryPart("users", 150.0 * N, ("users.count",)),
     ]
-    jitter = u.mobility.jitter_std if u.mobility is not None else 0.0
-    if not u.moving:
-        box = (2 * math.ceil(r) + 2) ** 2
-        hit = min(box, G, math.pi * (r + 0.5) ** 2)
-        table = 45.0 * N * box + 72.0 * N * hit + 8.0 * G + min(G, N * hit) * B
-        fields = ("users.count", "uavs.coverage_radius", "area.cells_per_side")
-        parts.append(MemoryPart("coverage table", table, fields))
-    elif jitter <= 0.0:
-        # the length of a user's path near the area (the nodes tested are those of the grid)
-        length = min(_max_speed(scn) * T, math.sqrt(2.0) * (scn.area.side + 2 * R))
-        span = min(n + 1, math.ceil((_max_speed(scn) * T + 2 * R) / half) + 2)
-        reach = (R + 1.0) / half  # the nodes tested lie within R + 1 m of the path
-        area = 2 * reach * length / half + math.pi * reach * reach
-        near = min(span * span, G, area + (length / half + math.pi * reach) + 1)
-        lines = min(G, 9 * K * (T + 1))
-        events = (
-            80.0 * N * span * span
-            + N * near * (T + 1) * 20.0
-            + N * near * (130 + B / 2)
-            + lines * (T + 1) * (8 + B)
-        )
-        fields = ("users.count", "uavs.slots", "users.mobility", "uavs.coverage_radius")
-        parts.append(MemoryPart("moving coverage", events, fields))
-    else:
-        parts.append(
-            MemoryPart("jitter", 36.0 * N * (T + 1) + 600.0 * N, ("users.count", "uavs.slots"))
-        )
+    parts += _coverage_parts(scn, N, T, K, G, n, half, B)
     record = (
         min(T, N) * B
         + (T + 1) * (160 + 64.0 * K)
@@ -275,7 +341,7 @@ def check_numbers(scn: Scenario) -> None:
     _length("area.side / (2·area.cells_per_side) (the half cell)", side / (2 * c))
     _length("uavs.coverage_radius", scn.coverage_radius)
     u, T = scn.users, scn.uavs.slots
-    jitter = u.mobility.jitter_std if u.mobility is not None else 0.0
+    jitter = _jitter(scn)
     travel = _max_speed(scn) * T + REACH_SIGMAS * jitter * math.sqrt(T)
     for i, cl in enumerate(u.clusters):
         sigma = max(cl.sigma)

@@ -23,6 +23,8 @@ OVERRIDE_ALIASES: dict[str, tuple[str, ...]] = {
     "slots": ("uavs", "slots"),
     "coverage_radius": ("uavs", "coverage_radius"),
     "start": ("uavs", "start"),
+    "altitude": ("uavs", "altitude"),
+    "capacity": ("uavs", "capacity"),
     "n_users": ("users", "count"),
     "out_of_area": ("users", "out_of_area"),
     "reward_mode": ("reward", "mode"),

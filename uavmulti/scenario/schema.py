@@ -15,12 +15,8 @@ import math
 from collections.abc import Mapping
 from typing import Annotated, Any, Literal
 
-from annotated_types import Ge, Gt, Le
 from pydantic import (
-    AllowInfNan,
-    BaseModel,
     BeforeValidator,
-    ConfigDict,
     Field,
     StrictBool,
     StrictStr,
@@ -29,15 +25,40 @@ from pydantic import (
     model_validator,
 )
 
+from ..channel import Channel
 from .checks import check_scenario
-from .errors import ScenarioError, short_repr, validation_message
+from .derived import coverage_radii, los_radii_of
+from .errors import ScenarioError, validation_message
+from .fields import (
+    Count,
+    Model,
+    NonNegativeNum,
+    NonNegativePair,
+    NonPositiveNum,
+    Num,
+    Pair,
+    PositiveNum,
+    _name,
+)
+from .mobility import GaussMarkov, Mobility, MobilityConfig, RandomWaypoint
 from .overrides import override_data, override_source
+from .radio import CoverageConfig, Environment
 from .sources import remember_source, source_of
+
+#: The base of every section (kept under its old name for the modules that import it).
+_Model = Model
 
 __all__ = [
     "Area",
     "Cluster",
+    "Count",
+    "CoverageConfig",
+    "Environment",
+    "GaussMarkov",
     "Mobility",
+    "Num",
+    "PositiveNum",
+    "RandomWaypoint",
     "ObservationConfig",
     "RewardConfig",
     "Scenario",
@@ -48,46 +69,6 @@ __all__ = [
 
 #: Tolerance for "weights sum to 1".
 _TOL = 1e-6
-
-
-def _kind(value: Any) -> str:
-    if isinstance(value, bool):
-        return f"a boolean ({str(value).lower()})"
-    if isinstance(value, str):
-        return f"a string ({short_repr(value)}; write numbers without quotes)"
-    return f"{type(value).__name__} {short_repr(value)}"
-
-
-def _number(value: Any) -> Any:
-    """Refuse booleans and text before pydantic would turn them into numbers."""
-    if isinstance(value, (bool, str, bytes, bytearray)):
-        raise ValueError(f"expected a number, got {_kind(value)}")
-    return value
-
-
-def _name(value: Any) -> Any:
-    if isinstance(value, str):
-        if any(ord(ch) < 32 or ord(ch) == 127 for ch in value):
-            raise ValueError("must not contain control characters (newlines, tabs, ...)")
-        if value.strip(". /") == "":
-            raise ValueError(f"must name something, got {short_repr(value)}")
-    return value
-
-
-#: A finite float; a YAML integer is accepted, a boolean or a string is not.
-Num = Annotated[float, BeforeValidator(_number), AllowInfNan(False)]
-PositiveNum = Annotated[Num, Gt(0)]
-NonNegativeNum = Annotated[Num, Ge(0)]
-NonPositiveNum = Annotated[Num, Le(0)]
-#: A positive integer (a float with an integral value such as ``2.0`` is accepted); sizes are
-#: indexed with int64, so one beyond it has no meaning.
-Count = Annotated[int, BeforeValidator(_number), Gt(0), Le(2**63 - 1)]
-Pair = Annotated[tuple[Num, Num], Field(description="[x, y]")]
-NonNegativePair = tuple[NonNegativeNum, NonNegativeNum]
-
-
-class _Model(BaseModel):
-    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
 
 
 class Area(_Model):
@@ -110,6 +91,32 @@ class UAVConfig(_Model):
     """R in metres; ``None`` means half a cell side (l/2)."""
     slots: Count = 67
     """T: hover slots per episode (the battery)."""
+    altitude: PositiveNum | None = None
+    """Metres: the UAVs' altitude (needed by ``coverage.model: a2g`` unless ``altitudes`` is
+    given), or their start altitude when ``altitudes`` is given."""
+    altitudes: list[PositiveNum] | None = None
+    """Metres, strictly increasing, at least two (``a2g`` only): the levels a UAV can climb and
+    descend between (actions 9 and 10)."""
+    capacity: Count | None = None
+    """At most this many users served by one UAV in a slot (``None``: no limit)."""
+
+    @field_validator("altitudes")
+    @classmethod
+    def _increasing(cls, levels: list[float] | None) -> list[float] | None:
+        if levels is None:
+            return None
+        if len(levels) < 2:
+            raise ValueError(
+                f"expected at least two altitudes (one fixed altitude: use uavs.altitude), "
+                f"got {len(levels)}"
+            )
+        for i in range(1, len(levels)):
+            if not levels[i] > levels[i - 1]:
+                raise ValueError(
+                    f"must be strictly increasing, got {levels[i - 1]:g} then {levels[i]:g} m "
+                    f"at [{i - 1}], [{i}]"
+                )
+        return levels
 
 
 class Cluster(_Model):
@@ -141,20 +148,13 @@ class Cluster(_Model):
         return (math.sqrt(v[0]), math.sqrt(v[1]))
 
 
-class Mobility(_Model):
-    speed: NonNegativeNum = 1.0
-    """Cluster-mean speed, m per slot (paper Table III: 1 m)."""
-    direction: Num = math.pi / 4
-    """Radians, counter-clockwise from +x (paper: π/4)."""
-    jitter_std: NonNegativeNum = 0.0
-    """Per-user random-walk step std, m per slot (beyond the paper; 0 = none)."""
-
-
 class UsersConfig(_Model):
     count: Count = 100
     out_of_area: Literal["resample", "clip", "keep"] = "resample"
     clusters: list[Cluster] = Field(min_length=1)
-    mobility: Mobility | None = None
+    mobility: MobilityConfig | None = None
+    """How users move (``drift`` when ``model`` is absent); ``None``: stationary users, unless a
+    cluster has its own ``velocity``."""
 
     @field_validator("clusters")
     @classmethod
@@ -201,6 +201,7 @@ class Scenario(_Model):
     users: UsersConfig
     reward: RewardConfig = RewardConfig()
     observation: ObservationConfig = ObservationConfig()
+    coverage: CoverageConfig = CoverageConfig()
 
     @model_validator(mode="after")
     def _cross_checks(self) -> Scenario:
@@ -210,13 +211,69 @@ class Scenario(_Model):
     # -- derived quantities -------------------------------------------------------------
     @property
     def coverage_radius(self) -> float:
+        """R in metres: ``uavs.coverage_radius`` (default l/2) for the disk model; for ``a2g``
+        the ground radius at the start altitude (``radii[start_level]``)."""
+        if self.coverage.model == "a2g":
+            return self.radii[self.start_level]
         r = self.uavs.coverage_radius
         return self.area.cell / 2.0 if r is None else float(r)
+
+    @property
+    def altitude_levels(self) -> tuple[float, ...]:
+        """The altitudes a UAV can fly at, metres: ``uavs.altitudes``, or ``(uavs.altitude,)``,
+        or ``()`` (the disk model without an altitude)."""
+        a = self.uavs
+        if a.altitudes is not None:
+            return tuple(float(h) for h in a.altitudes)
+        return () if a.altitude is None else (float(a.altitude),)
+
+    @property
+    def start_level(self) -> int:
+        """The index in :attr:`altitude_levels` of the UAVs' start altitude (0 when the list
+        is not given: the lowest)."""
+        a = self.uavs
+        if a.altitudes is None or a.altitude is None:
+            return 0
+        return self.altitude_levels.index(float(a.altitude))
+
+    @property
+    def n_levels(self) -> int:
+        return max(1, len(self.altitude_levels))
+
+    @property
+    def n_actions(self) -> int:
+        """9 (the paper's moves), or 11 with altitude levels (9 climb, 10 descend)."""
+        return 11 if self.n_levels > 1 else 9
+
+    @property
+    def channel(self) -> Channel | None:
+        """The air-to-ground channel (``coverage.model: a2g``); None for the disk model."""
+        return self.coverage.channel
+
+    @property
+    def radii(self) -> tuple[float, ...]:
+        """The ground coverage radius per altitude level (``n_levels`` values), metres: the
+        disk's radius, or where the mean path loss reaches the threshold."""
+        if self.coverage.model != "a2g":
+            return (self.coverage_radius,)
+        return coverage_radii(self)
+
+    @property
+    def los_radii(self) -> tuple[tuple[float, float], ...] | None:
+        """For ``los: random``, per level ``(R_LoS, R_NLoS)``: where the LoS and the NLoS path
+        loss reach the threshold (0.0: nobody, see :mod:`uavmulti.channel`); None otherwise."""
+        return los_radii_of(self)
+
+    @property
+    def capacity(self) -> int | None:
+        """At most this many users served by one UAV in a slot (None: no limit)."""
+        return self.uavs.capacity
 
     def replace(self, **overrides: Any) -> Scenario:
         """A copy with overrides applied and validated again (every check of a file).
 
-        Names: ``n_uavs``, ``slots``, ``coverage_radius``, ``start``, ``n_users``, ``reward_mode``,
+        Names: ``n_uavs``, ``slots``, ``coverage_radius``, ``start``, ``altitude``, ``capacity``,
+        ``n_users``, ``reward_mode``,
         ``new_point_bonus``, ``out_of_area_penalty``, ``fairness``, ``overlap_penalty``,
         ``observation_mode`` (or ``obs``), ``history``, ``hotspot_prior``, ``name``; any field
         also as ``section__field`` (``users__out_of_area="clip"``). A bad override raises

@@ -6,7 +6,7 @@ are half-cell coordinates and grid-node ids (:mod:`uavmulti.lattice`).
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -23,8 +23,12 @@ class WorldState:
     """One episode's state. The env owns it; observation modes, policies, planners, metrics read it.
 
     What a planner reads: the users of slot t, ``users_at(t)``; the users a grid node covers in
-    slot t, ``coverage.nodes([node], t)`` (bitsets); the users covered so far, ``tally.covered``;
-    the UAVs' nodes, ``nodes``, and the nodes hovered so far, ``visited``.
+    slot t at altitude level l, ``coverages[l].nodes([node], t)`` (bitsets; ``coverage`` is
+    level 0, the only one without altitude levels); the users covered so far, ``tally.covered``;
+    the UAVs' nodes, ``nodes``, their levels, ``level``, and the nodes hovered so far,
+    ``visited`` (ground nodes: a climb or a descent hovers at the same point). Whether one
+    coverage table serves every slot is ``coverage.static`` (not ``moving``: a line-of-sight
+    draw per slot changes coverage with the users standing still).
     """
 
     t: int  # slots played so far (0 after reset)
@@ -39,10 +43,29 @@ class WorldState:
     tally: Tally  # who was covered, the counts c_n, Jain's index
     newly: list[int]  # per slot played: the users first covered in it
     curve: list[int]  # per slot played: distinct users covered so far
-    last_cov: list[int]  # per UAV: users it covered in slot t (empty at t = 0)
+    last_cov: list[int]  # per UAV: users it covered (served, with a capacity) in slot t
     last_revisit: list[bool]  # per UAV: its hover point of slot t had been visited before
     trajectory: list[list[tuple[int, int]]]  # start and each slot's K hover points
-    coverage: EpisodeCoverage  # which users each grid node covers in each slot of this episode
+    coverage: EpisodeCoverage  # which users each grid node covers in each slot (level 0)
+    #: per UAV: its altitude level (an index into the scenario's altitude levels); all 0 with
+    #: one. The step replaces the list, never edits it (``levels_trajectory`` shares it)
+    level: list[int] = field(default_factory=list)
+    #: users on tracks (a mobility model): (T+1, N, 2) positions per slot, else None
+    track: np.ndarray | None = None
+    #: ``los: random``: the uniform draw u[t, n] per slot and user, (T+1, N), else None
+    los_u: np.ndarray | None = None
+    #: one coverage per altitude level (same users, that level's radius); ``(coverage,)`` with one
+    coverages: tuple[EpisodeCoverage, ...] = ()
+    #: the start and each slot's K levels
+    levels_trajectory: list[list[int]] = field(default_factory=list)
+
+    def __post_init__(self) -> None:
+        if not self.level:
+            self.level = [0] * len(self.pos)
+        if not self.coverages:
+            self.coverages = (self.coverage,)
+        if not self.levels_trajectory:
+            self.levels_trajectory = [self.level]
 
     @property
     def n_users(self) -> int:
@@ -54,8 +77,8 @@ class WorldState:
 
     @property
     def moving(self) -> bool:
-        """Whether the users move in this episode."""
-        return self.velocity is not None
+        """Whether the users move in this episode (cluster drift, a random walk or a track)."""
+        return self.velocity is not None or self.track is not None
 
     @property
     def distinct_users(self) -> int:
@@ -63,7 +86,7 @@ class WorldState:
 
     def users_at(self, t: int) -> np.ndarray:
         """Users' positions (N, 2) in slot t (any t: the whole episode is drawn at reset)."""
-        return users_at(self.xy0, self.velocity, t, self.jitter_cum)
+        return users_at(self.xy0, self.velocity, t, self.jitter_cum, self.track)
 
     @property
     def user_xy(self) -> np.ndarray:

@@ -1,11 +1,14 @@
-"""Ground users: sampling from a (truncated) Gaussian mixture, and cluster mobility.
+"""Ground users: sampling from a (truncated) Gaussian mixture, cluster drift, and tracks.
 
 Pure functions over stacked arrays; every random draw comes from the generator passed in.
 Users are stored as their positions before slot 1 (``xy0``, shape (N, 2)) plus a per-user
 velocity (N, 2) inherited from the cluster and, when ``jitter_std > 0``, a cumulative random-walk
 offset drawn for the whole episode at reset. The position in slot t is then
 ``xy0 + t·v + jitter_cum[t]`` (:func:`users_at`): exact, random-access (the oracle and the greedy
-look-ahead read future slots) and the same for every consumer.
+look-ahead read future slots) and the same for every consumer. Users of the other mobility
+models (random waypoint, Gauss–Markov: :mod:`uavmulti.sim.mobility`) have no velocity; their
+whole paths are drawn at reset as a track (T+1, N, 2), and the position in slot t is
+``track[min(t, T)]``.
 """
 
 from __future__ import annotations
@@ -51,7 +54,7 @@ def mixture_of(scenario: Scenario) -> Mixture:
     clusters = u.clusters
     default_v = (0.0, 0.0)
     jitter = 0.0
-    if u.mobility is not None:
+    if u.mobility is not None and u.mobility.model == "drift":
         m = u.mobility
         default_v = (m.speed * math.cos(m.direction), m.speed * math.sin(m.direction))
         jitter = m.jitter_std
@@ -117,9 +120,18 @@ def jitter_offsets(rng: np.random.Generator, n: int, slots: int, std: float) -> 
 
 
 def users_at(
-    xy0: np.ndarray, velocity: np.ndarray | None, t: int, jitter_cum: np.ndarray | None = None
+    xy0: np.ndarray,
+    velocity: np.ndarray | None,
+    t: int,
+    jitter_cum: np.ndarray | None = None,
+    track: np.ndarray | None = None,
 ) -> np.ndarray:
-    """User positions (N, 2) in slot ``t`` (t = 0 is before the first slot)."""
+    """User positions (N, 2) in slot ``t`` (t = 0 is before the first slot).
+
+    Users on a ``track`` (T+1, N, 2) (a mobility model's paths, drawn at reset) are at
+    ``track[min(t, T)]``; otherwise at ``xy0 + t·velocity (+ jitter_cum[t])``."""
+    if track is not None:
+        return track[min(t, track.shape[0] - 1)]
     if velocity is None:
         return xy0
     xy = xy0 + t * velocity

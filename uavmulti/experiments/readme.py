@@ -1,0 +1,249 @@
+"""README tables generated from a sweep's committed results, never typed by hand.
+
+A results folder (``docs/results/paper``) holds the small files of a finished sweep:
+``table.csv``, ``summary.md``, ``reproduction.md`` (where the sweep has the paper's claims) and
+``figures/*.png`` (:func:`collect` copies them from a sweep's ``--out``). :func:`readme_block`
+renders them into the text between two marker lines of the README::
+
+    <!-- sweep:paper:begin -->
+    ...generated...
+    <!-- sweep:paper:end -->
+
+The block holds the status line, the distinct-users table and the claims table of
+``reproduction.md`` (without one: the first table of ``summary.md``), then links to the figures
+and files, relative to the README's folder. The same files give the same block, byte for byte.
+:func:`update_readme` rewrites the block in place (atomically) or, with ``check``, only says
+whether it differs; a test compares the committed README with the committed results, so a
+README whose block was edited by hand, or not regenerated after the results changed, fails.
+Where the results folder does not exist yet the block is :func:`pending_block`.
+"""
+
+from __future__ import annotations
+
+import os
+import shutil
+from pathlib import Path
+
+from ..io import atomic_write_bytes, atomic_write_text
+from .figures import FIGURES
+
+__all__ = [
+    "RESULT_FILES",
+    "begin_marker",
+    "collect",
+    "current_block",
+    "end_marker",
+    "pending_block",
+    "readme_block",
+    "replace_block",
+    "update_readme",
+]
+
+#: The files a results folder keeps from a sweep's ``--out`` (besides ``figures/*.png``).
+RESULT_FILES = ("table.csv", "summary.md", "reproduction.md")
+_KINDS = {
+    "learning_curve": "learning curves",
+    "ccdf": "ccdf of distinct users",
+    "delay_cdf": "delay cdf",
+    "scaling": "scaling",
+}
+
+
+def begin_marker(name: str) -> str:
+    return f"<!-- sweep:{name}:begin -->"
+
+
+def end_marker(name: str) -> str:
+    return f"<!-- sweep:{name}:end -->"
+
+
+def _rel(path: Path, readme: Path) -> str:
+    return Path(os.path.relpath(path.resolve(), readme.resolve().parent)).as_posix()
+
+
+def _command(results: Path, readme: Path) -> str:
+    return f"uavmulti sweep-readme {_rel(results, readme)} {readme.name}"
+
+
+def _generated_line(results: Path, readme: Path) -> str:
+    return (
+        f"<!-- generated from {_rel(results, readme)}/ by `{_command(results, readme)}`; "
+        "do not edit by hand -->"
+    )
+
+
+def pending_block(results: Path, readme: Path, name: str) -> str:
+    """The block while ``results`` does not exist: where the tables will come from."""
+    return "\n".join(
+        [
+            _generated_line(results, readme),
+            f"No results of the `{name}` sweep are committed yet: run it, then "
+            f"`{_command(results, readme)} --from OUT` copies its tables and figures into "
+            f"`{_rel(results, readme)}/` and writes them here.",
+        ]
+    )
+
+
+def _read(path: Path) -> str:
+    try:
+        return path.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise ValueError(f"{path}: no such file") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ValueError(f"{path}: cannot read ({exc.__class__.__name__})") from None
+
+
+def _section(text: str, heading: str, path: Path) -> list[str]:
+    """The lines under the ``## heading`` of a markdown text, up to the next ``## ``."""
+    lines = text.splitlines()
+    try:
+        start = lines.index(heading) + 1
+    except ValueError:
+        raise ValueError(f"{path}: no section {heading!r}") from None
+    end = next((i for i in range(start, len(lines)) if lines[i].startswith("## ")), len(lines))
+    return lines[start:end]
+
+
+def _table(lines: list[str], path: Path, where: str) -> list[str]:
+    """The first markdown table (consecutive lines starting with ``|``) in ``lines``."""
+    start = next((i for i, line in enumerate(lines) if line.startswith("|")), None)
+    if start is None:
+        raise ValueError(f"{path}: {where}: no table")
+    end = next((i for i in range(start, len(lines)) if not lines[i].startswith("|")), len(lines))
+    return lines[start:end]
+
+
+def _status(text: str, path: Path) -> str:
+    """The first paragraph line after the title (``N of M cells finished ...``)."""
+    lines = text.splitlines()
+    if not lines or not lines[0].startswith("# "):
+        raise ValueError(f"{path}: expected a '# ' title on the first line")
+    line = next((x for x in lines[1:] if x.strip()), "")
+    if not line or line.startswith(("#", "|")):
+        raise ValueError(f"{path}: no status line under the title")
+    return line
+
+
+def _figure_links(results: Path, readme: Path) -> list[str]:
+    folder = results / FIGURES
+    groups: dict[str, list[tuple[int, str]]] = {}
+    rank = {kind: i for i, kind in enumerate(_KINDS)}
+    for png in sorted(folder.glob("*.png")) if folder.is_dir() else []:
+        stem, sep, kind = png.stem.rpartition("__")
+        if not sep:
+            stem, kind = png.stem, png.stem
+        group, sep, k = stem.rpartition("__k")
+        title = f"{group} ({k} UAV{'s' if k != '1' else ''})" if sep and k.isdigit() else stem
+        link = f"[{_KINDS.get(kind, kind)}]({_rel(png, readme)})"
+        groups.setdefault(title, []).append((rank.get(kind, len(rank)), link))
+    if not groups:
+        return []
+    lines = ["Figures:", ""]
+    for title, links in groups.items():
+        lines.append(f"- {title}: " + ", ".join(link for _, link in sorted(links)))
+    return [*lines, ""]
+
+
+def readme_block(results: Path, readme: Path, name: str) -> str:
+    """The block generated from the results folder ``results`` for ``readme`` (module
+    docstring); ``pending_block`` where ``results`` does not exist."""
+    if not results.exists():
+        return pending_block(results, readme, name)
+    if not results.is_dir():
+        raise ValueError(f"{results}: not a results folder")
+    rel = _rel(results, readme)
+    out = [_generated_line(results, readme)]
+    repro = results / "reproduction.md"
+    if repro.is_file():
+        text = _read(repro)
+        users = _section(text, "## Distinct users per scenario", repro)
+        note = next((x for x in users if x.strip() and not x.startswith("|")), "")
+        out += [
+            _status(text, repro),
+            "",
+            f"Distinct users per scenario and policy. {note}",
+            "",
+            *_table(users, repro, "distinct users"),
+            "",
+            f"The paper's claims beside ours, about the paper's DQN (`dqn-paper`) and the "
+            f"baselines ([every claim, also with our default DQN]({rel}/reproduction.md)):",
+            "",
+            *_table(_section(text, "## Claims", repro), repro, "claims"),
+            "",
+        ]
+    else:
+        summary = results / "summary.md"
+        text = _read(summary)
+        out += [_status(text, summary), "", *_table(text.splitlines(), summary, "summary"), ""]
+    out += _figure_links(results, readme)
+    files = [f"[{f}]({rel}/{f})" for f in RESULT_FILES if (results / f).is_file()]
+    out.append("Files: " + ", ".join(files) + ".")
+    return "\n".join(out)
+
+
+def _markers(text: str, name: str, path: Path) -> tuple[int, int]:
+    """Line indices of the begin and end markers in ``text`` (a one-line error otherwise)."""
+    lines = text.splitlines()
+    begin = [i for i, x in enumerate(lines) if x.strip() == begin_marker(name)]
+    end = [i for i, x in enumerate(lines) if x.strip() == end_marker(name)]
+    if len(begin) != 1 or len(end) != 1:
+        raise ValueError(
+            f"{path}: expected one line {begin_marker(name)} and one line {end_marker(name)} "
+            f"(found {len(begin)} and {len(end)})"
+        )
+    if end[0] < begin[0]:
+        raise ValueError(f"{path}: {end_marker(name)} comes before {begin_marker(name)}")
+    return begin[0], end[0]
+
+
+def current_block(text: str, name: str, path: Path = Path("README.md")) -> str:
+    """The text between the markers of ``name`` in ``text``."""
+    b, e = _markers(text, name, path)
+    return "\n".join(text.splitlines()[b + 1 : e])
+
+
+def replace_block(text: str, name: str, block: str, path: Path = Path("README.md")) -> str:
+    """``text`` with the lines between the markers of ``name`` replaced by ``block``."""
+    b, e = _markers(text, name, path)
+    lines = text.splitlines()
+    new = [*lines[: b + 1], *block.splitlines(), *lines[e:]]
+    return "\n".join(new) + ("\n" if text.endswith("\n") else "")
+
+
+def update_readme(results: Path, readme: Path, name: str, check: bool = False) -> bool:
+    """Regenerate the block ``name`` of ``readme`` from ``results``; whether it changed (with
+    ``check``: whether it would, writing nothing)."""
+    text = _read(readme)
+    new = replace_block(text, name, readme_block(results, readme, name), readme)
+    if new == text:
+        return False
+    if not check:
+        atomic_write_text(readme, new)
+    return True
+
+
+def collect(run: Path, results: Path) -> list[Path]:
+    """Copy the small result files of the sweep folder ``run`` into ``results`` (each
+    atomically; figures no longer in ``run`` are removed); the files written."""
+    if not (run / "table.csv").is_file():
+        raise ValueError(f"--from {run}: not a sweep folder (no table.csv)")
+    written = []
+    for name in RESULT_FILES:
+        src = run / name
+        if src.is_file():
+            atomic_write_bytes(results / name, src.read_bytes())
+            written.append(results / name)
+        elif (results / name).is_file():
+            (results / name).unlink()
+    figs = run / FIGURES
+    keep = {p.name for p in figs.glob("*.png")} if figs.is_dir() else set()
+    if (results / FIGURES).is_dir():
+        for old in (results / FIGURES).glob("*.png"):
+            if old.name not in keep:
+                old.unlink()
+    for png in sorted(keep):
+        atomic_write_bytes(results / FIGURES / png, (figs / png).read_bytes())
+        written.append(results / FIGURES / png)
+    if (results / FIGURES).is_dir() and not any((results / FIGURES).iterdir()):
+        shutil.rmtree(results / FIGURES)
+    return written
