@@ -23,16 +23,17 @@ from uavmulti.experiments.runner import aggregate_sweep
 ROOT = Path(__file__).resolve().parents[2]
 
 
-def test_the_committed_readme_block_is_what_the_committed_results_give() -> None:
+@pytest.mark.parametrize("name", ["paper", "radio"])
+def test_the_committed_readme_block_is_what_the_committed_results_give(name: str) -> None:
     readme = ROOT / "README.md"
-    results = ROOT / "docs" / "results" / "paper"
-    block = current_block(readme.read_text(encoding="utf-8"), "paper", readme)
-    assert block == readme_block(results, readme, "paper"), (
-        "README.md's paper block is not what docs/results/paper gives: run "
-        "`uavmulti sweep-readme docs/results/paper README.md`"
+    results = ROOT / "docs" / "results" / name
+    block = current_block(readme.read_text(encoding="utf-8"), name, readme)
+    assert block == readme_block(results, readme, name), (
+        f"README.md's {name} block is not what docs/results/{name} gives: run "
+        f"`uavmulti sweep-readme docs/results/{name} README.md`"
     )
     if not results.exists():
-        assert block == pending_block(results, readme, "paper")
+        assert block == pending_block(results, readme, name)
 
 
 def test_the_fixture_readme_block_is_what_the_fixture_results_give() -> None:
