@@ -1,26 +1,38 @@
 """What the figures and the reproduction read from a finished cell, in compact form.
 
-:func:`load_cell_data` reads a cell folder's ``results.json`` (either results format, through
-:func:`uavmulti.analysis.results.load_results`) and, for a trained policy, its
+:func:`load_cell_data` reads a cell folder's ``results.json`` and, for a trained policy, its
 ``learning_curve.csv``, and keeps only the per-episode distinct users and average delays and the
 distinct users per training episode: a few kilobytes per cell, whatever the trajectories weigh.
-A file that cannot be read gives a one-line ValueError naming the file and the field.
+Both results formats are read: format 1 (the per-episode lists inside the JSON: every cell up to
+1,000 episodes, and every cell written before the episodes were streamed, which has no lines
+file) and format 2 (longer cells: the episodes only in ``results.episodes.jsonl``, read line by
+line with :func:`uavmulti.analysis.results.iter_episodes`, keeping only the fields above, so a
+cell of many episodes never holds its curves or trajectories). Either way the file passes
+:func:`uavmulti.analysis.results.check_results`. A file that cannot be read gives a one-line
+ValueError naming the file and the field.
 """
 
 from __future__ import annotations
 
 import csv
+import json
 import math
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
-from ..analysis.results import load_results
+from ..analysis.results import (
+    FORMAT_INLINE,
+    FORMAT_STREAMED,
+    check_results,
+    iter_episodes,
+)
 from .cells import Cell
 from .store import cell_dir
 
-__all__ = ["CURVE_FILE", "CellData", "load_cell_data", "read_learning_curve"]
+__all__ = ["CURVE_FILE", "CellData", "load_cell_data", "read_cell_results", "read_learning_curve"]
 
 #: The learning curve a trained cell carries (one row per training episode).
 CURVE_FILE = "learning_curve.csv"
@@ -83,10 +95,64 @@ def read_learning_curve(path: Path) -> np.ndarray:
     return np.asarray(users, dtype=np.float64)[order]
 
 
+#: The per-episode fields kept from a format-2 cell's lines (what :func:`check_results` needs).
+_KEEP = ("distinct_users", "avg_delay", "fairness")
+
+
+def _read_json(path: Path) -> dict[str, Any]:
+    try:
+        text = path.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise FileNotFoundError(f"{path}: no such results file") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ValueError(f"{path}: cannot read results file ({exc.__class__.__name__})") from None
+    try:
+        data = json.loads(text)
+    except json.JSONDecodeError as exc:
+        raise ValueError(
+            f"{path}: not a JSON results file (line {exc.lineno}: {exc.msg})"
+        ) from None
+    if not isinstance(data, dict):
+        raise ValueError(f"{path}: not a results file (expected a JSON object)")
+    return data
+
+
+def read_cell_results(path: Path) -> dict[str, Any]:
+    """A cell's results file, checked, with ``per_episode`` (module docstring): format 1 as it
+    is, format 2 with only distinct users, delays and fairness read from its lines."""
+    data = _read_json(path)
+    fmt = data.get("format", FORMAT_INLINE)
+    if fmt not in (FORMAT_INLINE, FORMAT_STREAMED):
+        raise ValueError(
+            f"{path}: format: {fmt!r} is not a results format this uavmulti reads "
+            f"({FORMAT_INLINE} or {FORMAT_STREAMED})"
+        )
+    if fmt == FORMAT_STREAMED and "per_episode" not in data:
+        name = data.get("episodes_file")
+        if not isinstance(name, str) or not name:
+            raise ValueError(f"{path}: missing field 'episodes_file'")
+        lines = path.parent / name
+        if not lines.is_file():
+            raise ValueError(f"{path}: episodes_file: no such file {str(lines)!r}")
+        cols: dict[str, list[Any]] = {k: [] for k in _KEEP}
+        for n, rec in enumerate(iter_episodes(lines), start=1):
+            for k in _KEEP:
+                if k not in rec:
+                    raise ValueError(f"{lines}: line {n}: missing field {k!r}")
+                cols[k].append(rec[k])
+        if data.get("episodes") != len(cols["distinct_users"]):
+            raise ValueError(
+                f"{path}: episodes_file: {len(cols['distinct_users'])} episode lines, "
+                f"the file says {data.get('episodes')!r}"
+            )
+        data["per_episode"] = cols
+    return check_results(data, source=str(path))
+
+
 def load_cell_data(out: Path, cell: Cell) -> CellData:
     """The :class:`CellData` of the finished ``cell`` in the sweep folder ``out``."""
     folder = cell_dir(out, cell.id)
-    res = load_results(folder / "results.json")
+    res = read_cell_results(folder / "results.json")
     per = res["per_episode"]
     delays = [math.nan if d is None else float(d) for d in per["avg_delay"]]
     curve_path = folder / CURVE_FILE

@@ -9,9 +9,14 @@ Evaluation seeds: the cell with seed s evaluates episodes ``evaluate.seed + s ×
 sweep meet disjoint ones. A trained DQN is trained with seed s.
 
 :func:`run_cell` works in a temporary folder and returns the cell's files as bytes
-(``results.json``, ``cell.json``, and for a trained policy ``model.zip``,
-``learning_curve.csv``, ``train_info.json``), so that a remote worker needs no shared disk: the
-driver writes them (:mod:`.store`). It runs torch on one thread, and trains and evaluates a
+(``results.json``, ``results.episodes.jsonl``, ``cell.json``, and for a trained policy
+``model.zip``, ``learning_curve.csv``, ``train_info.json``), so that a remote worker needs no
+shared disk: the driver writes them (:mod:`.store`). The evaluation streams its episodes into
+the JSON Lines file as they end (:func:`uavmulti.analysis.evaluation.evaluate` with ``out``),
+so a cell's memory does not grow with its trajectories: up to
+:data:`~uavmulti.analysis.results.INLINE_EPISODES` episodes ``results.json`` is format 1 (the
+per-episode lists inside, the same bytes as before streaming), beyond it format 2 (the
+episodes only in the lines file; read with :func:`uavmulti.analysis.results.load_results`). It runs torch on one thread, and trains and evaluates a
 DQN on the CPU unless ``train: {device: ...}`` or ``options: {device: ...}`` says otherwise.
 """
 
@@ -29,10 +34,22 @@ from .. import __version__
 from ..io import to_jsonable
 from .spec import Sweep, slug
 
-__all__ = ["Cell", "TRAINED_FILES", "cell_json", "expand", "run_cell", "wants_gpu"]
+__all__ = [
+    "EPISODES_FILE",
+    "RESULTS_FILE",
+    "TRAINED_FILES",
+    "Cell",
+    "cell_json",
+    "expand",
+    "run_cell",
+    "wants_gpu",
+]
 
 #: Files of a training run copied into the cell folder.
 TRAINED_FILES = ("model.zip", "learning_curve.csv", "train_info.json")
+#: The cell's results file and the JSON Lines file of its episodes beside it.
+RESULTS_FILE = "results.json"
+EPISODES_FILE = "results.episodes.jsonl"
 
 
 @dataclass(frozen=True)
@@ -144,6 +161,7 @@ def run_cell(cell: Cell, workdir: str | None = None) -> dict[str, bytes]:
     """Train (where the policy needs it) and evaluate ``cell``; its files as bytes. The work
     happens in a temporary folder inside ``workdir`` (None: the system's)."""
     from ..analysis.evaluation import evaluate
+    from ..analysis.results import episodes_path
     from ..policies import make_policy
 
     files: dict[str, bytes] = {}
@@ -170,12 +188,14 @@ def run_cell(cell: Cell, workdir: str | None = None) -> dict[str, bytes]:
             from ..scenario import load_scenario
 
             overrides = {**model_needs(load_scenario(cell.scenario)), **overrides}
+        evaluated = Path(tmp) / RESULTS_FILE
         results = evaluate(
             cell.scenario,
             policy,
             episodes=cell.episodes,
             seed=cell.eval_seed,
             n_uavs=cell.n_uavs_given,
+            out=evaluated,
             gap=cell.gap,
             overrides=overrides or None,
         )
@@ -187,6 +207,8 @@ def run_cell(cell: Cell, workdir: str | None = None) -> dict[str, bytes]:
             for name in TRAINED_FILES:
                 if (run / name).is_file():
                     files[name] = (run / name).read_bytes()
-    files["results.json"] = _json_bytes(results)
+        # the JSON from the returned dict (the model path above fixed), as before streaming
+        files[RESULTS_FILE] = _json_bytes(results)
+        files[EPISODES_FILE] = episodes_path(evaluated).read_bytes()
     files["cell.json"] = _json_bytes(cell_json(cell, train_wall, eval_wall))
     return files

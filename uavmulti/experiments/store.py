@@ -6,6 +6,11 @@ skips it (:func:`finished`), and an interrupted run leaves at most temporary fol
 next run removes (:func:`clean_temporary`). A finished cell whose ``cell.json`` records another
 definition than the sweep's (the sweep file changed under the same id) is an error, never
 silently reused or overwritten.
+
+:func:`write_cell` writes whatever files :func:`.cells.run_cell` returns: ``results.json``
+and, beside it, its episodes ``results.episodes.jsonl`` (the name a format-2 ``results.json``
+gives in ``episodes_file``); cells finished before the episodes were streamed have no lines
+file and are read as they are.
 """
 
 from __future__ import annotations

@@ -6,7 +6,9 @@ of the distinct users, the delay and the fairness, Pr(U = N) with its 95 % Wilso
 the gap ratio to the oracle where the sweep asks for it (``evaluate: {gap: true}``; empty
 otherwise), and the wall times. Wall times are only in the columns ending in ``_wall_s``: drop
 those and the same sweep gives the same bytes on every backend and worker count. Numbers are
-written with Python's shortest round-trip form; an undefined value is an empty field.
+written with Python's shortest round-trip form; an undefined value is an empty field. A row
+needs only the ``summary`` block of ``results.json``, which both results formats carry (a
+format-2 cell's per-episode records stay in its lines file, unread here).
 """
 
 from __future__ import annotations

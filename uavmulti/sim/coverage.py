@@ -14,20 +14,20 @@ from __future__ import annotations
 
 import functools
 from collections.abc import Sequence
-from itertools import accumulate
-from operator import xor
 from typing import Any
 
 import numpy as np
 
 from ..lattice import Lattice, node_id
 from .bitsets import bits_of
+from .motion_events import moving_coverage_events, node_timeline
 from .users import users_at
 
 __all__ = [
     "EpisodeCoverage",
     "coverage",
     "coverage_table",
+    "coverage_tables",
     "moving_coverage_events",
     "node_timeline",
 ]
@@ -42,7 +42,7 @@ def _box_offsets(m: int) -> np.ndarray:
 
 #: Above this many (user, node) hits a table is filled by rows of a bool matrix packed into ints
 #: (:func:`~uavmulti.sim.bitsets.bits_of`) rather than one Python ``|=`` per hit: the same bits.
-_DENSE_HITS = 1024
+_DENSE_HITS = 512
 #: Most bool cells of one such matrix (rows are filled a block of nodes at a time).
 _DENSE_CELLS = 1 << 22
 
@@ -54,9 +54,13 @@ def _fill(table: list[int], users: np.ndarray, nodes: np.ndarray, n_users: int) 
         for u, node in zip(users.tolist(), nodes.tolist(), strict=True):
             table[node] |= 1 << u
         return
-    mask = np.zeros((n_nodes, n_users), dtype=bool)
-    mask[nodes, users] = True
-    table[:] = bits_of(mask)
+    # one row per node that has a hit (users sit in a few places: most nodes have none)
+    present = np.bincount(nodes, minlength=n_nodes) > 0
+    rows = np.flatnonzero(present)
+    mask = np.zeros((rows.size, n_users), dtype=bool)
+    mask[(np.cumsum(present) - 1)[nodes], users] = True
+    for node, bits in zip(rows.tolist(), bits_of(mask), strict=True):
+        table[node] |= bits
 
 
 @functools.lru_cache(maxsize=16)
@@ -106,6 +110,21 @@ def coverage_table(lattice: Lattice, user_xy: np.ndarray, radius: float | np.nda
         m = int(np.ceil(radius / half))
     if 4 * (2 * m + 2) ** 2 >= lattice.n_nodes:  # the boxes span much of the grid
         return _grid_table(lattice, user_xy, radius)
+    cx, cy, d2 = _box_pairs(lattice, user_xy, m)
+    close = d2 <= r2 if per_user else d2 <= radius * radius
+    hit = close & (cx >= 0) & (cx <= n) & (cy >= 0) & (cy <= n)
+    users = np.nonzero(hit)[0]
+    table = [0] * lattice.n_nodes
+    _fill(table, users, node_id(cx[hit], cy[hit], n), int(user_xy.shape[0]))
+    return table
+
+
+def _box_pairs(
+    lattice: Lattice, user_xy: np.ndarray, m: int
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """For each user (rows) the nodes of its box of half-side m (columns, outside the grid
+    too): their x and y (half-cell coordinates) and squared distances to the user, (N, C) each."""
+    half = lattice.half
     base = np.floor(user_xy / half).astype(np.int64)  # (N, 2) lower-left node of the user's cell
     off = _box_offsets(m)  # (C, 2)
     # x and y as separate (N, C) arrays: numpy is several times slower on a trailing axis of 2
@@ -116,12 +135,34 @@ def coverage_table(lattice: Lattice, user_xy: np.ndarray, radius: float | np.nda
     dx *= dx
     dy *= dy
     dx += dy  # the same float operations as coverage(): (node − user)², summed
-    close = dx <= r2 if per_user else dx <= radius * radius
-    hit = close & (cx >= 0) & (cx <= n) & (cy >= 0) & (cy <= n)
-    users = np.nonzero(hit)[0]
-    table = [0] * lattice.n_nodes
-    _fill(table, users, node_id(cx[hit], cy[hit], n), int(user_xy.shape[0]))
-    return table
+    return cx, cy, dx
+
+
+def coverage_tables(
+    lattice: Lattice, user_xy: np.ndarray, radii: Sequence[float]
+) -> list[list[int]]:
+    """``coverage_table(lattice, user_xy, r)`` for each radius r of ``radii`` (one set of users
+    seen from several altitudes). The candidate (user, node) pairs and their squared distances
+    are computed once, for the largest radius, and compared with each r²: the same float
+    comparison, so the same tables."""
+    rs = [float(r) for r in radii]
+    half, n = lattice.half, lattice.n
+    m = int(np.ceil(max(rs) / half)) if rs else 0
+    if len(rs) < 2 or user_xy.shape[0] == 0 or 4 * (2 * m + 2) ** 2 >= lattice.n_nodes:
+        return [coverage_table(lattice, user_xy, r) for r in rs]
+    cx, cy, d2 = _box_pairs(lattice, user_xy, m)
+    r_max = max(rs)
+    inside = (d2 <= r_max * r_max) & (cx >= 0) & (cx <= n) & (cy >= 0) & (cy <= n)
+    users, col = np.nonzero(inside)
+    d2 = d2[users, col]
+    nodes = node_id(cx[users, col], cy[users, col], n)
+    out = []
+    for r in rs:
+        sel = d2 <= r * r
+        table = [0] * lattice.n_nodes
+        _fill(table, users[sel], nodes[sel], int(user_xy.shape[0]))
+        out.append(table)
+    return out
 
 
 def coverage(uav_xy: np.ndarray, user_xy: np.ndarray, radius: float | np.ndarray) -> np.ndarray:
@@ -131,103 +172,6 @@ def coverage(uav_xy: np.ndarray, user_xy: np.ndarray, radius: float | np.ndarray
     NaN compares false, covered nowhere)."""
     d = uav_xy[..., :, None, :] - user_xy
     return (d[..., 0] * d[..., 0] + d[..., 1] * d[..., 1]) <= radius * radius
-
-
-@functools.lru_cache(maxsize=16)
-def _span_offsets(span: int) -> tuple[np.ndarray, np.ndarray]:
-    off = np.arange(span)
-    ox, oy = np.meshgrid(off, off, indexing="ij")
-    return ox.ravel(), oy.ravel()
-
-
-def moving_coverage_events(
-    lattice: Lattice, xy0: np.ndarray, velocity: np.ndarray, slots: int, radius: float
-) -> dict[int, list[tuple[int, int, int]]] | None:
-    """Coverage of every grid node over slots 0..T for users moving in straight lines.
-
-    User n is at ``xy0[n] + t·velocity[n]`` in slot t (no jitter). Returns, per grid node, a list of
-    ``(first, last, 1 << n)``: the node covers user n exactly in the slots first..last. The
-    comparison is :func:`coverage`'s, evaluated in float64 on the same ``xy0 + t·v`` for every slot
-    of every (user, node) pair that can come within the radius (closest approach of the segment
-    with a margin). The squared distance is convex in t, so each pair covers one run of slots;
-    should rounding ever break a run, the function returns ``None`` and callers fall back to
-    :func:`coverage` slot by slot.
-    """
-    half, n = lattice.half, lattice.n
-    T = slots
-    if xy0.shape[0] == 0:
-        return {}
-    # x and y are kept as separate contiguous arrays: numpy is several times slower on a trailing
-    # axis of 2 or on strided column views
-    x0, y0 = np.ascontiguousarray(xy0[:, 0]), np.ascontiguousarray(xy0[:, 1])
-    vx, vy = np.ascontiguousarray(velocity[:, 0]), np.ascontiguousarray(velocity[:, 1])
-    xT, yT = x0 + T * vx, y0 + T * vy
-    # candidate nodes: the bounding box of each user's segment, widened by the radius
-    fx = np.clip(np.floor((np.minimum(x0, xT) - radius) / half).astype(np.int64), 0, n)
-    fy = np.clip(np.floor((np.minimum(y0, yT) - radius) / half).astype(np.int64), 0, n)
-    lx = np.clip(np.ceil((np.maximum(x0, xT) + radius) / half).astype(np.int64), 0, n)
-    ly = np.clip(np.ceil((np.maximum(y0, yT) + radius) / half).astype(np.int64), 0, n)
-    span = int(max((lx - fx).max(), (ly - fy).max())) + 1
-    ox, oy = _span_offsets(span)  # (C,), (C,)
-    cx = fx[:, None] + ox  # (N, C)
-    cy = fy[:, None] + oy
-    ok = (cx <= lx[:, None]) & (cy <= ly[:, None])
-    # closest approach of user n's segment (t in [0, T]) to each candidate node
-    ex = x0[:, None] - cx * half
-    ey = y0[:, None] - cy * half
-    vv = vx * vx + vy * vy  # (N,)
-    ev = ex * vx[:, None] + ey * vy[:, None]
-    with np.errstate(divide="ignore", invalid="ignore"):
-        ts = np.where(vv[:, None] > 0, np.clip(-ev / vv[:, None], 0.0, T), 0.0)
-    dx = ex + ts * vx[:, None]
-    dy = ey + ts * vy[:, None]
-    near = ok & (dx * dx + dy * dy <= (radius + 1.0) ** 2)  # 1 m of slack for rounding
-    users, c = np.nonzero(near)
-    if users.size == 0:
-        return {}
-    hx, hy = cx[users, c], cy[users, c]  # (P,) half-cell coordinates of each pair's node
-    t = np.arange(T + 1, dtype=np.float64)
-    # exactly users_at()'s xy0 + t·v, then coverage()'s (uav − user)² sum and comparison, where
-    # the UAV position is h · half as coverage() sees it
-    px = np.multiply(t, vx[users][:, None])  # (P, T+1); in place from here (fewer big temporaries)
-    px += x0[users][:, None]
-    np.subtract((hx * half)[:, None], px, out=px)
-    py = np.multiply(t, vy[users][:, None])
-    py += y0[users][:, None]
-    np.subtract((hy * half)[:, None], py, out=py)
-    px *= px
-    py *= py
-    px += py
-    hit = px <= radius * radius  # (P, T+1)
-    count = hit.sum(axis=1)
-    keep = count > 0
-    first = np.argmax(hit, axis=1)
-    last = T - np.argmax(hit[:, ::-1], axis=1)
-    if np.any(count[keep] != (last - first + 1)[keep]):
-        return None
-    out: dict[int, list[tuple[int, int, int]]] = {}
-    sel = np.flatnonzero(keep)
-    node_ids = node_id(hx[sel], hy[sel], n).tolist()
-    for u, node, a, b in zip(
-        users[sel].tolist(), node_ids, first[sel].tolist(), last[sel].tolist(), strict=True
-    ):
-        lst = out.get(node)
-        if lst is None:
-            lst = out[node] = []
-        lst.append((a, b, 1 << u))
-    return out
-
-
-def node_timeline(events: Sequence[tuple[int, int, int]], slots: int) -> list[int]:
-    """A node's coverage bitset in every slot 0..T from its ``(first, last, bit)`` intervals
-    (one entry of :func:`moving_coverage_events`): XOR marks each interval's ends, a running XOR
-    fills them in."""
-    toggles = [0] * (slots + 1)
-    for first, last, bit in events:  # one interval per user and node
-        toggles[first] ^= bit
-        if last < slots:
-            toggles[last + 1] ^= bit
-    return list(accumulate(toggles, xor))
 
 
 class EpisodeCoverage:
@@ -273,6 +217,9 @@ class EpisodeCoverage:
         "_found",
         "_cols",
         "_grid",
+        "_near",
+        "_n1",
+        "_n_nodes",
         "_lines",
         "_zero",
     )
@@ -289,6 +236,7 @@ class EpisodeCoverage:
         track: np.ndarray | None = None,
         radii: np.ndarray | None = None,
         cached: bool = True,
+        table: list[int] | None = None,
     ) -> None:
         self.lattice, self.radius, self.slots = lattice, radius, slots
         self.xy0, self.velocity, self.jitter_cum = xy0, velocity, jitter_cum
@@ -301,8 +249,8 @@ class EpisodeCoverage:
         #: moving users without jitter: per node its (first, last, bit) intervals, else None
         self.events: dict[int, list[tuple[int, int, int]]] | None = None
         if cached and track is None and radii is None and jitter_cum is None:
-            if velocity is None:
-                self.table = coverage_table(lattice, xy0, radius)
+            if velocity is None:  # ``table``: this one, computed by the caller
+                self.table = coverage_table(lattice, xy0, radius) if table is None else table
             else:
                 self.events = moving_coverage_events(lattice, xy0, velocity, slots, radius)
         #: tracks, per-user radii, a random walk: answered slot by slot, with a memo per slot
@@ -312,6 +260,8 @@ class EpisodeCoverage:
         self._found: dict[int, dict[int, int]] = {}  # per slot: nodes tested one by one
         self._cols: tuple[np.ndarray, np.ndarray] | None = None  # users' x, y per slot
         self._grid = (*_grid_floats(lattice), *_grid_xy(lattice)) if self._per_slot else None
+        self._near: tuple[list[int], list[int]] | None = None  # users near each grid column, row
+        self._n1, self._n_nodes = lattice.n + 1, lattice.n_nodes
         self._lines: dict[int, list[int]] = {}
         self._zero = [0] * (slots + 1)
 
@@ -392,41 +342,88 @@ class EpisodeCoverage:
                 if tab is None:
                     return self._few(nodes, s)
                 return [tab[p] for p in nodes]
-        n1 = self.lattice.n + 1
+        n1 = self._n1
         h = np.array([divmod(p, n1) for p in nodes], dtype=np.float64).reshape(-1, 2)
         return bits_of(coverage(h * self.lattice.half, self.users_at(t), self.radius_at(t)))
 
     def _few(self, nodes: Sequence[int], s: int) -> list[int]:
         """Per-slot mode, slot s without its table: the nodes not tested yet in this slot are
         tested directly (and kept); once more than an eighth of the grid is asked for, the
-        slot's whole table is built instead."""
+        slot's whole table is built instead. A node that no user comes near in the whole
+        episode (:meth:`_near_users`) covers nobody, without a test."""
+        xb, yb = self._near or self._near_users()
+        n1 = self._n1
         found = self._found.get(s)
         if found is None:
             found = self._found[s] = {}
         if len(nodes) == 1:  # the env's step: one UAV, one node
             p = nodes[0]
+            ix, iy = divmod(p, n1)
+            if not xb[ix] & yb[iy]:
+                return [0]
             bits = found.get(p)
             if bits is None:
-                if 8 * (len(found) + 1) > self.lattice.n_nodes:
+                if 8 * (len(found) + 1) > self._n_nodes:
                     return [self.slot_table(s)[p]]
                 bits = found[p] = self._direct([p], s)[0]
             return [bits]
-        missing = [p for p in nodes if p not in found]
-        if missing:
-            if 8 * (len(found) + len(missing)) > self.lattice.n_nodes:
-                tab = self.slot_table(s)
-                return [tab[p] for p in nodes]
+        out: list[int | None] = []
+        missing = []
+        for p in nodes:
+            bits = found.get(p)
+            if bits is None:
+                ix, iy = divmod(p, n1)
+                if xb[ix] & yb[iy]:
+                    missing.append(p)
+                else:
+                    bits = 0
+            out.append(bits)
+        if not missing:
+            return out  # type: ignore[return-value]
+        if 8 * (len(found) + len(missing)) > self._n_nodes:
+            tab = self.slot_table(s)
+            return [tab[p] for p in nodes]
+        if len(missing) > 1:
             missing = list(dict.fromkeys(missing))
-            found.update(zip(missing, self._direct(missing, s), strict=True))
-        return [found[p] for p in nodes]
+        found.update(zip(missing, self._direct(missing, s), strict=True))
+        return [found[p] if bits is None else bits for p, bits in zip(nodes, out, strict=True)]
+
+    def _near_users(self) -> tuple[list[int], list[int]]:
+        """Per grid column x and per grid row y, the bitset of the users whose positions over
+        the episode (slots 0..T) come within the largest radius plus 1 m of that column (row) in
+        x (y). A user outside column x's set or row y's set is farther than the radius from node
+        (x, y) in every slot, so node (x, y) covers ``xb[x] & yb[y]`` at most; the 1 m margin
+        is far above the rounding of the comparison."""
+        lat = self.lattice
+        xs, ys = self._cols or self._columns()
+        if self.radii is None:
+            r = float(self.radius)
+        else:
+            r = float(np.fmax.reduce(self.radii, axis=None)) if self.radii.size else np.nan
+        if not r >= 0.0 or xs.shape[1] == 0:  # nobody covered anywhere (NaN radii, no users)
+            self._near = ([0] * (lat.n + 1), [0] * (lat.n + 1))
+            return self._near
+        if self.track is None and self.velocity is None:  # stationary users
+            x_lo = x_hi = self.xy0[:, 0]
+            y_lo = y_hi = self.xy0[:, 1]
+        else:
+            x_lo, x_hi = xs.min(axis=0), xs.max(axis=0)
+            y_lo, y_hi = ys.min(axis=0), ys.max(axis=0)
+        g = (np.arange(lat.n + 1, dtype=np.float64) * lat.half)[:, None]  # node coordinates
+        pad = r + 1.0
+        xb = bits_of((g >= x_lo - pad) & (g <= x_hi + pad))
+        yb = bits_of((g >= y_lo - pad) & (g <= y_hi + pad))
+        self._near = (xb, yb)
+        return self._near
 
     def _columns(self) -> tuple[np.ndarray, np.ndarray]:
         """The users' x and y in every slot 0..T, (T+1, N) each: ``users_at(t)``'s values."""
         if self._cols is None:
             T, xy0 = self.slots, self.xy0
-            if self.track is not None:
-                x = np.ascontiguousarray(self.track[:, :, 0])
-                y = np.ascontiguousarray(self.track[:, :, 1])
+            if self.track is not None:  # rows contiguous (a Gauss–Markov track already is)
+                x, y = self.track[:, :, 0], self.track[:, :, 1]
+                if x.strides[1] != x.itemsize:
+                    x, y = np.ascontiguousarray(x), np.ascontiguousarray(y)
             elif self.velocity is None:
                 x = np.broadcast_to(np.ascontiguousarray(xy0[:, 0]), (T + 1, xy0.shape[0]))
                 y = np.broadcast_to(np.ascontiguousarray(xy0[:, 1]), (T + 1, xy0.shape[0]))

@@ -130,8 +130,12 @@ def random_waypoint_track(
             "random_waypoint: need 0 < speed min <= max and 0 <= pause min <= max, "
             f"got speed {list(speed)}, pause {list(pause)}"
         )
-    here, out = _start(xy0, slots)
+    here, track = _start(xy0, slots)
     n, side = here.shape[0], float(side)
+    # kept as (T+1, 2, N), x and y rows per slot, and returned as its (T+1, N, 2) view ``out``
+    buf = np.empty((slots + 1, 2, n), dtype=np.float64)
+    buf[0] = track[0].T
+    out = buf.transpose(0, 2, 1)
     t0 = np.ones(n, dtype=np.int64)  # the slot in which each user's next leg starts
     first = True
     while True:
@@ -152,9 +156,13 @@ def random_waypoint_track(
             # every user from slot 1 to T: k slots into its first leg (past its end the user
             # stays on the waypoint until its next leg, drawn in a later round, overwrites)
             k = np.arange(1, slots + 1)[:, None]  # (T, 1)
-            pos = q + np.minimum(k * rate, 1.0)[..., None] * delta
-            np.copyto(pos, way, where=(k >= legs)[..., None])  # exactly on the waypoint
-            out[1:] = pos
+            frac = np.minimum(k * rate, 1.0)  # (T, N)
+            home = k >= legs  # exactly on the waypoint
+            for c in (0, 1):  # x, then y: q + frac·delta
+                plane = buf[1:, c]
+                np.multiply(frac, delta[:, c], out=plane)
+                plane += q[:, c]
+                np.copyto(plane, way[:, c], where=home)
         else:
             # only the slots of this leg and pause inside the episode, user after user
             span = np.minimum(legs + rest, slots + 1 - start)
@@ -227,6 +235,10 @@ def gauss_markov_track(
     w = rng.standard_normal((slots, 2, n))
     if slots == 0:
         return out
+    # the track is kept as (T+1, 2, N) (x and y rows per slot, the layout of the computation)
+    # and returned as its (T+1, N, 2) view: the same values, without a transposing copy
+    buf = np.empty((slots + 1, 2, n), dtype=np.float64)
+    buf[0] = start.T
     c = math.sqrt(1.0 - a * a)
     mean = np.array([float(speed), float(direction)])[:, None]  # (2, 1)
     w *= c * np.array([float(speed_std), float(direction_std)])[:, None]
@@ -234,7 +246,7 @@ def gauss_markov_track(
     sd = _scan(w, a, mean)  # (T, 2, N): speeds, headings (in place of the noise)
     s = np.maximum(sd[:, 0], 0.0, out=sd[:, 0])
     # the free path, (T, 2, N): x and y rows
-    free = np.empty_like(sd)
+    free = buf[1:]
     np.cos(sd[:, 1], out=free[:, 0])
     np.sin(sd[:, 1], out=free[:, 1])
     free *= s[:, None]
@@ -244,5 +256,4 @@ def gauss_markov_track(
     outside = (free < 0.0) | (free > side)
     if outside.any():
         free[outside] = fold(free[outside], side)
-    out[1:] = free.transpose(0, 2, 1)
-    return out
+    return buf.transpose(0, 2, 1)

@@ -34,7 +34,7 @@ import numpy as np
 from ..channel import Channel, los_distance, path_loss_db
 from ..lattice import N_ACTIONS, Lattice, MoveTable, move_table, node_id
 from ..scenario import Scenario
-from .coverage import EpisodeCoverage
+from .coverage import EpisodeCoverage, coverage_tables
 from .levels import CLIMB, DESCEND, action_names, action_rewards_levels, move, step_levels
 from .rewards import (
     RewardCoefficients,
@@ -253,6 +253,12 @@ class WorldRules:
         if los_u is None:
             if track is None and self.n_levels == 1:
                 return (EpisodeCoverage(lat, self.radii[0], T, xy0, velocity, jitter),)
+            if track is None and velocity is None and jitter is None:  # stationary: a table each
+                tables = coverage_tables(lat, xy0, self.radii)
+                return tuple(
+                    EpisodeCoverage(lat, r, T, xy0, None, None, table=tab)
+                    for r, tab in zip(self.radii, tables, strict=True)
+                )
             return tuple(
                 EpisodeCoverage(lat, r, T, xy0, velocity, jitter, track=track) for r in self.radii
             )
