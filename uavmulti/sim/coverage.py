@@ -4,15 +4,15 @@ A user is covered in a slot when its horizontal (Euclidean, ground-plane) distan
 hover point is at most the coverage radius. The radius is one number (the disk model, and the
 air-to-ground channel with its mean path loss: the ground radius of the UAV's altitude), or one
 number per user and slot (the channel with a line-of-sight draw per user and slot: each user's
-own effective radius, ``docs/model.md``). :func:`coverage` is the definition; the tables below
-compute the same float comparison for every grid node at once (one slot's users) or for users
-moving on straight lines, and :class:`EpisodeCoverage` answers "which users does node p cover in
+own effective radius, ``docs/model.md``). :func:`coverage` is the definition; the tables
+(:mod:`uavmulti.sim.tables`: every grid node at once for one slot's users) and the runs of
+:mod:`uavmulti.sim.motion_events` (users moving on straight lines) compute the same float
+comparison, and :class:`EpisodeCoverage` answers "which users does node p cover in
 slot t" for one episode from whichever of them applies.
 """
 
 from __future__ import annotations
 
-import functools
 from collections.abc import Sequence
 from typing import Any
 
@@ -21,6 +21,7 @@ import numpy as np
 from ..lattice import Lattice, node_id
 from .bitsets import bits_of
 from .motion_events import moving_coverage_events, node_timeline
+from .tables import coverage_table, coverage_tables, grid_floats, row_bits
 from .users import users_at
 
 __all__ = [
@@ -31,138 +32,6 @@ __all__ = [
     "moving_coverage_events",
     "node_timeline",
 ]
-
-
-@functools.lru_cache(maxsize=16)
-def _box_offsets(m: int) -> np.ndarray:
-    off = np.arange(-m, m + 2)
-    ox, oy = np.meshgrid(off, off, indexing="ij")
-    return np.stack([ox.ravel(), oy.ravel()], axis=1)
-
-
-#: Above this many (user, node) hits a table is filled by rows of a bool matrix packed into ints
-#: (:func:`~uavmulti.sim.bitsets.bits_of`) rather than one Python ``|=`` per hit: the same bits.
-_DENSE_HITS = 512
-#: Most bool cells of one such matrix (rows are filled a block of nodes at a time).
-_DENSE_CELLS = 1 << 22
-
-
-def _fill(table: list[int], users: np.ndarray, nodes: np.ndarray, n_users: int) -> None:
-    """``table[nodes[i]] |= 1 << users[i]`` for every hit i."""
-    n_nodes = len(table)
-    if users.size <= _DENSE_HITS or n_nodes * n_users > _DENSE_CELLS:
-        for u, node in zip(users.tolist(), nodes.tolist(), strict=True):
-            table[node] |= 1 << u
-        return
-    # one row per node that has a hit (users sit in a few places: most nodes have none)
-    present = np.bincount(nodes, minlength=n_nodes) > 0
-    rows = np.flatnonzero(present)
-    mask = np.zeros((rows.size, n_users), dtype=bool)
-    mask[(np.cumsum(present) - 1)[nodes], users] = True
-    for node, bits in zip(rows.tolist(), bits_of(mask), strict=True):
-        table[node] |= bits
-
-
-@functools.lru_cache(maxsize=16)
-def _grid_xy(lattice: Lattice) -> tuple[np.ndarray, np.ndarray]:
-    h = lattice.grid_h() * lattice.half
-    return np.ascontiguousarray(h[:, 0:1]), np.ascontiguousarray(h[:, 1:2])
-
-
-@functools.lru_cache(maxsize=16)
-def _grid_floats(lattice: Lattice) -> tuple[list[float], list[float]]:
-    """The grid nodes' x and y in metres as Python floats (the values of :func:`_grid_xy`)."""
-    gx, gy = _grid_xy(lattice)
-    return gx[:, 0].tolist(), gy[:, 0].tolist()
-
-
-def _grid_table(lattice: Lattice, user_xy: np.ndarray, radius: float | np.ndarray) -> list[int]:
-    """:func:`coverage_table` by testing every (node, user) pair: ``bits_of(coverage(...))``
-    with x and y as separate arrays (faster when the radius spans much of the grid)."""
-    gx, gy = _grid_xy(lattice)
-    dx = gx - user_xy[:, 0]  # (nodes, N): coverage()'s (uav − user), squared and summed
-    dy = gy - user_xy[:, 1]
-    dx *= dx
-    dy *= dy
-    dx += dy
-    return bits_of(dx <= radius * radius)
-
-
-def coverage_table(lattice: Lattice, user_xy: np.ndarray, radius: float | np.ndarray) -> list[int]:
-    """Coverage bitset of every grid node ((n+1)² ints, node order) for users ``user_xy`` (N, 2).
-
-    ``radius``: one radius, or one per user ((N,) array; NaN: covered nowhere). Equal to
-    ``bits_of(coverage(grid_xy, user_xy, radius))`` (the same float comparison), but it only
-    tests, for each user, the nodes of its bounding box of half-side ``radius`` (the largest
-    radius for an array): O(N·(R/l)²) instead of O(N·M).
-    """
-    half, n = lattice.half, lattice.n
-    per_user = isinstance(radius, np.ndarray)
-    if per_user:
-        if user_xy.shape[0] == 0:
-            return [0] * lattice.n_nodes
-        r2 = (radius * radius)[:, None]  # coverage()'s radius * radius, per user
-        r_max = float(np.fmax.reduce(radius))  # NaN (covered nowhere) left out
-        if not r_max >= 0.0:
-            return [0] * lattice.n_nodes
-        m = int(np.ceil(r_max / half))
-    else:
-        m = int(np.ceil(radius / half))
-    if 4 * (2 * m + 2) ** 2 >= lattice.n_nodes:  # the boxes span much of the grid
-        return _grid_table(lattice, user_xy, radius)
-    cx, cy, d2 = _box_pairs(lattice, user_xy, m)
-    close = d2 <= r2 if per_user else d2 <= radius * radius
-    hit = close & (cx >= 0) & (cx <= n) & (cy >= 0) & (cy <= n)
-    users = np.nonzero(hit)[0]
-    table = [0] * lattice.n_nodes
-    _fill(table, users, node_id(cx[hit], cy[hit], n), int(user_xy.shape[0]))
-    return table
-
-
-def _box_pairs(
-    lattice: Lattice, user_xy: np.ndarray, m: int
-) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """For each user (rows) the nodes of its box of half-side m (columns, outside the grid
-    too): their x and y (half-cell coordinates) and squared distances to the user, (N, C) each."""
-    half = lattice.half
-    base = np.floor(user_xy / half).astype(np.int64)  # (N, 2) lower-left node of the user's cell
-    off = _box_offsets(m)  # (C, 2)
-    # x and y as separate (N, C) arrays: numpy is several times slower on a trailing axis of 2
-    cx = base[:, 0:1] + off[:, 0]
-    cy = base[:, 1:2] + off[:, 1]
-    dx = cx * half - user_xy[:, 0:1]
-    dy = cy * half - user_xy[:, 1:2]
-    dx *= dx
-    dy *= dy
-    dx += dy  # the same float operations as coverage(): (node − user)², summed
-    return cx, cy, dx
-
-
-def coverage_tables(
-    lattice: Lattice, user_xy: np.ndarray, radii: Sequence[float]
-) -> list[list[int]]:
-    """``coverage_table(lattice, user_xy, r)`` for each radius r of ``radii`` (one set of users
-    seen from several altitudes). The candidate (user, node) pairs and their squared distances
-    are computed once, for the largest radius, and compared with each r²: the same float
-    comparison, so the same tables."""
-    rs = [float(r) for r in radii]
-    half, n = lattice.half, lattice.n
-    m = int(np.ceil(max(rs) / half)) if rs else 0
-    if len(rs) < 2 or user_xy.shape[0] == 0 or 4 * (2 * m + 2) ** 2 >= lattice.n_nodes:
-        return [coverage_table(lattice, user_xy, r) for r in rs]
-    cx, cy, d2 = _box_pairs(lattice, user_xy, m)
-    r_max = max(rs)
-    inside = (d2 <= r_max * r_max) & (cx >= 0) & (cx <= n) & (cy >= 0) & (cy <= n)
-    users, col = np.nonzero(inside)
-    d2 = d2[users, col]
-    nodes = node_id(cx[users, col], cy[users, col], n)
-    out = []
-    for r in rs:
-        sel = d2 <= r * r
-        table = [0] * lattice.n_nodes
-        _fill(table, users[sel], nodes[sel], int(user_xy.shape[0]))
-        out.append(table)
-    return out
 
 
 def coverage(uav_xy: np.ndarray, user_xy: np.ndarray, radius: float | np.ndarray) -> np.ndarray:
@@ -187,7 +56,9 @@ class EpisodeCoverage:
       intervals (:func:`moving_coverage_events`, ``events``), turned into a per-slot timeline
       on a node's first use.
     - Otherwise (users on tracks, per-user radii, a random walk): slot by slot, with a memo
-      per slot. The nodes asked for are tested with :func:`coverage`'s comparison and kept;
+      per slot. A node that no user comes within the largest radius (plus 1 m) of, in x and
+      in y, in any slot of the episode covers nobody and is answered without a test; the
+      other nodes asked for are tested with :func:`coverage`'s comparison and kept;
       once a slot has been asked for more than an eighth of the grid (or by
       :meth:`slot_table`), its whole table is built (:func:`coverage_table` on that slot's
       users and radii) and kept instead.
@@ -196,7 +67,9 @@ class EpisodeCoverage:
 
     Every path gives the same bitsets (the same float comparison).
 
-    Built once per episode; the tables are never edited, and the timelines and per-slot tables
+    ``table``: the stationary users' table when the caller has it already (one set of users
+    at several altitudes: :func:`coverage_tables`). Built once per episode; the tables are
+    never edited, and the timelines and per-slot tables
     are a memo that any copy of the episode may share, so a deep copy returns the object itself.
     """
 
@@ -259,7 +132,7 @@ class EpisodeCoverage:
         self._tables: dict[int, list[int]] = {}  # per slot: the whole table
         self._found: dict[int, dict[int, int]] = {}  # per slot: nodes tested one by one
         self._cols: tuple[np.ndarray, np.ndarray] | None = None  # users' x, y per slot
-        self._grid = (*_grid_floats(lattice), *_grid_xy(lattice)) if self._per_slot else None
+        self._grid = grid_floats(lattice) if self._per_slot else None
         self._near: tuple[list[int], list[int]] | None = None  # users near each grid column, row
         self._n1, self._n_nodes = lattice.n + 1, lattice.n_nodes
         self._lines: dict[int, list[int]] = {}
@@ -326,6 +199,16 @@ class EpisodeCoverage:
         table = self.table
         if table is not None:
             return [table[p] for p in nodes]
+        if self._per_slot and 0 <= t <= self.slots:
+            if len(nodes) == 1:  # the env's step with one UAV: most nodes have nobody near
+                xb, yb = self._near or self._near_users()
+                ix, iy = divmod(nodes[0], self._n1)
+                if not xb[ix] & yb[iy]:
+                    return [0]
+            tab = self._tables.get(t)
+            if tab is None:
+                return self._few(nodes, t)
+            return [tab[p] for p in nodes]
         if self.events is not None and 0 <= t <= self.slots:
             lines = self._lines
             out = []
@@ -335,8 +218,8 @@ class EpisodeCoverage:
                     line = self.timeline(p)
                 out.append(line[t])
             return out
-        if self._per_slot:
-            s = t if 0 <= t <= self.slots else self._memo_slot(t)
+        if self._per_slot:  # a slot outside 0..T
+            s = self._memo_slot(t)
             if s is not None:
                 tab = self._tables.get(s)
                 if tab is None:
@@ -396,24 +279,23 @@ class EpisodeCoverage:
         is far above the rounding of the comparison."""
         lat = self.lattice
         xs, ys = self._cols or self._columns()
-        if self.radii is None:
-            r = float(self.radius)
-        else:
-            r = float(np.fmax.reduce(self.radii, axis=None)) if self.radii.size else np.nan
+        radii = self.radii
+        r = float(self.radius if radii is None else np.fmax.reduce(radii, axis=None, initial=-1.0))
         if not r >= 0.0 or xs.shape[1] == 0:  # nobody covered anywhere (NaN radii, no users)
             self._near = ([0] * (lat.n + 1), [0] * (lat.n + 1))
             return self._near
         if self.track is None and self.velocity is None:  # stationary users
-            x_lo = x_hi = self.xy0[:, 0]
-            y_lo = y_hi = self.xy0[:, 1]
+            lo = hi = self.xy0
+        elif self.track is not None:
+            lo, hi = self.track.min(axis=0), self.track.max(axis=0)  # (N, 2)
         else:
-            x_lo, x_hi = xs.min(axis=0), xs.max(axis=0)
-            y_lo, y_hi = ys.min(axis=0), ys.max(axis=0)
-        g = (np.arange(lat.n + 1, dtype=np.float64) * lat.half)[:, None]  # node coordinates
+            lo = np.stack([xs.min(axis=0), ys.min(axis=0)], axis=1)
+            hi = np.stack([xs.max(axis=0), ys.max(axis=0)], axis=1)
+        g = (np.arange(lat.n + 1, dtype=np.float64) * lat.half)[:, None, None]  # node coordinates
         pad = r + 1.0
-        xb = bits_of((g >= x_lo - pad) & (g <= x_hi + pad))
-        yb = bits_of((g >= y_lo - pad) & (g <= y_hi + pad))
-        self._near = (xb, yb)
+        near = (g >= lo - pad) & (g <= hi + pad)  # (n+1, N, 2): column (x), row (y)
+        bits = row_bits(near.transpose(2, 0, 1).reshape(2 * (lat.n + 1), -1))
+        self._near = (bits[: lat.n + 1], bits[lat.n + 1 :])
         return self._near
 
     def _columns(self) -> tuple[np.ndarray, np.ndarray]:
@@ -445,7 +327,7 @@ class EpisodeCoverage:
         ux, uy = xs[s], ys[s]
         r2 = self._r2
         lim = self.radius * self.radius if r2 is None else r2[s]
-        gx, gy, ax, ay = self._grid  # type: ignore[misc]
+        gx, gy = self._grid  # type: ignore[misc]
         if len(nodes) == 1:
             p = nodes[0]
             dx = gx[p] - ux
@@ -454,12 +336,12 @@ class EpisodeCoverage:
             dy *= dy
             dx += dy
             return [int.from_bytes(np.packbits(dx <= lim, bitorder="little").tobytes(), "little")]
-        dx = ax[nodes] - ux  # (k, N)
-        dy = ay[nodes] - uy
+        dx = np.array([gx[p] for p in nodes])[:, None] - ux  # (k, N); faster than ax[nodes]
+        dy = np.array([gy[p] for p in nodes])[:, None] - uy
         dx *= dx
         dy *= dy
         dx += dy
-        return bits_of(dx <= lim)
+        return row_bits(dx <= lim)
 
     def points(self, pos: Sequence[tuple[int, int]], t: int) -> list[int]:
         """Coverage bitsets of hover points ``pos`` (half-cell coordinates, any, even outside the

@@ -58,7 +58,9 @@ area (a user that starts outside is folded in on its first step).
 **Arithmetic.** Both models are vectorised over users and computed in closed form over the
 slots (the recursions by a log-depth scan, the free path by a cumulative sum, a leg's
 positions from its start and its slot count k), not by stepping slot after slot; the float
-rounding is that of this computation, the same on every run.
+rounding is that of this computation, the same on every run. Both compute x and y as rows per
+slot, (T + 1, 2, N), and return that buffer's (T + 1, N, 2) view (no transposing copy; each
+slot's x and y are contiguous rows for the coverage tests).
 """
 
 from __future__ import annotations
@@ -253,7 +255,7 @@ def gauss_markov_track(
     np.cumsum(free, axis=0, out=free)
     free += start.T
     side = float(side)
-    outside = (free < 0.0) | (free > side)
-    if outside.any():
+    if free.size and (free.min() < 0.0 or free.max() > side):  # cheaper than the mask
+        outside = (free < 0.0) | (free > side)
         free[outside] = fold(free[outside], side)
     return buf.transpose(0, 2, 1)

@@ -36,6 +36,7 @@ from ..lattice import N_ACTIONS, Lattice, MoveTable, move_table, node_id
 from ..scenario import Scenario
 from .coverage import EpisodeCoverage, coverage_tables
 from .levels import CLIMB, DESCEND, action_names, action_rewards_levels, move, step_levels
+from .mobility import draw_track
 from .rewards import (
     RewardCoefficients,
     SlotRewards,
@@ -192,8 +193,6 @@ class WorldRules:
         jitter = jitter_offsets(rng, n_users, T, mix.jitter_std) if drift else None
         track = None
         if self.track_mobility is not None:
-            from .mobility import draw_track
-
             track = draw_track(rng, xy0, self.track_mobility, T, self.lattice.side)
         los_u = rng.random((T + 1, n_users)) if self.los_radii is not None else None
         coverages = self.episode_coverages(xy0, velocity, jitter, track, los_u)
