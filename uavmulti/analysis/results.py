@@ -59,6 +59,7 @@ __all__ = [
     "FORMAT_INLINE",
     "FORMAT_STREAMED",
     "INLINE_EPISODES",
+    "read_results_json",
     "RESULTS_FORMAT",
     "REQUIRED_FIELDS",
     "SUMMARY_FIELDS",
@@ -324,16 +325,9 @@ def _get(data: Mapping[str, Any], dotted: str) -> Any:
     return node
 
 
-def load_results(
-    path: str | os.PathLike[str], skip: Collection[str] = ("trajectory", "altitudes")
-) -> dict[str, Any]:
-    """Read and check a results file; ``ValueError`` naming the file and the field otherwise.
-
-    The result carries ``_path`` (the file name) besides the file's own fields, and ``n_users``
-    (from the file, else from the bundled scenario of that name). A format-2 file gets its
-    ``per_episode`` lists from its JSON Lines file (:func:`read_episodes`, leaving out ``skip``).
-    """
-    p = Path(path)
+def read_results_json(p: Path) -> dict[str, Any]:
+    """A results file's JSON object, of a format this uavmulti reads; ``ValueError`` (or
+    ``FileNotFoundError``) naming the file otherwise. Nothing else is checked here."""
     try:
         text = p.read_text(encoding="utf-8")
     except FileNotFoundError:
@@ -352,6 +346,21 @@ def load_results(
             f"{p}: format: {fmt!r} is not a results format this uavmulti reads "
             f"({FORMAT_INLINE} or {FORMAT_STREAMED})"
         )
+    return data
+
+
+def load_results(
+    path: str | os.PathLike[str], skip: Collection[str] = ("trajectory", "altitudes")
+) -> dict[str, Any]:
+    """Read and check a results file; ``ValueError`` naming the file and the field otherwise.
+
+    The result carries ``_path`` (the file name) besides the file's own fields, and ``n_users``
+    (from the file, else from the bundled scenario of that name). A format-2 file gets its
+    ``per_episode`` lists from its JSON Lines file (:func:`read_episodes`, leaving out ``skip``).
+    """
+    p = Path(path)
+    data = read_results_json(p)
+    fmt = data.get("format", FORMAT_INLINE)
     if fmt == FORMAT_STREAMED and "per_episode" not in data:
         name = data.get("episodes_file")
         if not isinstance(name, str) or not name:

@@ -15,7 +15,6 @@ ValueError naming the file and the field.
 from __future__ import annotations
 
 import csv
-import json
 import math
 from dataclasses import dataclass
 from pathlib import Path
@@ -28,6 +27,7 @@ from ..analysis.results import (
     FORMAT_STREAMED,
     check_results,
     iter_episodes,
+    read_results_json,
 )
 from .cells import Cell
 from .store import cell_dir
@@ -99,34 +99,11 @@ def read_learning_curve(path: Path) -> np.ndarray:
 _KEEP = ("distinct_users", "avg_delay", "fairness")
 
 
-def _read_json(path: Path) -> dict[str, Any]:
-    try:
-        text = path.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise FileNotFoundError(f"{path}: no such results file") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise ValueError(f"{path}: cannot read results file ({exc.__class__.__name__})") from None
-    try:
-        data = json.loads(text)
-    except json.JSONDecodeError as exc:
-        raise ValueError(
-            f"{path}: not a JSON results file (line {exc.lineno}: {exc.msg})"
-        ) from None
-    if not isinstance(data, dict):
-        raise ValueError(f"{path}: not a results file (expected a JSON object)")
-    return data
-
-
 def read_cell_results(path: Path) -> dict[str, Any]:
     """A cell's results file, checked, with ``per_episode`` (module docstring): format 1 as it
     is, format 2 with only distinct users, delays and fairness read from its lines."""
-    data = _read_json(path)
+    data = read_results_json(path)
     fmt = data.get("format", FORMAT_INLINE)
-    if fmt not in (FORMAT_INLINE, FORMAT_STREAMED):
-        raise ValueError(
-            f"{path}: format: {fmt!r} is not a results format this uavmulti reads "
-            f"({FORMAT_INLINE} or {FORMAT_STREAMED})"
-        )
     if fmt == FORMAT_STREAMED and "per_episode" not in data:
         name = data.get("episodes_file")
         if not isinstance(name, str) or not name:
