@@ -21,6 +21,7 @@ LAYERS = (
     ("sim",),
     ("envs",),
     ("oracle",),
+    ("planners",),
     ("rl",),
     ("policies",),
     ("analysis",),

@@ -11,7 +11,7 @@ from hypothesis import strategies as st
 
 from uavmulti.envs.coverage import CoverageParallelEnv
 from uavmulti.lattice import move_table
-from uavmulti.policies.planning import (
+from uavmulti.planners.planning import (
     PlanningView,
     int_of_words,
     move_targets,

@@ -13,8 +13,8 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 from uavmulti.envs.coverage import CoverageParallelEnv
+from uavmulti.planners.planning import PlanningView, int_of_words, level_moves
 from uavmulti.policies import make_policy
-from uavmulti.policies.planning import PlanningView, int_of_words, level_moves
 from uavmulti.scenario import Scenario
 from uavmulti.scenario.schema import build_scenario
 
