@@ -207,7 +207,11 @@ def training_time(model: str | None, c: Checks | None = None) -> str:
     except (OSError, ValueError, KeyError, TypeError):
         return f"training wall time: not recorded ({info} has no train_wall_s)"
     device = data.get("train_device", "?")
-    line = f"training wall time: {wall:.0f} s ({wall / 60:.1f} min) on {device}"
+    demo = data.get("demonstrations") or {}
+    steps = (("collect_s", "collecting demonstrations"), ("pretrain_s", "pre-training"))
+    parts = [f"{demo[k]:.0f} s {what}" for k, what in steps if k in demo]
+    share = f" (of which {', '.join(parts)})" if parts else ""
+    line = f"training wall time: {wall:.0f} s ({wall / 60:.1f} min) on {device}{share}"
     if c is not None:
         c.add(wall <= TRAIN_LIMIT_S, f"{line} ≤ {TRAIN_LIMIT_S // 60} min")
     return line

@@ -17,6 +17,7 @@ def test_a_generalist_report_has_the_table_across_scenarios(tmp_path, monkeypatc
     run = tmp_path / "gen"
     argv = ["train", "families/mixed", "--preset", "generalist", "--n-uavs", "1"]
     argv += ["--timesteps", "600", "--eval-episodes", "2", "--out", str(run), "--no-progress"]
+    argv += ["--demo-episodes", "2", "--pretrain-steps", "10"]
     assert cli.main(argv) == 0
     report = (run / "report.md").read_text()
     assert "## Every bundled scenario" in report
@@ -33,7 +34,7 @@ def test_training_on_a_family_with_varying_teams_needs_one_team_size(tmp_path):
     from uavmulti.rl.config import preset
     from uavmulti.rl.train import run_training
 
-    cfg = preset("generalist", scenario="families/mixed", timesteps=300, out=str(tmp_path / "r"))
+    cfg = preset("default", scenario="families/mixed", timesteps=300, out=str(tmp_path / "r"))
     with pytest.raises(ValueError, match=r"^n_uavs: the family 'families/mixed' draws 1–4 UAVs"):
         run_training(cfg)
     assert not (tmp_path / "r").exists()
@@ -41,12 +42,17 @@ def test_training_on_a_family_with_varying_teams_needs_one_team_size(tmp_path):
 
 def test_the_cli_trains_a_family_with_its_smallest_team_and_says_so(capsys):
     from uavmulti.cli.train_args import TrainArgs, config_from_args
+    from uavmulti.rl.config import copy_teams
 
-    cfg = config_from_args(TrainArgs(scenario="families/mixed", preset="generalist"))
+    cfg = config_from_args(TrainArgs(scenario="families/mixed", preset="default"))
     assert cfg.n_uavs == 1
     assert (
         "note: families/mixed draws 1–4 UAVs per episode; training with 1"
         in capsys.readouterr().err
     )
     fixed = config_from_args(TrainArgs(scenario="families/mixed", preset="generalist", n_uavs=3))
-    assert fixed.n_uavs == 3 and capsys.readouterr().err == ""
+    assert fixed.n_uavs == 3 and capsys.readouterr().err == "" and copy_teams(fixed) is None
+    # the generalist trains every team size of the family at once (all_teams): no note
+    every = config_from_args(TrainArgs(scenario="families/mixed", preset="generalist"))
+    assert every.n_uavs is None and capsys.readouterr().err == ""
+    assert copy_teams(every) == [1, 2, 3, 4, 1, 2, 3, 4]

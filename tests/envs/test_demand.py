@@ -92,7 +92,7 @@ def brute_vector(env: CoverageParallelEnv, team: np.ndarray, own: np.ndarray) ->
     w, n = env.world, env.lattice.n
     n1, b = n + 1, n_blocks(n)
     lay = demand_layout(n)
-    out = np.zeros((w.n_uavs, lay["scalars"].stop), dtype=np.float32)
+    out = np.zeros((w.n_uavs, lay["team_rank"].stop), dtype=np.float32)
 
     def inside(hx: int, hy: int) -> bool:
         return 0 <= hx <= n and 0 <= hy <= n
@@ -135,6 +135,8 @@ def brute_vector(env: CoverageParallelEnv, team: np.ndarray, own: np.ndarray) ->
             1.0 - w.tally.covered.bit_count() / w.n_users,
             min(int(team.max()), 100) * 0.1,
         )
+        lower = sum(1 for j in range(i) if w.pos[j] == (px, py))
+        out[i, lay["team_rank"].start] = min(lower, 4) / 4
     return out
 
 
@@ -224,6 +226,24 @@ def test_many_uavs_on_one_node_clip_teammates():
     check(env, obs)
 
 
+def test_uavs_on_one_node_are_told_apart_by_their_rank():
+    """Six UAVs started together see the same vector but for the rank: lower-indexed UAVs on
+    their node, min(r, 4) / 4; a UAV that moves away is rank 0 on its own node."""
+    env = world(6)
+    obs, _ = env.reset(seed=0)
+    rank = env.obs_mode.layout["team_rank"].start
+    assert [float(obs[a][rank]) for a in env.agents] == [0.0, 0.25, 0.5, 0.75, 1.0, 1.0]
+    first = obs["uav_1"].copy()
+    first[rank] = obs["uav_2"][rank]
+    assert np.array_equal(first, obs["uav_2"])  # nothing else differs (both see uav_0's claims)
+    obs, *_ = env.step({a: (1 if a == "uav_1" else 0) for a in env.agents})
+    assert [float(obs[a][rank]) for a in env.agents] == [0.0, 0.0, 0.25, 0.5, 0.75, 1.0]
+    check(env, obs)
+    one = world(1)
+    obs, _ = one.reset(seed=0)
+    assert obs["uav_0"][rank] == 0.0
+
+
 def test_space_independent_of_team_slots_users():
     spaces = []
     for k, slots, users in ((1, 67, 100), (4, 20, 50), (7, 33, 150)):
@@ -233,13 +253,13 @@ def test_space_independent_of_team_slots_users():
         space = env.observation_space("uav_0")
         assert all(env.observation_space(a) is space for a in env.possible_agents)
         spaces.append(space)
-    assert spaces[0].shape == (733,) and spaces[0].dtype == np.float32
+    assert spaces[0].shape == (734,) and spaces[0].dtype == np.float32
     for s in spaces[1:]:
         assert s.shape == spaces[0].shape
         assert np.array_equal(s.low, spaces[0].low) and np.array_equal(s.high, spaces[0].high)
     small = point_scenario(area={"cells_per_side": 6}, observation={"mode": "demand"})
     other = CoverageParallelEnv(small)
-    assert other.observation_space("uav_0").shape == (4 * 121 + 3 * 25 + 6,)  # n = 12: B = 5
+    assert other.observation_space("uav_0").shape == (4 * 121 + 3 * 25 + 6 + 1,)  # n = 12: B = 5
 
 
 @pytest.mark.parametrize("scenario", ["paper/mobile_k4", "multi/k8_four_uavs"])

@@ -139,6 +139,8 @@ def brute_demand(env: CoverageParallelEnv) -> np.ndarray:
             1.0 - w.tally.covered.bit_count() / w.n_users,
             min(int(team[lv].max()), 100) * 0.1,
         )
+        lower = sum(1 for j in range(i) if w.pos[j] == w.pos[i])
+        out[i, lay["team_rank"].start] = min(lower, 4) / 4
         if not shown:
             continue
         up = min(int(team[lv + 1, node[i]]), 100) * 0.1 if lv + 1 < len(alts) else 0.0

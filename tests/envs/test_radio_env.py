@@ -197,7 +197,7 @@ def _shapes(scn: Scenario, k: int) -> dict[str, tuple[int, ...]]:
 @pytest.mark.parametrize("k", [1, 3])
 def test_observation_and_state_shapes(k):
     """Altitude levels add one feature per altitude shown; one altitude adds nothing."""
-    n_feat = 733  # the demand vector on the paper's lattice
+    n_feat = 734  # the demand vector on the paper's lattice
     w2 = (2 * WINDOW + 1) ** 2
     p = 221  # hover points
     assert _shapes(radio(levels=None), k) == {
@@ -269,7 +269,7 @@ def test_demand_altitude_parts_come_after_the_legacy_layout():
     obs, _ = env.reset(seed=3)
     lay_old = demand_layout(20)
     assert env.obs_mode.layout["scalars"] == lay_old["scalars"]
-    assert env.observation_space("uav_0").shape[0] == lay_old["scalars"].stop + 121 + 3
+    assert env.observation_space("uav_0").shape[0] == lay_old["scalars"].stop + 121 + 3 + 1
 
 
 # ----------------------------------------------------------------------------- rendering

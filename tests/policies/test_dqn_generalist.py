@@ -23,6 +23,7 @@ def generalist(tmp_path_factory):
     out = tmp_path_factory.mktemp("gen") / "run"
     argv = ["train", "families/mixed", "--preset", "generalist", "--n-uavs", "1"]
     argv += ["--timesteps", "600", "--eval-episodes", "0", "--out", str(out), "--no-progress"]
+    argv += ["--demo-episodes", "2", "--pretrain-steps", "10"]
     assert cli.main(argv) == 0
     return out / "model.zip"
 

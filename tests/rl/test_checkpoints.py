@@ -274,6 +274,43 @@ def test_a_run_on_a_scenario_family_resumes_exactly(tmp_path: Path, monkeypatch)
 
 
 @pytest.mark.slow
+def test_a_run_that_learns_from_demonstrations_on_every_team_size_resumes_exactly(
+    tmp_path: Path, monkeypatch
+) -> None:
+    # copies of 1-4 UAVs, pre-training, then a demonstration minibatch in every gradient step:
+    # the resumed run collects the same demonstrations again and skips the pre-training
+    changes = dict(
+        scenario="families/mixed",
+        overrides={"obs": "demand"},
+        all_teams=True,
+        n_envs=4,
+        timesteps=600,
+        demo_episodes=2,
+        pretrain_steps=30,
+        demo_batch=8,
+    )
+    whole = train(tiny(tmp_path / "whole", **changes))
+    info = json.loads((whole / "train_info.json").read_text())
+    assert (
+        info["demonstrations"]["episodes"] == 8 and info["demonstrations"]["pretrain_steps"] == 30
+    )
+    assert info["probes"][0]["timesteps"] == 0  # the pre-trained weights are probed first
+    real_probe = callbacks.probe_policy
+    _ctrl_c_at_probe(monkeypatch, 4)
+    cfg = tiny(tmp_path / "run", **changes)
+    out = run_training(cfg)
+    monkeypatch.setattr(callbacks, "probe_policy", real_probe)
+    assert out.status == "interrupted"
+    state = json.loads((out.run / "checkpoints" / "state.json").read_text())
+    assert len(state["rng"]["env_copies"]) == 4
+    resumed = run_training(replace(cfg, resume=True))
+    assert resumed.status == "finished"
+    again = json.loads((out.run / "train_info.json").read_text())
+    assert "pretrain_steps" not in again["demonstrations"]  # not pre-trained twice
+    _assert_same_run(whole, out.run, "families/mixed", overrides={"obs": "demand"}, n_uavs=2)
+
+
+@pytest.mark.slow
 def test_resume_rebuilds_a_model_lost_after_the_last_checkpoint(tmp_path: Path) -> None:
     """Killed between the final checkpoint and model.zip: resume finishes from the checkpoint."""
     cfg = tiny(tmp_path / "run", checkpoint_every=8)

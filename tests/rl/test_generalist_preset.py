@@ -40,11 +40,20 @@ def test_the_generalist_preset_is_valid_and_as_documented() -> None:
     assert cfg.preset == "generalist"
     assert (cfg.obs, cfg.net, cfg.net_arch, cfg.reward) == ("demand", "mlp", [256, 256], "coverage")
     assert (cfg.n_envs, cfg.double_q, cfg.n_steps, cfg.gamma) == (8, True, 3, 0.95)
-    assert (cfg.buffer_size, cfg.batch_size, cfg.learning_starts) == (300_000, 256, 10_000)
-    assert (cfg.lr, cfg.lr_final) == (1e-3, 1e-4)
-    assert (cfg.exploration_initial_eps, cfg.exploration_final_eps) == (1.0, 0.03)
-    assert cfg.exploration_fraction == 0.15
+    assert (cfg.buffer_size, cfg.batch_size, cfg.learning_starts) == (300_000, 256, 5_000)
+    assert (cfg.lr, cfg.lr_final) == (5e-4, 5e-5)
+    assert (cfg.exploration_initial_eps, cfg.exploration_final_eps) == (0.1, 0.02)
+    assert cfg.exploration_fraction == 0.2
     assert (cfg.probe_episodes, cfg.keep_best) == (40, True)
+    # it learns from the look-ahead planner first, on every team size of a family
+    assert (cfg.demo_episodes, cfg.demo_horizon, cfg.demo_noise) == (800, 2, 0.2)
+    assert (cfg.pretrain_steps, cfg.demo_batch, cfg.demo_margin, cfg.demo_weight) == (
+        40_000,
+        64,
+        0.8,
+        1.0,
+    )
+    assert cfg.all_teams
     # a budget in transitions: T varies between the episodes of a family
     assert cfg.timesteps == 800_000
     assert training_budget(cfg, slots=44, n_uavs=1) == training_budget(cfg, 67, 4) == 800_000
@@ -76,14 +85,14 @@ def test_the_generalist_sb3_arguments_in_sb3_units() -> None:
     assert kw["gradient_steps"] == 1  # ... one gradient step
     assert kw["batch_size"] == 256
     assert kw["target_update_interval"] == 4_000  # transitions over all UAVs and copies
-    assert (kw["learning_starts"], kw["buffer_size"], kw["n_steps"]) == (10_000, 300_000, 3)
+    assert (kw["learning_starts"], kw["buffer_size"], kw["n_steps"]) == (5_000, 300_000, 3)
     assert (kw["gamma"], kw["exploration_fraction"], kw["exploration_final_eps"]) == (
         0.95,
-        0.15,
-        0.03,
+        0.2,
+        0.02,
     )
     lr = kw["learning_rate"]
-    assert lr(1.0) == pytest.approx(1e-3) and lr(0.0) == pytest.approx(1e-4)
+    assert lr(1.0) == pytest.approx(5e-4) and lr(0.0) == pytest.approx(5e-5)
     # one gradient step per 8 transitions with one UAV per copy; with K UAVs per vector step 8K
     assert transitions_per_gradient_step(cfg, 1) == 8
     assert transitions_per_gradient_step(cfg, 4) == 32
@@ -177,7 +186,13 @@ def test_the_coverage_reward_changes_the_training_reward_only(tmp_path: Path) ->
 @pytest.mark.slow
 @pytest.mark.skipif(not _demand_exists(), reason="observation mode 'demand' does not exist yet")
 def test_a_tiny_generalist_run_on_the_demand_observation(tmp_path: Path) -> None:
-    small = dict(buffer_size=2_000, learning_starts=96, target_update_interval=96)
+    small = dict(
+        buffer_size=2_000,
+        learning_starts=96,
+        target_update_interval=96,
+        demo_episodes=2,
+        pretrain_steps=20,
+    )
     cfg = training_only(
         "generalist",
         overrides={"slots": 12},

@@ -47,7 +47,7 @@ class TrainArgs:
     scenario: str = "paper/large_var_k4"
     """bundled scenario name (paper/large_var_k4) or YAML file"""
     preset: str = field(default="default", metadata={"choices": sorted(PRESETS)})
-    """hyperparameter preset: default (ours, measured), paper (the paper's CNN, lr 1e-4, 500 episodes) or generalist (an informed DQN on the demand observation, 8 copies, about 800k transitions)"""
+    """hyperparameter preset: default (ours, measured), paper (the paper's CNN, lr 1e-4, 500 episodes) or generalist (an informed DQN on the demand observation that learns from the look-ahead planner first, then 800k transitions on every team size of a family)"""
     net: str | None = field(default=None, metadata={"choices": NET_CHOICES})
     """network: mlp, cnn (the paper's), rnn (GRU over the history) or map (CNN over map grids); default: the preset's"""
     episodes: int | None = None
@@ -78,6 +78,10 @@ class TrainArgs:
     """scenario override, e.g. --set slots=20 (repeatable)"""
     progress: bool = True
     """show progress bars"""
+    demo_episodes: int | None = None
+    """look-ahead planner episodes per team size to learn from first (0: none; default: the preset's, 800 for generalist, 0 otherwise)"""
+    pretrain_steps: int | None = None
+    """gradient steps on the demonstrations alone before the DQN's own training (default: the preset's, 40000 for generalist)"""
     device: str = field(default="auto", metadata={"choices": list(DEVICES)})
     """torch device of training: auto (a CUDA GPU when torch sees one, else the CPU), cpu or cuda (an error without a GPU); results on the CPU are reproducible bit for bit"""
 
@@ -118,6 +122,8 @@ def config_from_args(
         "overrides": over or None,
         "progress": args.progress,
         "device": args.device,
+        "demo_episodes": args.demo_episodes,
+        "pretrain_steps": args.pretrain_steps,
     }
     cfg = preset(args.preset, **{**values, **changes})
     if (team := varying_team(cfg)) is not None:

@@ -103,6 +103,9 @@ altitude levels than the family's largest draw is refused (``ValueError``, one l
 - v0 (radio): with ``uavs.altitudes`` actions 9 climb and 10 descend, altitudes in every
   observation mode and in the state, ``info`` ``altitude`` and (with a capacity) ``served``;
   scenarios without these keep every space and value.
+- v0 (demand rank): the ``demand`` observation gains a last entry, the UAV's rank among the UAVs
+  on its node (734 floats on the paper's lattice); models trained on the 733-float vector are
+  refused in one line (another observation shape).
 """
 
 from __future__ import annotations

@@ -26,7 +26,7 @@ B = the smallest odd number with B·S ≥ 2n + 1. Windows hold the (2W+1)² node
 from the UAV's node (±250 m on the paper's lattice), row-major (x offset, then y offset); blocks
 are B×B squares of S×S nodes (250 m) centred on the UAV, covering the whole grid from any node,
 row-major; nodes outside the grid count 0. Index ranges for the paper's lattice (n = 20, B = 9,
-733 floats; :func:`demand_layout` gives them for any n):
+734 floats; :func:`demand_layout` gives them for any n):
 
 ==========  ===================================================================  ========
 index       content                                                              range
@@ -40,7 +40,11 @@ index       content                                                             
 606–726     visited window: 1 where any UAV hovered in a slot so far             {0, 1}
 727–732     remaining slots / T; ``min(remaining slots, 100) / 100``; x / L;      [0, 1]
             y / L; uncovered users / N; max of the team-wide demand map          [0, 10]
+733         rank at the node: lower-indexed UAVs on this UAV's node, ``min(r, 4)/4``  [0, 1]
 ==========  ===================================================================  ========
+
+The rank tells UAVs that stand on one node apart (without it UAVs started together see the same
+vector and, under one shared network, stay together for good); it is 0 for one UAV.
 
 **Bounds and exactness.** A node's count is clipped at 100 users (beyond any bundled scenario)
 and every demand value is an integer sum or maximum of clipped counts times 0.1, rounded once to
@@ -51,8 +55,8 @@ float32 (a window value ``float32(min(d, 100) · 0.1)``, a block sum ``float32(�
 **Altitude levels** (``uavs.altitudes``, A ≥ 2 levels). A UAV's demand is what it would cover at
 its *current* level: one map per level (the coverage of that level, ``world.coverages[level]``),
 and each UAV's window, blocks and max scalar show its own level's map (teammates' claims are
-users a teammate covers at *its* level). Two parts follow the scalars (the indices above keep
-their meaning): ``team_altitude_window`` ((2W+1)² floats), per node the highest normalised
+users a teammate covers at *its* level). Two parts follow the scalars, before the rank (the
+indices up to 732 keep their meaning): ``team_altitude_window`` ((2W+1)² floats), per node the highest normalised
 altitude (h / max(altitudes), :mod:`uavmulti.envs.altitudes`; 0: no other UAV there) of the
 OTHER UAVs there, in [0, 1]; and ``altitude_scalars``: this UAV's normalised altitude, then the
 demand at its own node one level up and one level down (``min(d/10, 10)`` of the team-wide map
@@ -118,6 +122,7 @@ def demand_layout(n: int, levels: bool = False) -> dict[str, slice]:
     ]
     if levels:
         sizes += [("team_altitude_window", w2), ("altitude_scalars", len(ALTITUDE_SCALARS))]
+    sizes.append(("team_rank", 1))
     out, i = {}, 0
     for name, size in sizes:
         out[name] = slice(i, i + size)
@@ -162,7 +167,7 @@ class DemandObservation:
         high[lay["team_block_sum"]] = BLOCK * BLOCK * TEAM_CAP
         high[lay["scalars"].stop - 1] = DEMAND_CAP
         if self._alt is not None:
-            high[lay["altitude_scalars"].start + 1 :] = DEMAND_CAP
+            high[lay["altitude_scalars"].start + 1 : lay["altitude_scalars"].stop] = DEMAND_CAP
         self.space = spaces.Box(0.0, high, dtype=np.float32)
         index_tables(n)  # built once per lattice size; looked up, not stored (cheap copies)
         block_groups(n)
@@ -190,6 +195,7 @@ class DemandObservation:
         self._de = lay["demand_block_max"].stop
         self._in0, self._vis0 = lay["inside_window"].start, lay["visited_window"].start
         self._sc0, self._sc1 = lay["scalars"].start, lay["scalars"].stop
+        self._rank = lay["team_rank"].start
 
     # ------------------------------------------------------------------ demand maps
     def _levels(self, state: WorldState) -> list[int]:
@@ -317,13 +323,14 @@ class DemandObservation:
             o[de:in0] = 0.0
             o[in0:vis0] = inside[p]
             o[vis0:sc0] = self._visited[win[p]]
-            o[sc0:] = (rem, rem_abs, x * sc, y * sc, unc, self._max[0])
+            o[sc0 : self._sc1] = (rem, rem_abs, x * sc, y * sc, unc, self._max[0])
+            o[self._rank] = 0.0
         else:
             out[:, :de] = self._parts(nodes)
             out[:, de:in0] = 0.0
             out[:, in0:vis0] = inside[nodes]
             out[:, vis0:sc0] = self._visited[win[nodes]]
-            out[:, sc0:] = (rem, rem_abs, 0.0, 0.0, unc, self._max[0])
+            out[:, sc0 : self._sc1] = (rem, rem_abs, 0.0, 0.0, unc, self._max[0])
             out[:, sc0 + 2 : sc0 + 4] = np.array(state.pos, dtype=np.float64) * sc
             if self.exclude_teammates:
                 self._claims(out, state, [counts])
@@ -439,6 +446,11 @@ class DemandObservation:
             flat[cells] = values
         if blocks:
             np.add.at(flat, blocks, block_values)
+        below: dict[tuple[int, int], int] = {}  # lower-indexed UAVs at each node so far
+        for i, xy in enumerate(state.pos):
+            r = below.get(xy, 0)
+            below[xy] = r + 1
+            out[i, self._rank] = (r if r < TEAM_CAP else TEAM_CAP) / TEAM_CAP
 
     def reset(self, state: WorldState) -> np.ndarray:
         for counter in self._counters:

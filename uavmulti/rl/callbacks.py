@@ -127,6 +127,8 @@ class RunCallback(BaseCallback):
     # ------------------------------------------------------------ SB3 hooks
     def _on_training_start(self) -> None:
         cfg = self.cfg
+        if cfg.eval_every and cfg.pretrain_steps and not self.probes:
+            self.probe()  # the pre-trained weights compete for the kept model too
         if self.next_probe is None:
             self.next_probe = (
                 (self.model.num_timesteps // cfg.eval_every + 1) * cfg.eval_every

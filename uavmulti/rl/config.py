@@ -44,6 +44,8 @@ __all__ = [
     "transitions_per_gradient_step",
     "training_budget",
     "run_dir_for",
+    "copy_teams",
+    "demo_teams",
 ]
 
 
@@ -147,6 +149,26 @@ class TrainConfig:
     reward: str = "eq1"
     """Training reward (:mod:`uavmulti.rl.training_reward`): ``eq1`` (the scenario's own) or
     ``coverage`` (new users / 10 − 0.05 per refused move). Evaluation always uses the scenario's."""
+    all_teams: bool = False
+    """On a scenario family whose team size varies, with ``n_uavs`` None: env copy i trains with
+    the i-th of the family's team sizes (cycled; ``n_envs`` a multiple of their count uses each
+    equally), the probes take them in turn, the demonstrations cover each. Otherwise (a
+    scenario, ``n_uavs`` given, or False): ``n_uavs`` UAVs everywhere."""
+    demo_episodes: int = 0
+    """Look-ahead planner episodes per team size to learn from first (0: none;
+    :mod:`uavmulti.rl.demonstrations`)."""
+    demo_horizon: int = 2
+    """The demonstrating planner's horizon h."""
+    demo_noise: float = 0.2
+    """Probability of a random action per UAV and slot in every other demonstration episode."""
+    pretrain_steps: int = 0
+    """Gradient steps on the demonstrations alone before the DQN's own training."""
+    demo_batch: int = 64
+    """Demonstrations per gradient step (pre-training, and beside each replay minibatch after)."""
+    demo_margin: float = 0.8
+    """Margin m of the large-margin loss (Q of the planner's action above the others by m)."""
+    demo_weight: float = 1.0
+    """Weight of the demonstration loss beside the replay TD loss (0: pre-training only)."""
 
 
 #: Preset name -> the fields that differ from :class:`TrainConfig`'s defaults.
@@ -170,15 +192,14 @@ PRESETS: dict[str, dict[str, Any]] = {
         "eval_every": 0,
         "keep_best": False,
     },
-    # an informed DQN meant for many scenarios (a prototype's settings): the demand observation,
-    # MLP 256×256, double-Q, 3-step returns, γ 0.95, lr 1e-3 -> 1e-4, 8 env copies and one
-    # gradient step of batch 256 per vector step (one per 8 transitions with one UAV), a 300k
-    # buffer, 10k random transitions first, the target net updated every 4k transitions, ε 1 ->
-    # 0.03 over 15 %, the coverage training reward, the best of 40-draw probes every 25k
-    # transitions kept. A budget of 800k transitions (over all UAVs and copies: T varies
-    # between the episodes of a family, so the budget is not counted in episodes; about 18,000
-    # episodes of one UAV at T ≈ 44 slots). Checkpoints every 2,000 episodes: each holds the
-    # replay buffer (≈ 1.8 GB when full).
+    # an informed DQN meant for many scenarios, learning from the look-ahead planner first
+    # (DQfD, :mod:`uavmulti.rl.demonstrations`): 800 planner episodes per team size of the family
+    # (every other one with 20 % random actions), 40k pre-training steps of batch 256, then the
+    # DQN's own 800k transitions on 8 copies that cycle through the family's team sizes, with 64
+    # demonstrations beside every replay minibatch. The demand observation, MLP 256×256,
+    # double-Q, 3-step returns, γ 0.95, lr 5e-4 -> 5e-5, ε 0.1 -> 0.02 (the pre-trained policy
+    # needs little exploration), the best of 40-episode probes (the pre-trained weights too) kept.
+    # Checkpoints every 2,000 episodes hold the replay buffer (≈ 1.8 GB when full).
     "generalist": {
         "obs": "demand",
         "net": "mlp",
@@ -186,24 +207,32 @@ PRESETS: dict[str, dict[str, Any]] = {
         "reward": "coverage",
         "timesteps": 800_000,
         "n_envs": 8,
-        "lr": 1e-3,
-        "lr_final": 1e-4,
+        "all_teams": True,
+        "lr": 5e-4,
+        "lr_final": 5e-5,
         "gamma": 0.95,
         "buffer_size": 300_000,
         "batch_size": 256,
         "train_freq": 1,
         "gradient_steps": 1,
-        "learning_starts": 10_000,
+        "learning_starts": 5_000,
         "target_update_interval": 4_000,
-        "exploration_fraction": 0.15,
-        "exploration_initial_eps": 1.0,
-        "exploration_final_eps": 0.03,
+        "exploration_fraction": 0.2,
+        "exploration_initial_eps": 0.1,
+        "exploration_final_eps": 0.02,
         "double_q": True,
         "n_steps": 3,
         "eval_every": 25_000,
         "probe_episodes": 40,
         "keep_best": True,
         "checkpoint_every": 2_000,
+        "demo_episodes": 800,
+        "demo_horizon": 2,
+        "demo_noise": 0.2,
+        "pretrain_steps": 40_000,
+        "demo_batch": 64,
+        "demo_margin": 0.8,
+        "demo_weight": 1.0,
         # evaluate on seeds far from the training copies' and probes' seeds
         "eval_seed": 7_000_000,
     },
@@ -273,7 +302,14 @@ def validate_config(cfg: TrainConfig) -> TrainConfig:
     for name in positive:
         if getattr(cfg, name) < 1:
             raise ValueError(f"{name}: expected a positive number, got {getattr(cfg, name)}")
-    non_negative = ("learning_starts", "eval_every", "checkpoint_every", "eval_episodes")
+    non_negative = (
+        "learning_starts",
+        "eval_every",
+        "checkpoint_every",
+        "eval_episodes",
+        "demo_episodes",
+        "pretrain_steps",
+    )
     for name in non_negative:
         if getattr(cfg, name) < 0:
             raise ValueError(f"{name}: expected a number >= 0, got {getattr(cfg, name)}")
@@ -303,6 +339,17 @@ def validate_config(cfg: TrainConfig) -> TrainConfig:
         or not all(type(n) is int and n >= 1 for n in cfg.net_arch)
     ):
         raise ValueError(f"net_arch: expected a list of positive layer sizes, got {cfg.net_arch!r}")
+    if cfg.demo_batch < 1:
+        raise ValueError(f"demo_batch: expected a positive number, got {cfg.demo_batch}")
+    if not 1 <= cfg.demo_horizon <= 5:
+        raise ValueError(f"demo_horizon: expected an integer from 1 to 5, got {cfg.demo_horizon}")
+    if not 0 <= cfg.demo_noise <= 1:
+        raise ValueError(f"demo_noise: expected a value in [0, 1], got {cfg.demo_noise}")
+    for name in ("demo_margin", "demo_weight"):
+        if not getattr(cfg, name) >= 0:
+            raise ValueError(f"{name}: expected a number >= 0, got {getattr(cfg, name)}")
+    if cfg.pretrain_steps and not cfg.demo_episodes:
+        raise ValueError("pretrain_steps: needs demonstrations (demo_episodes > 0)")
     check_device_name(cfg.device)
     training_reward(cfg.reward)
     return cfg
@@ -360,11 +407,34 @@ def run_dir_for(cfg: TrainConfig) -> Path:
     return Path(cfg.runs_dir) / f"{name}__dqn-{cfg.net}__{cfg.seed}"
 
 
+def copy_teams(cfg: TrainConfig) -> list[int] | None:
+    """The team size of each env copy when ``cfg.all_teams`` applies (a family whose team size
+    varies and ``n_uavs`` is not given): copy i gets the i-th of the family's sizes, cycled;
+    else None (every copy: ``n_uavs``)."""
+    if not cfg.all_teams or cfg.n_uavs is not None:
+        return None
+    from ..scenario import ScenarioFamily, load_scenario
+
+    scn = load_scenario(cfg.scenario)
+    if not isinstance(scn, ScenarioFamily) or scn.family.uavs.fixed:
+        return None
+    sizes = list(range(scn.family.uavs.low, scn.family.uavs.high + 1))
+    return [sizes[i % len(sizes)] for i in range(cfg.n_envs)]
+
+
+def demo_teams(cfg: TrainConfig, probe_team: int) -> list[int]:
+    """The team sizes the demonstrations are collected for: every size of the copies (in
+    increasing order), or the probes' ``probe_team``."""
+    teams = copy_teams(cfg)
+    return sorted(set(teams)) if teams else [int(probe_team)]
+
+
 def varying_team(cfg: TrainConfig) -> tuple[int, int] | None:
     """``(low, high)`` when ``cfg`` trains on a scenario family whose team size varies and
-    ``n_uavs`` does not fix it, else None. SuperSuit's vector env needs one team size for a
-    whole run, so such a run must fix it (``n_uavs``; the CLI takes the family's smallest)."""
-    if cfg.n_uavs is not None:
+    neither ``n_uavs`` nor ``all_teams`` fixes it, else None. A vector env's copies each need one
+    team size, so such a run fixes it (``n_uavs``: one for all; the CLI takes the family's
+    smallest) or gives the copies all of them (``all_teams``)."""
+    if cfg.n_uavs is not None or cfg.all_teams:
         return None
     from ..scenario import ScenarioFamily, load_scenario
 

@@ -1,7 +1,9 @@
 """The DQN used for training: SB3's ``DQN`` with double-Q targets as an option and less overhead.
 
 :class:`UavDQN` differs from SB3's DQN only where stated: ``double_q`` (targets from the online
-net's argmax, evaluated by the target net) and a leaner loop (the training mode is switched once
+net's argmax, evaluated by the target net), learning from demonstrations when it is given some
+(:meth:`UavDQN.use_demonstrations`: a pre-training phase, then a demonstration minibatch in every
+gradient step; :mod:`uavmulti.rl.demonstrations`) and a leaner loop (the training mode is switched once
 per call rather than per step, and acting skips SB3's generic preprocessing wrappers). The
 updates are otherwise SB3's. :func:`new_dqn` builds one from a :class:`~uavmulti.rl.config.TrainConfig`;
 :func:`dqn_kwargs` gives the SB3 arguments it derives from the configuration (the units SB3
@@ -11,7 +13,7 @@ transitions over all UAVs and env copies).
 
 from __future__ import annotations
 
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import torch as th
@@ -20,6 +22,9 @@ from torch.nn import functional as F
 
 from .config import LinearSchedule, TrainConfig
 
+if TYPE_CHECKING:
+    from .demonstrations import Demonstrations
+
 __all__ = ["UavDQN", "dqn_kwargs", "learning_rate", "new_dqn"]
 
 
@@ -27,6 +32,83 @@ class UavDQN(DQN):
     """SB3's DQN with ``double_q`` and a leaner training and acting loop (same updates)."""
 
     double_q: bool = False
+    demos: Demonstrations | None = None
+    demo_batch: int = 64
+    demo_margin: float = 0.8
+    demo_weight: float = 1.0
+
+    def use_demonstrations(
+        self, demos: Demonstrations, batch: int, margin: float, weight: float
+    ) -> None:
+        """Add ``weight`` × (n-step TD + large-margin loss) on a minibatch of ``batch``
+        demonstrations to every gradient step from now on (not saved with the model)."""
+        self.demos, self.demo_batch = demos, int(batch)
+        self.demo_margin, self.demo_weight = float(margin), float(weight)
+        self._demo_tensors = {
+            name: th.as_tensor(getattr(demos, name), device=self.device)
+            for name in ("obs", "actions", "expert", "returns", "next_index", "discounts")
+        }
+
+    def _excluded_save_params(self) -> list[str]:
+        # demonstrations are collected again by a resumed run, never stored in a model file
+        demo = ["demos", "demo_batch", "demo_margin", "demo_weight", "_demo_tensors"]
+        return [*super()._excluded_save_params(), *demo]
+
+    def _td_target(self, next_obs: th.Tensor, rewards: th.Tensor, dones: th.Tensor, discounts: Any):
+        with th.no_grad():
+            next_q = self.q_net_target(next_obs)
+            if self.double_q:
+                best = self.q_net(next_obs).argmax(dim=1, keepdim=True)
+                next_q = th.gather(next_q, 1, best)
+            else:
+                next_q = next_q.max(dim=1, keepdim=True)[0]
+            return rewards + (1 - dones) * discounts * next_q
+
+    def _demo_loss(self, batch: int | None = None) -> th.Tensor:
+        """``weight`` × (TD + large-margin loss) on a minibatch of demonstrations (indices drawn
+        with numpy's global generator, like SB3's replay sampling, so a checkpoint restores it)."""
+        d = self._demo_tensors
+        idx = th.as_tensor(
+            np.random.randint(0, d["actions"].shape[0], size=batch or self.demo_batch),  # noqa: NPY002
+            device=self.device,
+        )
+        obs = d["obs"][idx]
+        q = self.q_net(obs)
+        acted = d["actions"][idx].unsqueeze(1)
+        target = self._td_target(
+            d["obs"][d["next_index"][idx]],
+            d["returns"][idx].unsqueeze(1),
+            th.zeros_like(acted, dtype=q.dtype),
+            d["discounts"][idx].unsqueeze(1),
+        )
+        td = F.smooth_l1_loss(th.gather(q, 1, acted), target)
+        expert = d["expert"][idx].unsqueeze(1)
+        margins = th.full_like(q, self.demo_margin).scatter_(1, expert, 0.0)
+        large_margin = ((q + margins).max(dim=1)[0] - th.gather(q, 1, expert).squeeze(1)).mean()
+        return self.demo_weight * (td + large_margin)
+
+    def pretrain(self, steps: int, batch: int, target_every: int = 1000) -> list[float]:
+        """``steps`` gradient steps of ``batch`` demonstrations alone (the target net copied
+        every ``target_every`` steps and at the end); the mean loss per 1,000 steps."""
+        assert self.demos is not None, "use_demonstrations first"
+        self.policy.set_training_mode(True)
+        params = list(self.policy.parameters())
+        losses: list[float] = []
+        acc = th.zeros((), device=self.device)
+        for i in range(steps):
+            if i % target_every == 0:
+                self.q_net_target.load_state_dict(self.q_net.state_dict())
+            loss = self._demo_loss(batch)
+            acc += loss.detach()
+            self.policy.optimizer.zero_grad(set_to_none=True)
+            loss.backward()
+            th.nn.utils.clip_grad_norm_(params, self.max_grad_norm)
+            self.policy.optimizer.step()
+            if (i + 1) % 1000 == 0 or i + 1 == steps:
+                losses.append(float(acc) / ((i % 1000) + 1))
+                acc.zero_()
+        self.q_net_target.load_state_dict(self.q_net.state_dict())
+        return losses
 
     def _mode_matters(self) -> bool:
         """Whether the policy has layers that act differently in training mode."""
@@ -45,16 +127,11 @@ class UavDQN(DQN):
         for i in range(gradient_steps):
             data = self.replay_buffer.sample(batch_size, env=self._vec_normalize_env)  # type: ignore[union-attr]
             discounts = data.discounts if data.discounts is not None else self.gamma
-            with th.no_grad():
-                next_q = self.q_net_target(data.next_observations)
-                if self.double_q:
-                    best = self.q_net(data.next_observations).argmax(dim=1, keepdim=True)
-                    next_q = th.gather(next_q, 1, best)
-                else:
-                    next_q = next_q.max(dim=1, keepdim=True)[0]
-                target = data.rewards + (1 - data.dones) * discounts * next_q
+            target = self._td_target(data.next_observations, data.rewards, data.dones, discounts)
             current = th.gather(self.q_net(data.observations), 1, data.actions.long())
             loss = F.smooth_l1_loss(current, target)
+            if self.demos is not None:
+                loss = loss + self._demo_loss()
             losses[i] = loss.detach()
             self.policy.optimizer.zero_grad(set_to_none=True)
             loss.backward()

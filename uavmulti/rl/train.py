@@ -50,6 +50,7 @@ from .artifacts import model_metadata, read_model_metadata, save_model
 from .callbacks import RunCallback, StopTraining, write_curve
 from .config import (
     TrainConfig,
+    copy_teams,
     run_dir_for,
     scenario_overrides,
     training_budget,
@@ -57,6 +58,7 @@ from .config import (
     validate_config,
     varying_team,
 )
+from .demonstrations import demonstrations_for
 from .device import resolve_device, torch_threads
 from .dqn import UavDQN, new_dqn
 from .networks import policy_kwargs_for
@@ -86,8 +88,21 @@ class TrainOutcome:
     title: str = ""
 
 
-def _probe_env(cfg: TrainConfig) -> CoverageParallelEnv:
-    return CoverageParallelEnv(cfg.scenario, n_uavs=cfg.n_uavs, **scenario_overrides(cfg))
+def _probe_env(cfg: TrainConfig, n_uavs: int | None = None) -> CoverageParallelEnv:
+    """An env of the scenario as it is (the run's overrides, not the training reward's) with
+    ``n_uavs`` UAVs (None: ``cfg.n_uavs``, or the smallest of the copies' team sizes)."""
+    team = n_uavs if n_uavs is not None else cfg.n_uavs
+    if team is None and (teams := copy_teams(cfg)):
+        team = min(teams)
+    return CoverageParallelEnv(cfg.scenario, n_uavs=team, **scenario_overrides(cfg))
+
+
+def _probe_envs(cfg: TrainConfig) -> list[CoverageParallelEnv]:
+    """The probe episodes' envs: ``n_uavs`` each, or with ``all_teams`` the copies' team sizes
+    in turn (probe i: the i-th size, cycled), so the kept weights serve every team size."""
+    teams = copy_teams(cfg)
+    sizes = sorted(set(teams)) if teams else [None]
+    return [_probe_env(cfg, sizes[i % len(sizes)]) for i in range(cfg.probe_episodes)]
 
 
 def _seed_everything(model: Any, seed: int) -> None:
@@ -123,6 +138,7 @@ def build_model(
         seed,
         training_overrides(cfg),
         reward_scale=training_reward(cfg.reward).scale,
+        teams=copy_teams(cfg),
     )
     set_random_seed(seed)
     if checkpoint:
@@ -234,6 +250,44 @@ def run_training(cfg: TrainConfig) -> TrainOutcome:
         return _run(cfg)
 
 
+def _learn_from_demonstrations(
+    cfg: TrainConfig, model: UavDQN, probe_team: int, fresh: bool
+) -> dict[str, Any] | None:
+    """Collect the run's demonstrations, hand them to the model and, on a fresh run, pre-train
+    on them (a resumed run collects the same demonstrations again and skips pre-training: its
+    checkpoint holds the weights). What was done, for ``train_info.json``; None without any."""
+    t0 = time.perf_counter()
+    demos = demonstrations_for(cfg, probe_team)
+    if demos is None:
+        return None
+    info: dict[str, Any] = {
+        "planner": f"lookahead h={cfg.demo_horizon}",
+        "episodes": demos.episodes,
+        "transitions": len(demos),
+        "planner_users": round(demos.users, 3),
+        "collect_s": round(time.perf_counter() - t0, 2),
+    }
+    print(
+        f"demonstrations: {demos.episodes} episodes of lookahead h={cfg.demo_horizon}, "
+        f"{len(demos)} transitions, {demos.users:.1f} users per clean episode "
+        f"({info['collect_s']:.0f} s)",
+        file=sys.stderr,
+    )
+    model.use_demonstrations(demos, cfg.demo_batch, cfg.demo_margin, cfg.demo_weight)
+    if fresh and cfg.pretrain_steps:
+        t1 = time.perf_counter()
+        losses = model.pretrain(cfg.pretrain_steps, cfg.batch_size)
+        info["pretrain_steps"] = cfg.pretrain_steps
+        info["pretrain_loss"] = [round(x, 5) for x in losses]
+        info["pretrain_s"] = round(time.perf_counter() - t1, 2)
+        print(
+            f"pre-training: {cfg.pretrain_steps} steps, loss {losses[0]:.3f} -> {losses[-1]:.3f} "
+            f"({info['pretrain_s']:.0f} s)",
+            file=sys.stderr,
+        )
+    return info
+
+
 def _run(cfg: TrainConfig) -> TrainOutcome:
     t0 = time.perf_counter()
     run = run_dir_for(cfg)
@@ -280,11 +334,12 @@ def _run(cfg: TrainConfig) -> TrainOutcome:
             f"({model.num_timesteps} transitions)",
             file=sys.stderr,
         )
+    demo_info = _learn_from_demonstrations(cfg, model, env0.n_uavs, fresh=not state)
     cb = RunCallback(
         cfg,
         state,
         save=lambda c: checkpoints.save_checkpoint(cfg, run, model, meta, c),
-        probe_envs=lambda: [_probe_env(cfg) for _ in range(cfg.probe_episodes)],
+        probe_envs=lambda: _probe_envs(cfg),
     )
     remaining = max(total - int(model.num_timesteps), 0)
     finished = True
@@ -334,6 +389,7 @@ def _run(cfg: TrainConfig) -> TrainOutcome:
         "kept_best": bool(cfg.keep_best and cb.best_state is not None),
         "final_probe": final_probe,
         "train_wall_s": round(train_wall, 2),
+        **({"demonstrations": demo_info} if demo_info else {}),
     }
     save_model(model, run / "model.zip", meta_final)
     write_curve(run / "learning_curve.csv", cb.curve)

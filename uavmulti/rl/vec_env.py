@@ -193,6 +193,24 @@ def replay_resets(venv: Any, records: list[dict[str, Any]]) -> None:
         copy.replay = [[int(a) for a in slot] for slot in rec.get("actions", [])]
 
 
+def _mixed_teams(
+    scenario: Scenario | str, teams: list[int], overrides: dict[str, Any], reward_scale: float
+) -> VecEnv:
+    from supersuit.vector.concat_vec_env import ConcatVecEnv
+    from supersuit.vector.sb3_vector_wrapper import SB3VecEnvWrapper
+
+    def one(team: int) -> Any:
+        env = CoverageParallelEnv(scenario, n_uavs=team, **overrides)
+        return ss.pettingzoo_env_to_vec_env_v1(EpisodeStats(env, reward_scale=reward_scale))
+
+    vecs = [one(int(k)) for k in teams]
+    spaces_ = {(repr(v.observation_space), repr(v.action_space)) for v in vecs}
+    if len(spaces_) != 1:
+        raise ValueError("teams: the copies' observation or action spaces differ by team size")
+    fns = [lambda v=v: v for v in vecs]
+    return SB3VecEnvWrapper(ConcatVecEnv(fns, vecs[0].observation_space, vecs[0].action_space))
+
+
 def seed_copies(venv: Any, seed: int) -> None:
     """Give copy i of ``venv`` the seed ``seed + i`` for its next reset."""
     for i, copy in enumerate(copies_of(venv)):
@@ -207,18 +225,25 @@ def make_vec_env(
     overrides: dict[str, Any] | None = None,
     monitor: bool = True,
     reward_scale: float = 1.0,
+    teams: list[int] | None = None,
 ) -> VecEnv:
     """An SB3 VecEnv of ``n_envs`` copies of the scenario's env, one entry per UAV and copy.
 
     Copy i resets first with seed ``seed + i``. ``monitor`` adds SB3's ``VecMonitor``
-    (episode reward/length in the logs). ``reward_scale`` multiplies every reward.
+    (episode reward/length in the logs). ``reward_scale`` multiplies every reward. ``teams``
+    (one size per copy): copy i has ``teams[i]`` UAVs (the same observation space for all,
+    which the ``demand`` observation has; SuperSuit's ``ConcatVecEnv`` stacks copies of
+    different sizes), the vector env ``sum(teams)`` entries; None: ``n_uavs`` for every copy.
     """
     if n_envs < 1:
         raise ValueError(f"n_envs: expected a positive number, got {n_envs}")
-    env = CoverageParallelEnv(scenario, n_uavs=n_uavs, **(overrides or {}))
-    base = EpisodeStats(env, reward_scale=reward_scale)
-    vec = ss.pettingzoo_env_to_vec_env_v1(base)
-    venv = ss.concat_vec_envs_v1(vec, n_envs, num_cpus=0, base_class="stable_baselines3")
+    if teams is None:
+        env = CoverageParallelEnv(scenario, n_uavs=n_uavs, **(overrides or {}))
+        base = EpisodeStats(env, reward_scale=reward_scale)
+        vec = ss.pettingzoo_env_to_vec_env_v1(base)
+        venv = ss.concat_vec_envs_v1(vec, n_envs, num_cpus=0, base_class="stable_baselines3")
+    else:
+        venv = _mixed_teams(scenario, teams, overrides or {}, reward_scale)
     seed_copies(venv, seed)
     if monitor:
         # SuperSuit's wrapper has no per-entry render_mode: harmless
