@@ -205,7 +205,7 @@ def test_a_budget_in_transitions_from_the_command_line() -> None:
     cfg = config_from_args(parser.parse_args(["paper/large_var_k4", "--timesteps", "5000"]))
     assert cfg.timesteps == 5000
     gen = config_from_args(parser.parse_args(["families/mixed", "--preset", "generalist"]))
-    assert gen.timesteps == 800_000
+    assert gen.timesteps == 500_000
     short = config_from_args(
         parser.parse_args(["families/mixed", "--preset", "generalist", "--episodes", "8"])
     )

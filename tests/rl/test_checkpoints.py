@@ -277,8 +277,9 @@ def test_a_run_on_a_scenario_family_resumes_exactly(tmp_path: Path, monkeypatch)
 def test_a_run_that_learns_from_demonstrations_on_every_team_size_resumes_exactly(
     tmp_path: Path, monkeypatch
 ) -> None:
-    # copies of 1-4 UAVs, pre-training, then a demonstration minibatch in every gradient step:
-    # the resumed run collects the same demonstrations again and skips the pre-training
+    # copies of 1-4 UAVs, pre-training, a DAgger round, then a demonstration minibatch in every
+    # gradient step: the resumed run rebuilds the same demonstrations (replaying the round on a
+    # scratch model) and keeps its checkpoint's weights
     changes = dict(
         scenario="families/mixed",
         overrides={"obs": "demand"},
@@ -306,7 +307,8 @@ def test_a_run_that_learns_from_demonstrations_on_every_team_size_resumes_exactl
     resumed = run_training(replace(cfg, resume=True))
     assert resumed.status == "finished"
     again = json.loads((out.run / "train_info.json").read_text())
-    assert "pretrain_steps" not in again["demonstrations"]  # not pre-trained twice
+    # the resumed run rebuilt the same demonstrations (the DAgger round on a scratch model)
+    assert again["demonstrations"]["transitions"] == info["demonstrations"]["transitions"]
     _assert_same_run(whole, out.run, "families/mixed", overrides={"obs": "demand"}, n_uavs=2)
 
 

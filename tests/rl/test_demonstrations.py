@@ -20,6 +20,7 @@ from uavmulti.rl.demonstrations import (
     _episode_rows,
     collect_demonstrations,
     demo_seed,
+    joined,
 )
 from uavmulti.rl.train import build_model
 from uavmulti.rl.vec_env import copies_of, make_vec_env
@@ -236,3 +237,35 @@ def test_all_teams_on_a_family_and_on_a_scenario() -> None:
     assert copy_teams(preset("generalist", scenario="families/mixed", n_uavs=2)) is None
     assert copy_teams(preset("generalist", scenario="multi/k4_two_uavs")) is None
     assert demo_teams(preset("generalist", scenario="multi/k4_two_uavs"), 2) == [2]
+
+
+def test_dagger_rows_label_the_learners_states_with_the_planners_choice() -> None:
+    """With an ``actor`` the learner flies (here: always action 2) and the planner labels the
+    states it reaches; ``first_episode`` moves the episodes (and their seeds) on."""
+    demos = collect_demonstrations(
+        "multi/k4_two_uavs", [2], 1, seed=5, noise=0.0, overrides=SMALL, gamma=0.9, n_steps=2,
+        actor=lambda obs: np.full(obs.shape[0], 2), first_episode=3,
+    )  # fmt: skip
+    assert (demos.actions == 2).all()
+    env = CoverageParallelEnv("multi/k4_two_uavs", n_uavs=2, **SMALL)
+    obs, _ = env.reset(seed=demo_seed(5, 2, 3))
+    view = PlanningView(env)
+    labels = []
+    while env.agents:
+        labels += [p.actions[0] for p in plan_team(env, view, 2)]
+        obs, *_ = env.step(dict.fromkeys(env.agents, 2))
+    assert demos.expert.tolist() == labels and (demos.expert != 2).any()
+    assert np.isnan(demos.users)  # no episode of the planner's own
+
+
+def test_joined_demonstrations_keep_their_next_rows() -> None:
+    a, b = _collect(teams=[1], episodes=1), _collect(teams=[2], episodes=1)
+    ab = joined(a, b)
+    assert len(ab) == len(a) + len(b) and ab.episodes == 2
+    assert np.array_equal(ab.obs[ab.next_index[len(a) :]], b.obs[b.next_index])
+    assert np.array_equal(ab.obs[ab.next_index[: len(a)]], a.obs[a.next_index])
+
+
+def test_dagger_needs_pre_training() -> None:
+    with pytest.raises(ValueError, match=r"^dagger_rounds: needs pre-training"):
+        preset("default", demo_episodes=2, dagger_rounds=1)

@@ -47,22 +47,23 @@ def test_the_generalist_preset_is_valid_and_as_documented() -> None:
     assert (cfg.probe_episodes, cfg.keep_best) == (40, True)
     # it learns from the look-ahead planner first, on every team size of a family
     assert (cfg.demo_episodes, cfg.demo_horizon, cfg.demo_noise) == (800, 2, 0.2)
+    assert (cfg.pretrain_steps, cfg.dagger_rounds) == (30_000, 2)
     assert (cfg.pretrain_steps, cfg.demo_batch, cfg.demo_margin, cfg.demo_weight) == (
-        40_000,
+        30_000,
         64,
         0.8,
         1.0,
     )
     assert cfg.all_teams
     # a budget in transitions: T varies between the episodes of a family
-    assert cfg.timesteps == 800_000
-    assert training_budget(cfg, slots=44, n_uavs=1) == training_budget(cfg, 67, 4) == 800_000
+    assert cfg.timesteps == 500_000
+    assert training_budget(cfg, slots=44, n_uavs=1) == training_budget(cfg, 67, 4) == 500_000
     # CLI values override the preset, None keeps it; episodes asked for replace the budget
     assert preset("generalist", episodes=20, obs=None).episodes == 20
     assert preset("generalist", episodes=20).timesteps is None
     assert preset("generalist", episodes=20, timesteps=5_000).timesteps == 5_000
     assert preset("generalist", obs=None).obs == "demand"
-    assert preset("generalist", obs=None).timesteps == 800_000
+    assert preset("generalist", obs=None).timesteps == 500_000
 
 
 def test_the_budget_of_the_other_presets_is_in_episodes_as_before() -> None:

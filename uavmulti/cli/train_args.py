@@ -47,13 +47,13 @@ class TrainArgs:
     scenario: str = "paper/large_var_k4"
     """bundled scenario name (paper/large_var_k4) or YAML file"""
     preset: str = field(default="default", metadata={"choices": sorted(PRESETS)})
-    """hyperparameter preset: default (ours, measured), paper (the paper's CNN, lr 1e-4, 500 episodes) or generalist (an informed DQN on the demand observation that learns from the look-ahead planner first, then 800k transitions on every team size of a family)"""
+    """hyperparameter preset: default (ours, measured), paper (the paper's CNN, lr 1e-4, 500 episodes) or generalist (an informed DQN on the demand observation that learns from the look-ahead planner first, then 500k transitions on every team size of a family)"""
     net: str | None = field(default=None, metadata={"choices": NET_CHOICES})
     """network: mlp, cnn (the paper's), rnn (GRU over the history) or map (CNN over map grids); default: the preset's"""
     episodes: int | None = None
     """training episodes (default: the preset's: 1000 for default, 500 for paper)"""
     timesteps: int | None = None
-    """training budget in transitions over all UAVs and env copies instead of episodes (for scenario families, whose T varies; the generalist's: 800000); --episodes without it replaces a preset's"""
+    """training budget in transitions over all UAVs and env copies instead of episodes (for scenario families, whose T varies; the generalist's: 500000); --episodes without it replaces a preset's"""
     seed: int = 0
     """seed of the network, replay sampling and training envs (part of the run folder's name)"""
     n_uavs: int | None = None

@@ -163,6 +163,10 @@ class TrainConfig:
     """Probability of a random action per UAV and slot in every other demonstration episode."""
     pretrain_steps: int = 0
     """Gradient steps on the demonstrations alone before the DQN's own training."""
+    dagger_rounds: int = 0
+    """Rounds after the pre-training in which the network flies ``demo_episodes`` more episodes
+    per team size, the planner labels every state it visits, and ``pretrain_steps`` more steps
+    run on all demonstrations so far (DAgger; 0: none)."""
     demo_batch: int = 64
     """Demonstrations per gradient step (pre-training, and beside each replay minibatch after)."""
     demo_margin: float = 0.8
@@ -193,10 +197,11 @@ PRESETS: dict[str, dict[str, Any]] = {
         "keep_best": False,
     },
     # an informed DQN meant for many scenarios, learning from the look-ahead planner first
-    # (DQfD, :mod:`uavmulti.rl.demonstrations`): 800 planner episodes per team size of the family
-    # (every other one with 20 % random actions), 40k pre-training steps of batch 256, then the
-    # DQN's own 800k transitions on 8 copies that cycle through the family's team sizes, with 64
-    # demonstrations beside every replay minibatch. The demand observation, MLP 256×256,
+    # (DQfD and DAgger, :mod:`uavmulti.rl.pretraining`): 800 planner episodes per team size of the
+    # family (every other one with 20 % random actions), 30k pre-training steps of batch 256, two
+    # DAgger rounds (800 episodes per team size flown by the network and labelled by the planner,
+    # 30k more steps each), then the DQN's own 500k transitions on 8 copies that cycle through the
+    # family's team sizes, with 64 demonstrations beside every replay minibatch. The demand observation, MLP 256×256,
     # double-Q, 3-step returns, γ 0.95, lr 5e-4 -> 5e-5, ε 0.1 -> 0.02 (the pre-trained policy
     # needs little exploration), the best of 40-episode probes (the pre-trained weights too) kept.
     # Checkpoints every 2,000 episodes hold the replay buffer (≈ 1.8 GB when full).
@@ -205,7 +210,7 @@ PRESETS: dict[str, dict[str, Any]] = {
         "net": "mlp",
         "net_arch": [256, 256],
         "reward": "coverage",
-        "timesteps": 800_000,
+        "timesteps": 500_000,
         "n_envs": 8,
         "all_teams": True,
         "lr": 5e-4,
@@ -229,7 +234,8 @@ PRESETS: dict[str, dict[str, Any]] = {
         "demo_episodes": 800,
         "demo_horizon": 2,
         "demo_noise": 0.2,
-        "pretrain_steps": 40_000,
+        "pretrain_steps": 30_000,
+        "dagger_rounds": 2,
         "demo_batch": 64,
         "demo_margin": 0.8,
         "demo_weight": 1.0,
@@ -309,6 +315,7 @@ def validate_config(cfg: TrainConfig) -> TrainConfig:
         "eval_episodes",
         "demo_episodes",
         "pretrain_steps",
+        "dagger_rounds",
     )
     for name in non_negative:
         if getattr(cfg, name) < 0:
@@ -350,6 +357,8 @@ def validate_config(cfg: TrainConfig) -> TrainConfig:
             raise ValueError(f"{name}: expected a number >= 0, got {getattr(cfg, name)}")
     if cfg.pretrain_steps and not cfg.demo_episodes:
         raise ValueError("pretrain_steps: needs demonstrations (demo_episodes > 0)")
+    if cfg.dagger_rounds and not cfg.pretrain_steps:
+        raise ValueError("dagger_rounds: needs pre-training (pretrain_steps > 0)")
     check_device_name(cfg.device)
     training_reward(cfg.reward)
     return cfg

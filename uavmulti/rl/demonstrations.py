@@ -47,6 +47,7 @@ __all__ = [
     "collect_demonstrations",
     "demo_seed",
     "demonstrations_for",
+    "joined",
 ]
 
 #: Demonstration episode seeds start here (training copies use seed + i, probes 10,000 + i, the
@@ -123,11 +124,17 @@ def collect_demonstrations(
     n_steps: int = 3,
     reward_scale: float = 1.0,
     progress: Callable[[int], None] | None = None,
+    actor: Callable[[np.ndarray], np.ndarray] | None = None,
+    first_episode: int = 0,
 ) -> Demonstrations:
     """Run the look-ahead planner ``episodes`` times per team size in ``teams`` and return the
     transitions (see the module docstring). ``overrides``: the training env's scenario overrides;
     ``reward_scale`` multiplies its rewards (the vector env's scale). ``progress(k)`` is called
-    after each episode with the episodes done so far."""
+    after each episode with the episodes done so far.
+
+    ``actor`` (DAgger): the actions carried out are ``actor(obs)`` for the (K, F) observations
+    (the learner's) instead of the planner's, which stay the labels; ``first_episode``: episode
+    indices (and seeds) start there, so that rounds draw other episodes."""
     horizon = check_horizon(horizon)
     if episodes < 1:
         raise ValueError(f"demo_episodes: expected a positive number, got {episodes}")
@@ -146,7 +153,7 @@ def collect_demonstrations(
         env = CoverageParallelEnv(scenario, n_uavs=int(team), **(overrides or {}))
         n_act = env.action_space(env.possible_agents[0]).n
         rng = np.random.default_rng([int(seed), int(team)])
-        for e in range(episodes):
+        for e in range(first_episode, first_episode + episodes):
             obs, _ = env.reset(seed=demo_seed(seed, int(team), e))
             view = PlanningView(env)
             eps = noise if e % 2 else 0.0
@@ -155,12 +162,13 @@ def collect_demonstrations(
             while env.agents:
                 agents = list(env.agents)
                 expert = np.array([p.actions[0] for p in plan_team(env, view, horizon)])
-                acted = expert.copy()
+                stacked = np.stack([obs[a] for a in agents])
+                acted = expert.copy() if actor is None else np.asarray(actor(stacked))
                 if eps > 0:
                     flip = rng.random(len(agents)) < eps
                     draws = rng.integers(0, n_act, size=len(agents))
                     acted = np.where(flip, draws, expert)
-                ep_obs.append(np.stack([obs[a] for a in agents]))
+                ep_obs.append(stacked)
                 act_rows.append(acted.astype(np.int64))
                 exp_rows.append(expert.astype(np.int64))
                 obs, rew, _, _, _ = env.step(dict(zip(agents, acted.tolist(), strict=True)))
@@ -171,7 +179,7 @@ def collect_demonstrations(
             nxt_rows.append(nxt)
             disc_rows.append(disc)
             offset += ret.shape[0]
-            if eps == 0:
+            if eps == 0 and actor is None:
                 assert env.world is not None
                 clean_users.append(int(env.world.distinct_users))
             done += 1
@@ -189,10 +197,30 @@ def collect_demonstrations(
     )
 
 
-def demonstrations_for(cfg: TrainConfig, probe_team: int) -> Demonstrations | None:
+def joined(a: Demonstrations, b: Demonstrations) -> Demonstrations:
+    """``a``'s rows, then ``b``'s (its next rows shifted); ``users`` is ``a``'s."""
+    return Demonstrations(
+        obs=np.concatenate([a.obs, b.obs]),
+        actions=np.concatenate([a.actions, b.actions]),
+        expert=np.concatenate([a.expert, b.expert]),
+        returns=np.concatenate([a.returns, b.returns]),
+        next_index=np.concatenate([a.next_index, b.next_index + len(a)]),
+        discounts=np.concatenate([a.discounts, b.discounts]),
+        episodes=a.episodes + b.episodes,
+        users=a.users,
+    )
+
+
+def demonstrations_for(
+    cfg: TrainConfig,
+    probe_team: int,
+    actor: Callable[[np.ndarray], np.ndarray] | None = None,
+    round_: int = 0,
+) -> Demonstrations | None:
     """The demonstrations a run of ``cfg`` learns from (None without ``demo_episodes``): the
     planner on the training env (its reward overrides and scale, the run's γ and n) for every
-    team size of :func:`uavmulti.rl.config.demo_teams`."""
+    team size of :func:`uavmulti.rl.config.demo_teams`; DAgger round ``round_`` ≥ 1 with the
+    learner's ``actor`` flying (episodes ``round_ · demo_episodes`` on)."""
     if not cfg.demo_episodes:
         return None
     return collect_demonstrations(
@@ -206,4 +234,6 @@ def demonstrations_for(cfg: TrainConfig, probe_team: int) -> Demonstrations | No
         gamma=cfg.gamma,
         n_steps=cfg.n_steps,
         reward_scale=training_reward(cfg.reward).scale,
+        actor=actor,
+        first_episode=round_ * cfg.demo_episodes,
     )

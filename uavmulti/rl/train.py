@@ -58,10 +58,10 @@ from .config import (
     validate_config,
     varying_team,
 )
-from .demonstrations import demonstrations_for
 from .device import resolve_device, torch_threads
 from .dqn import UavDQN, new_dqn
 from .networks import policy_kwargs_for
+from .pretraining import demonstrations_of_a_resumed_run, learn_from_demonstrations
 from .training_reward import training_reward
 from .vec_env import make_vec_env
 
@@ -250,44 +250,6 @@ def run_training(cfg: TrainConfig) -> TrainOutcome:
         return _run(cfg)
 
 
-def _learn_from_demonstrations(
-    cfg: TrainConfig, model: UavDQN, probe_team: int, fresh: bool
-) -> dict[str, Any] | None:
-    """Collect the run's demonstrations, hand them to the model and, on a fresh run, pre-train
-    on them (a resumed run collects the same demonstrations again and skips pre-training: its
-    checkpoint holds the weights). What was done, for ``train_info.json``; None without any."""
-    t0 = time.perf_counter()
-    demos = demonstrations_for(cfg, probe_team)
-    if demos is None:
-        return None
-    info: dict[str, Any] = {
-        "planner": f"lookahead h={cfg.demo_horizon}",
-        "episodes": demos.episodes,
-        "transitions": len(demos),
-        "planner_users": round(demos.users, 3),
-        "collect_s": round(time.perf_counter() - t0, 2),
-    }
-    print(
-        f"demonstrations: {demos.episodes} episodes of lookahead h={cfg.demo_horizon}, "
-        f"{len(demos)} transitions, {demos.users:.1f} users per clean episode "
-        f"({info['collect_s']:.0f} s)",
-        file=sys.stderr,
-    )
-    model.use_demonstrations(demos, cfg.demo_batch, cfg.demo_margin, cfg.demo_weight)
-    if fresh and cfg.pretrain_steps:
-        t1 = time.perf_counter()
-        losses = model.pretrain(cfg.pretrain_steps, cfg.batch_size)
-        info["pretrain_steps"] = cfg.pretrain_steps
-        info["pretrain_loss"] = [round(x, 5) for x in losses]
-        info["pretrain_s"] = round(time.perf_counter() - t1, 2)
-        print(
-            f"pre-training: {cfg.pretrain_steps} steps, loss {losses[0]:.3f} -> {losses[-1]:.3f} "
-            f"({info['pretrain_s']:.0f} s)",
-            file=sys.stderr,
-        )
-    return info
-
-
 def _run(cfg: TrainConfig) -> TrainOutcome:
     t0 = time.perf_counter()
     run = run_dir_for(cfg)
@@ -327,6 +289,12 @@ def _run(cfg: TrainConfig) -> TrainOutcome:
             tb = str(run / "tb")
         except ImportError:
             tb = None
+    demo_info = resumed_demos = None
+    if state and cfg.demo_episodes:  # before the checkpoint restores every generator
+        scratch, scratch_venv = build_model(cfg)
+        resumed_demos, demo_info = demonstrations_of_a_resumed_run(cfg, scratch, env0.n_uavs)
+        scratch_venv.close()
+        del scratch
     model, venv = build_model(cfg, checkpoint=state or None, tensorboard_log=tb)
     if state:
         print(
@@ -334,7 +302,10 @@ def _run(cfg: TrainConfig) -> TrainOutcome:
             f"({model.num_timesteps} transitions)",
             file=sys.stderr,
         )
-    demo_info = _learn_from_demonstrations(cfg, model, env0.n_uavs, fresh=not state)
+    if resumed_demos is not None:
+        model.use_demonstrations(resumed_demos, cfg.demo_batch, cfg.demo_margin, cfg.demo_weight)
+    elif not state:
+        demo_info = learn_from_demonstrations(cfg, model, env0.n_uavs)
     cb = RunCallback(
         cfg,
         state,

@@ -1,0 +1,107 @@
+"""Learning from the look-ahead planner before the DQN's own training: demonstrations,
+pre-training and DAgger rounds (:mod:`uavmulti.rl.demonstrations` collects, this module runs
+the steps in order and reports them).
+
+1. Collect ``demo_episodes`` planner episodes per team size; the model keeps them
+   (:meth:`~uavmulti.rl.dqn.UavDQN.use_demonstrations`) for every later gradient step.
+2. Pre-train ``pretrain_steps`` gradient steps on them alone.
+3. ``dagger_rounds`` times: the pre-trained network flies ``demo_episodes`` more episodes per team
+   size (every other one with the ε noise), the planner labels every state it visits (Ross et
+   al.'s DAgger, AISTATS 2011: the learner's own mistakes become training states), the rows join
+   the demonstrations, and ``pretrain_steps`` more steps run on all of them.
+
+Everything is deterministic for a given configuration and seed. A resumed run needs the same
+demonstrations but not the weights (its checkpoint has them): without DAgger it collects them
+again; with DAgger the rounds depend on the pre-trained weights, so it replays steps 1–3 on a
+scratch model built from the same seed (:func:`demonstrations_of_a_resumed_run`).
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+from typing import Any
+
+import numpy as np
+import torch as th
+
+from .config import TrainConfig
+from .demonstrations import Demonstrations, demonstrations_for, joined
+from .dqn import UavDQN
+
+__all__ = ["demonstrations_of_a_resumed_run", "learn_from_demonstrations"]
+
+
+def _say(text: str) -> None:
+    print(text, file=sys.stderr)
+
+
+def _actor(model: UavDQN):  # type: ignore[no-untyped-def]
+    def act(obs: np.ndarray) -> np.ndarray:
+        with th.no_grad():
+            q = model.q_net(th.as_tensor(obs, dtype=th.float32, device=model.device))
+        return q.argmax(dim=1).cpu().numpy()
+
+    return act
+
+
+def _pretrain(cfg: TrainConfig, model: UavDQN, info: dict[str, Any], tag: str) -> None:
+    t1 = time.perf_counter()
+    model.policy.set_training_mode(True)
+    losses = model.pretrain(cfg.pretrain_steps, cfg.batch_size)
+    secs = time.perf_counter() - t1
+    info["pretrain_steps"] = info.get("pretrain_steps", 0) + cfg.pretrain_steps
+    info.setdefault("pretrain_loss", []).append([round(x, 5) for x in losses])
+    info["pretrain_s"] = round(info.get("pretrain_s", 0.0) + secs, 2)
+    _say(
+        f"pre-training{tag}: {cfg.pretrain_steps} steps, loss {losses[0]:.3f} -> "
+        f"{losses[-1]:.3f} ({secs:.0f} s)"
+    )
+
+
+def learn_from_demonstrations(
+    cfg: TrainConfig, model: UavDQN, probe_team: int, pretrain: bool = True
+) -> dict[str, Any] | None:
+    """Steps 1–3 of the module docstring on ``model`` (only step 1 with ``pretrain`` False);
+    what was done, for ``train_info.json``, or None without ``demo_episodes``."""
+    t0 = time.perf_counter()
+    demos = demonstrations_for(cfg, probe_team)
+    if demos is None:
+        return None
+    info: dict[str, Any] = {
+        "planner": f"lookahead h={cfg.demo_horizon}",
+        "planner_users": round(demos.users, 3),
+    }
+    _say(
+        f"demonstrations: {demos.episodes} episodes of lookahead h={cfg.demo_horizon}, "
+        f"{len(demos)} transitions, {demos.users:.1f} users per clean episode "
+        f"({time.perf_counter() - t0:.0f} s)"
+    )
+    model.use_demonstrations(demos, cfg.demo_batch, cfg.demo_margin, cfg.demo_weight)
+    if pretrain and cfg.pretrain_steps:
+        _pretrain(cfg, model, info, "")
+        for r in range(1, cfg.dagger_rounds + 1):
+            t1 = time.perf_counter()
+            more = demonstrations_for(cfg, probe_team, actor=_actor(model), round_=r)
+            assert more is not None
+            demos = joined(demos, more)
+            model.use_demonstrations(demos, cfg.demo_batch, cfg.demo_margin, cfg.demo_weight)
+            _say(
+                f"DAgger round {r}: the network flew {more.episodes} episodes, "
+                f"{len(more)} states labelled ({time.perf_counter() - t1:.0f} s)"
+            )
+            _pretrain(cfg, model, info, f" {r}")
+        info["dagger_rounds"] = cfg.dagger_rounds
+    info["episodes"] = demos.episodes
+    info["transitions"] = len(demos)
+    info["collect_s"] = round(time.perf_counter() - t0 - info.get("pretrain_s", 0.0), 2)
+    return info
+
+
+def demonstrations_of_a_resumed_run(
+    cfg: TrainConfig, scratch: UavDQN, probe_team: int
+) -> tuple[Demonstrations | None, dict[str, Any] | None]:
+    """The demonstrations a fresh run of ``cfg`` ended its steps 1–3 with, rebuilt for a resume
+    (DAgger rounds replayed on ``scratch``, a model built afresh from the run's seed)."""
+    info = learn_from_demonstrations(cfg, scratch, probe_team, pretrain=cfg.dagger_rounds > 0)
+    return scratch.demos, info
