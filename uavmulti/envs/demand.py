@@ -76,6 +76,7 @@ size. All UAVs share one space object.
 
 from __future__ import annotations
 
+import functools
 from typing import ClassVar
 
 import numpy as np
@@ -104,6 +105,14 @@ SCALARS = ("remaining", "remaining_abs", "x", "y", "uncovered", "max_demand")
 
 #: The scalars after ``team_altitude_window`` with altitude levels.
 ALTITUDE_SCALARS = ("altitude", "demand_up", "demand_down")
+
+
+@functools.cache
+def _offset_lists(n: int) -> tuple[list[int], list[int]]:
+    """:func:`~uavmulti.envs.demand_grid.offset_tables` as Python lists (cheaper to index one
+    entry at a time)."""
+    cell, block = offset_tables(n)
+    return cell.tolist(), block.tolist()
 
 
 def demand_layout(n: int, levels: bool = False) -> dict[str, slice]:
@@ -420,12 +429,14 @@ class DemandObservation:
         """Teammates window and block sums of K ≥ 2 UAVs: for UAV i, per node the number of
         OTHER UAVs there, clipped at ``TEAM_CAP``."""
         n, f = self._n, self.n_features
-        cell, block = offset_tables(n)
+        cell, block = _offset_lists(n)
         t0, s0 = self._slices["team_window"][0], self._slices["team_block_sum"][0]
         here: dict[tuple[int, int], int] = {}
         for xy in state.pos:
             here[xy] = here.get(xy, 0) + 1
-        cells, values, blocks, block_values = [], [], [], []
+        sums: dict[int, int] = {}  # flat index of a block-sum entry -> its value
+        flat = out.reshape(-1)
+        side = 2 * n + 1
         for i, (px, py) in enumerate(state.pos):
             row = i * f
             for (qx, qy), c in here.items():
@@ -434,18 +445,14 @@ class DemandObservation:
                     if c == 0:
                         continue
                 v = c if c < TEAM_CAP else TEAM_CAP
-                code = (qx - px + n) * (2 * n + 1) + qy - py + n
+                code = (qx - px + n) * side + qy - py + n
                 w = cell[code]
                 if w >= 0:
-                    cells.append(row + t0 + w)
-                    values.append(v)
-                blocks.append(row + s0 + block[code])
-                block_values.append(v)
-        flat = out.reshape(-1)
-        if cells:
-            flat[cells] = values
-        if blocks:
-            np.add.at(flat, blocks, block_values)
+                    flat[row + t0 + w] = v
+                k = row + s0 + block[code]
+                sums[k] = sums.get(k, 0) + v
+        for k, v in sums.items():
+            flat[k] = v
         below: dict[tuple[int, int], int] = {}  # lower-indexed UAVs at each node so far
         for i, xy in enumerate(state.pos):
             r = below.get(xy, 0)
