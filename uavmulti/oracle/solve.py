@@ -127,6 +127,34 @@ def _check_bound(users: int, ub: int, bound_by: str) -> None:
         )
 
 
+def _solution(
+    plan: list[list[int]],
+    users: int,
+    total: int,
+    ub: int,
+    bound_by: str,
+    method: str,
+    delay_opt: bool,
+    nodes: int,
+    evals: int,
+) -> OracleSolution:
+    """The solution of a finished search, after checking the plan against its bound
+    (:func:`_check_bound`); ``solve_seconds`` is filled in by the caller."""
+    _check_bound(users, ub, bound_by)
+    return OracleSolution(
+        actions=plan,
+        distinct_users=users,
+        upper_bound=ub,
+        optimal=users == ub,
+        avg_delay=_delay(users, total),
+        solve_seconds=0.0,
+        method=f"{method}/{bound_by}",
+        delay_optimal=delay_opt,
+        nodes=nodes,
+        evals=evals,
+    )
+
+
 def solve_episode(
     env: CoverageParallelEnv,
     time_limit: float | None = None,
@@ -241,19 +269,7 @@ def _solve(inst: Instance, clock: Clock, dlimit: float | None, effort: float) ->
             delay_opt = finished
         if not delay_opt and not wide_done and not dclock.expired():
             take(beam_search(inst, width=wide[0], per_pos=wide[1]), "beam")
-    _check_bound(users, ub, bound_by)
-    return OracleSolution(
-        actions=plan,
-        distinct_users=users,
-        upper_bound=ub,
-        optimal=users == ub,
-        avg_delay=_delay(users, total),
-        solve_seconds=0.0,
-        method=f"{method}/{bound_by}",
-        delay_optimal=delay_opt,
-        nodes=nodes,
-        evals=evals,
-    )
+    return _solution(plan, users, total, ub, bound_by, method, delay_opt, nodes, evals)
 
 
 def _replay(env: CoverageParallelEnv, plan: list[list[int]]) -> tuple[int, int]:
@@ -314,16 +330,4 @@ def _solve_capacity(
             f"oracle: the plan scores {users} users (Σ delay {total}) by the oracle's serving rule "
             f"but {replayed[0]} (Σ delay {replayed[1]}) by the env's (a bug in the oracle)"
         )
-    _check_bound(users, ub, bound_by)
-    return OracleSolution(
-        actions=plan,
-        distinct_users=users,
-        upper_bound=ub,
-        optimal=users == ub,
-        avg_delay=_delay(users, total),
-        solve_seconds=0.0,
-        method=f"{method}/{bound_by}",
-        delay_optimal=delay_opt,
-        nodes=nodes,
-        evals=evals,
-    )
+    return _solution(plan, users, total, ub, bound_by, method, delay_opt, nodes, evals)

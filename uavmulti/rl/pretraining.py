@@ -47,7 +47,6 @@ def _actor(model: UavDQN):  # type: ignore[no-untyped-def]
 
 def _pretrain(cfg: TrainConfig, model: UavDQN, info: dict[str, Any], tag: str) -> None:
     t1 = time.perf_counter()
-    model.policy.set_training_mode(True)
     losses = model.pretrain(cfg.pretrain_steps, cfg.batch_size)
     secs = time.perf_counter() - t1
     info["pretrain_steps"] = info.get("pretrain_steps", 0) + cfg.pretrain_steps
