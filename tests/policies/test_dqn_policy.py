@@ -1,5 +1,7 @@
-"""The ``dqn`` policy: models saved before the safe loader give bit for bit their old results;
-a model is refused on other scenario settings; the policy leaves torch's global state alone."""
+"""The ``dqn`` policy: models saved before the safe loader give their old results (the same
+actions, users and trajectories; Q-values within a stated float32 tolerance, since the references
+were computed on another CPU); a model is refused on other scenario settings; the policy leaves
+torch's global state alone."""
 
 from __future__ import annotations
 
@@ -26,24 +28,53 @@ def _per_episode(results: dict[str, Any]) -> str:
     return json.dumps(results["per_episode"], sort_keys=True)
 
 
+#: How far a float32 Q-value may be from the reference computed on another machine. torch picks
+#: its CPU kernels by instruction set (AVX-512, AVX2, the portable default, ARM NEON) and thread
+#: count, and each picks its own order and blocking for the sums of a layer; a reordered float32
+#: sum differs in its last bits (seen: up to 1.8e-7, 3 ulp of Q-values below 1, between AVX-512,
+#: AVX2 and the default kernels). 1e-5 relative (about 100 ulp) with 1e-6 absolute for Q-values
+#: near 0 is far above that noise and far below a real change of the network (a wrong weight or
+#: layer moves Q-values by 1e-3 or more); the chosen actions must agree exactly.
+Q_RTOL, Q_ATOL = 1e-5, 1e-6
+#: The float fields of an episode are computed from its integer results (users, delays in slots,
+#: the trajectory) by numpy and Python arithmetic; compared to this relative tolerance, the
+#: integer fields exactly.
+FLOAT_FIELDS, FLOAT_RTOL = ("avg_delay", "fairness", "total_reward"), 1e-9
+
+
 @pytest.mark.parametrize("name", ["legacy_mlp_v1", "legacy_rnn_v1"])
 def test_a_model_saved_before_gives_its_old_q_values(name: str) -> None:
-    """Q-values computed with SB3's ``DQN.load`` when the model was saved."""
+    """Q-values computed with SB3's ``DQN.load`` when the model was saved (on another CPU)."""
     ref = np.load(DATA / f"{name}_q.npz")
     policy = make_policy("dqn", model=str(DATA / f"{name}.zip"))
     with torch.no_grad():
         q = policy.q_net(torch.as_tensor(ref["obs"])).numpy()
-    assert q.dtype == np.float32 and np.array_equal(q, ref["q"])
+    assert q.dtype == np.float32 and q.shape == ref["q"].shape
+    np.testing.assert_allclose(q, ref["q"], rtol=Q_RTOL, atol=Q_ATOL)
+    # the greedy action of every observation is the reference's; the references hold no near-tie
+    # that the tolerance could flip (best minus second-best Q is far above it)
+    top2 = np.sort(ref["q"], axis=1)[:, -2:]
+    assert (top2[:, 1] - top2[:, 0]).min() > 10 * (Q_ATOL + Q_RTOL * np.abs(ref["q"]).max())
+    assert np.array_equal(q.argmax(axis=1), ref["q"].argmax(axis=1))
 
 
 @pytest.mark.parametrize("name", ["legacy_mlp_v1", "legacy_rnn_v1"])
 def test_a_model_saved_before_gives_its_old_results(name: str) -> None:
-    """The 5-episode evaluation recorded with the code of the time (``command`` in the file)."""
+    """The 5-episode evaluation recorded with the code of the time (``command`` in the file):
+    the same users, coverage curves and trajectories on any CPU."""
     ref = json.loads((DATA / f"{name}_dqn_5.json").read_text())
     got = evaluate(
         SCENARIO, "dqn", episodes=5, seed=0, policy_kwargs={"model": str(DATA / f"{name}.zip")}
     )
-    assert _per_episode(got) == _per_episode(ref)
+    want, have = ref["per_episode"], json.loads(json.dumps(got["per_episode"]))  # as on disk
+    assert set(have) == set(want)
+    for key in sorted(set(want) - set(FLOAT_FIELDS)):
+        assert have[key] == want[key], key
+    for key in FLOAT_FIELDS:
+        assert [x is None for x in have[key]] == [x is None for x in want[key]], key
+        mine = [x for x in have[key] if x is not None]
+        theirs = [x for x in want[key] if x is not None]
+        assert mine == pytest.approx(theirs, rel=FLOAT_RTOL), key
     assert (
         len(ref["per_episode"]["trajectory"]) == 5 and sum(ref["per_episode"]["distinct_users"]) > 0
     )
