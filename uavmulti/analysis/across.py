@@ -150,7 +150,8 @@ def _load(scenario: Scenario | str) -> Scenario:
 
 @contextlib.contextmanager
 def _threads(spec: PolicySpec) -> Iterator[None]:
-    """A DQN on one torch thread (its Q-values are then the same bit for bit on any machine)."""
+    """A DQN on one torch thread (its Q-values are then the same bit for bit on every run on
+    one machine and library build; another CPU may differ in the last bits)."""
     if spec.name != "dqn":
         yield
         return

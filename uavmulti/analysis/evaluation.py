@@ -1,7 +1,10 @@
 """Evaluation: run a policy for E episodes and write the results file (:mod:`.results`).
 
 Episode i resets with seed ``seed + i`` (env and policy alike), so every policy meets the same
-user draws, and the same scenario, policy, model and seed give the same file, bit for bit.
+user draws, and the same scenario, policy, model and seed give the same file, bit for bit, on
+one machine and library build. Integer results (users, delays in slots, trajectories) agree
+across machines too; float results of a neural network may differ in their last bits between
+CPUs (torch picks its kernels by instruction set).
 
 With ``out``, each episode's record is written as it ends to the JSON Lines file beside the
 results file (:func:`uavmulti.analysis.results.episodes_path`), under a temporary name renamed

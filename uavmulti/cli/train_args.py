@@ -83,7 +83,7 @@ class TrainArgs:
     pretrain_steps: int | None = None
     """gradient steps on the demonstrations alone before the DQN's own training (default: the preset's, 40000 for generalist)"""
     device: str = field(default="auto", metadata={"choices": list(DEVICES)})
-    """torch device of training: auto (a CUDA GPU when torch sees one, else the CPU), cpu or cuda (an error without a GPU); results on the CPU are reproducible bit for bit"""
+    """torch device of training: auto (a CUDA GPU when torch sees one, else the CPU), cpu or cuda (an error without a GPU); results on the CPU are reproducible bit for bit on the same machine and library build"""
 
 
 def add_train_arguments(parser: argparse.ArgumentParser) -> argparse.ArgumentParser:

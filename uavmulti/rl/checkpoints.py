@@ -11,8 +11,8 @@ the actions it took since).
 Older checkpoint files are removed once ``state.json`` names the new ones.
 
 Checkpoints are taken at clean points only (see :mod:`uavmulti.rl.callbacks`), so a run killed at
-any moment and resumed from its last checkpoint gives the same model, bit for bit, as a run that
-was never stopped.
+any moment and resumed from its last checkpoint (on the same machine and library build) gives
+the same model, bit for bit, as a run that was never stopped.
 
 **Resume folders are trusted input.** The replay buffer is a pickle and the checkpointed model
 is read with SB3's own loader, which unpickles parts of the zip: loading a checkpoint can run

@@ -5,7 +5,9 @@
 one-line error. A model records the device it was trained on, but loads on any device: its
 tensors are read onto the CPU and moved.
 
-Results on the CPU are reproducible bit for bit. On a GPU, training (and, rarely, an argmax
+Results on the CPU are reproducible bit for bit on one machine and library build (another CPU
+may round a network's sums differently in the last bits, and training amplifies that into
+another model). On a GPU, training (and, rarely, an argmax
 between nearly equal Q-values) can differ from the CPU in the last bits, and a resumed run
 continues but is not bit for bit the uninterrupted one (the CUDA generators are not
 checkpointed).
