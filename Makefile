@@ -1,11 +1,11 @@
 # uavmulti — two commands on a fresh machine: `make run` and `make test`.
 PYTHON ?= python3.11
 VENV ?= .venv
-# The CPU build of torch, the version the suite is tested with (pyproject.toml has the floor),
-# from PyTorch's CPU wheel index (PyPI's torch for Linux is the CUDA build, about 6 GB with its
-# libraries).
+# The CPU build of torch, the version the suite is tested with (pyproject.toml has the floor).
+# Where PyPI's torch is the CUDA build (Linux, about 6 GB with its libraries), take it from
+# PyTorch's CPU wheel index: `make setup TORCH_INDEX=https://download.pytorch.org/whl/cpu`.
 TORCH_SPEC ?= torch==2.13.0
-TORCH_INDEX ?= https://download.pytorch.org/whl/cpu
+TORCH_INDEX ?=
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 
@@ -16,7 +16,7 @@ setup: $(STAMP)
 $(STAMP): pyproject.toml
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install -q --upgrade pip
-	$(PY) -m pip install -q "$(TORCH_SPEC)" --index-url "$(TORCH_INDEX)"
+	$(PY) -m pip install -q "$(TORCH_SPEC)" $(if $(TORCH_INDEX),--index-url "$(TORCH_INDEX)")
 	$(PY) -m pip install -q -e ".[dev,ray]"
 	touch $(STAMP)
 
