@@ -28,6 +28,7 @@ from __future__ import annotations
 import inspect
 import io
 import json
+import math
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -35,6 +36,7 @@ from typing import Any
 from .model_zip import (
     MAX_METADATA_BYTES,
     MAX_MODEL_BYTES,
+    MAX_NETWORK_PARAMETERS,
     METADATA_FORMAT,
     METADATA_NAME,
     MODEL_MEMBERS,
@@ -52,7 +54,9 @@ __all__ = [
     "read_metadata",
     "MAX_MODEL_BYTES",
     "MAX_METADATA_BYTES",
+    "MAX_NETWORK_PARAMETERS",
     "MODEL_MEMBERS",
+    "declared_parameters",
 ]
 
 
@@ -162,7 +166,9 @@ def _parse_metadata(raw: bytes, path: Path) -> dict[str, Any]:
         meta = json.loads(raw.decode("utf-8"))
     except (UnicodeDecodeError, ValueError, RecursionError) as exc:  # ValueError: JSON, digits
         raise fail(path, f"{METADATA_NAME} is not valid JSON ({exc})") from None
-    return _check_metadata(meta, path)
+    meta = _check_metadata(meta, path)
+    declared_parameters(meta, path)  # before anything is built or read
+    return meta
 
 
 def read_metadata(path: str | Path) -> dict[str, Any]:
@@ -195,6 +201,81 @@ def _policy_kwargs(meta: dict[str, Any], space: Any, path: Path) -> dict[str, An
             )
         pkw["features_extractor_kwargs"] = dict(network["extractor_kwargs"])
     return pkw
+
+
+def _linear(n_in: int, n_out: int) -> int:
+    return n_in * n_out + n_out
+
+
+def _extractor_size(cls: type, kwargs: dict[str, Any], shape: tuple[int, ...]) -> tuple[int, int]:
+    """(parameters, features) of feature extractor ``cls`` with ``kwargs`` on observations of
+    ``shape``, worked out from the sizes alone (nothing is built: a module of a million
+    layers would cost memory and time even on the ``meta`` device)."""
+    from stable_baselines3.common.torch_layers import FlattenExtractor
+
+    from .networks import GRUExtractor, MapCNN, TableVCNN
+
+    opts = {
+        name: p.default
+        for name, p in inspect.signature(cls.__init__).parameters.items()
+        if p.default is not p.empty
+    } | kwargs
+    if cls is FlattenExtractor:
+        return 0, math.prod(shape)
+    if cls is GRUExtractor:
+        hidden, layers = int(opts["hidden"]), int(opts["layers"])
+        first = 3 * hidden * (shape[-1] + hidden) + 6 * hidden  # weights and biases, 3 gates
+        return first + (layers - 1) * (3 * hidden * 2 * hidden + 6 * hidden), hidden
+    if cls is TableVCNN:
+        c_in, params = 1, 0
+        for c_out in opts["filters"]:
+            params, c_in = params + 4 * c_in * c_out + c_out, int(c_out)
+        return params, c_in * math.prod(shape)
+    if cls is MapCNN:
+        (c0, c1), features = opts["channels"], int(opts["features"])
+        conv = 9 * shape[0] * c0 + c0 + 9 * c0 * c1 + c1
+        dim = c1 * -(-shape[1] // 2) * -(-shape[2] // 2)  # stride 2, padding 1: ceil(H / 2)
+        return conv + _linear(dim, features), features
+    raise TypeError(f"no parameter count for extractor {cls.__name__}")  # tests cover NETWORKS
+
+
+def declared_parameters(meta: dict[str, Any], path: Path) -> int:
+    """The number of parameters of the Q-network ``meta`` declares (extractor, hidden layers,
+    head), from its sizes alone; a :class:`ModelFileError` naming the field when it is over
+    :data:`MAX_NETWORK_PARAMETERS`."""
+    import gymnasium as gym
+    import numpy as np
+
+    shape = tuple(meta["obs_shape"])
+    space = gym.spaces.Box(-np.inf, np.inf, shape=shape, dtype=np.float32)
+    pkw = _policy_kwargs(meta, space, path)
+    kwargs = pkw.get("features_extractor_kwargs", {})
+    try:
+        extractor, features = _extractor_size(pkw["features_extractor_class"], kwargs, shape)
+    except (TypeError, ValueError, KeyError, IndexError):
+        raise fail(
+            path, f"{METADATA_NAME}: network.extractor_kwargs: sizes of an unexpected form"
+        ) from None
+    sizes = [features, *pkw["net_arch"], meta["n_actions"]]
+    head = sum(_linear(a, b) for a, b in zip(sizes, sizes[1:], strict=False))
+    total = extractor + head
+    if total > MAX_NETWORK_PARAMETERS:
+        network = meta.get("network") or {}
+        arch = pkw["net_arch"]
+        if extractor > head:
+            field, value = "network.extractor_kwargs", kwargs
+        elif "net_arch" in network and max(arch, default=0) >= features:
+            field, value = "network.net_arch", arch
+        elif meta["config"].get("net_arch") and max(arch, default=0) >= features:
+            field, value = "config.net_arch", arch
+        else:  # the flattened observation (or the actions) dominates
+            field, value = "obs_shape", list(shape)
+        raise fail(
+            path,
+            f"{METADATA_NAME}: {field}: {json.dumps(value)[:80]} declares a network of {total} "
+            f"parameters, over the limit of {MAX_NETWORK_PARAMETERS}",
+        )
+    return total
 
 
 def _build_q_net(meta: dict[str, Any], path: Path) -> Any:
@@ -245,6 +326,17 @@ def _load_tensors(raw: bytes, path: Path) -> dict[str, Any]:
     for key, value in state.items():
         if type(value) is not torch.Tensor or value.layout != torch.strided or value.is_quantized:
             raise fail(path, f"{WEIGHTS_NAME}: {key!r} is not a plain tensor")
+        # each tensor owns exactly its bytes: no stride-0 broadcast or view of a small storage
+        # standing for a large tensor, no large storage behind a small one
+        stored = value.untyped_storage().nbytes()
+        needed = value.numel() * value.element_size()
+        if not value.is_contiguous() or value.storage_offset() != 0 or stored != needed:
+            raise fail(
+                path,
+                f"{WEIGHTS_NAME}: {key!r} of shape {tuple(value.shape)} is not a contiguous "
+                f"tensor of its own {needed} bytes (it is stored in {stored} bytes, strides "
+                f"{value.stride()})",
+            )
     return state
 
 

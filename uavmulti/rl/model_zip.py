@@ -28,6 +28,7 @@ __all__ = [
     "ModelFileError",
     "MAX_MODEL_BYTES",
     "MAX_METADATA_BYTES",
+    "MAX_NETWORK_PARAMETERS",
     "MODEL_MEMBERS",
     "WEIGHTS_NAME",
     "fail",
@@ -43,6 +44,10 @@ METADATA_FORMAT = 1
 MAX_MODEL_BYTES = 256 * 2**20
 #: Largest ``uavmulti.json``.
 MAX_METADATA_BYTES = 2**20
+#: Most parameters the network named by a model's metadata may have (2**25, about 33.5 M: the
+#: Q-network and its target network in float32 fill the 256 MiB a weights member may hold;
+#: the presets' networks have under a million).
+MAX_NETWORK_PARAMETERS = 2**25
 #: The network's tensors.
 WEIGHTS_NAME = "policy.pth"
 #: Members a model zip may hold (SB3's and ours); only the metadata and the weights are read.
