@@ -18,9 +18,10 @@ import json
 import math
 import os
 import secrets
+import stat
 from collections.abc import Iterator
 from pathlib import Path
-from typing import Any
+from typing import Any, BinaryIO
 
 __all__ = [
     "atomic_path",
@@ -28,6 +29,7 @@ __all__ = [
     "atomic_write_text",
     "write_json",
     "read_json",
+    "open_regular",
     "to_jsonable",
     "new_figure",
     "save_figure",
@@ -106,6 +108,37 @@ def read_json(path: str | os.PathLike[str]) -> Any:
     """Read a JSON file."""
     with open(path, encoding="utf-8") as fh:
         return json.load(fh)
+
+
+def open_regular(
+    path: str | os.PathLike[str], what: str = "file", follow_symlinks: bool = True
+) -> BinaryIO:
+    """``path`` opened for reading (binary) if it is a regular file; a device (``/dev/zero``),
+    a FIFO or a folder is a one-line ``ValueError`` naming it and ``what`` it should be,
+    found without blocking on it (it is opened non-blocking, then checked). With
+    ``follow_symlinks=False`` a symbolic link is refused too. ``FileNotFoundError`` when
+    there is no such file."""
+    p = Path(path)
+    flags = os.O_RDONLY | getattr(os, "O_NONBLOCK", 0) | getattr(os, "O_BINARY", 0)
+    if not follow_symlinks:
+        if p.is_symlink():
+            raise ValueError(f"{p}: a symbolic link (refused: the {what} must be a plain file)")
+        flags |= getattr(os, "O_NOFOLLOW", 0)
+    try:
+        fd = os.open(p, flags)
+    except FileNotFoundError:
+        raise FileNotFoundError(f"{p}: no such {what}") from None
+    except OSError as exc:
+        raise ValueError(f"{p}: cannot read the {what} ({exc.__class__.__name__})") from None
+    try:
+        if not stat.S_ISREG(os.fstat(fd).st_mode):
+            raise ValueError(f"{p}: not a regular file (the {what} must be one)")
+        if hasattr(os, "set_blocking"):
+            os.set_blocking(fd, True)
+        return os.fdopen(fd, "rb")
+    except BaseException:
+        os.close(fd)
+        raise
 
 
 def new_figure(

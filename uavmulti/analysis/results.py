@@ -52,8 +52,15 @@ from pathlib import Path
 from typing import Any
 
 from .. import __version__
-from ..scenario import load_scenario
+from ..io import open_regular
+from ..scenario import bundled_families, bundled_scenarios, load_scenario
 from .metrics import mean_ci95
+from .results_checks import (
+    check_header,
+    check_per_episode,
+    episodes_file_of,
+    line_limit,
+)
 
 __all__ = [
     "FORMAT_INLINE",
@@ -264,34 +271,52 @@ def episodes_path(results_path: str | os.PathLike[str]) -> Path:
     return p.with_name(f"{stem}.episodes.jsonl")
 
 
-def iter_episodes(path: str | os.PathLike[str]) -> Iterator[dict[str, Any]]:
+def iter_episodes(
+    path: str | os.PathLike[str],
+    *,
+    max_lines: int | None = None,
+    max_line_bytes: int | None = None,
+) -> Iterator[dict[str, Any]]:
     """The episode records of a JSON Lines file, one dict at a time (constant memory);
-    ``ValueError`` naming the file and the line for anything but one JSON object per line."""
+    ``ValueError`` naming the file and the line for anything but one JSON object per line,
+    for a file that is not a regular file, for more than ``max_lines`` lines or a line of more
+    than ``max_line_bytes`` bytes."""
     p = Path(path)
-    try:
-        fh = open(p, encoding="utf-8")  # noqa: SIM115 - closed below, generator-owned
-    except FileNotFoundError:
-        raise FileNotFoundError(f"{p}: no such episodes file") from None
-    except OSError as exc:
-        raise ValueError(f"{p}: cannot read episodes file ({exc.__class__.__name__})") from None
+    fh = open_regular(p, "episodes file")
     with fh:
-        for n, line in enumerate(fh, start=1):
+        n = 0
+        while True:
+            raw = fh.readline(-1 if max_line_bytes is None else max_line_bytes + 1)
+            if not raw:
+                return
+            n += 1
+            if max_line_bytes is not None and len(raw) > max_line_bytes:
+                raise ValueError(
+                    f"{p}: line {n}: longer than the {max_line_bytes} bytes an episode line "
+                    "of this results file may take"
+                )
+            if max_lines is not None and n > max_lines:
+                raise ValueError(f"{p}: line {n}: more lines than the {max_lines} episodes")
             try:
-                rec = json.loads(line)
-            except (json.JSONDecodeError, UnicodeDecodeError) as exc:
-                raise ValueError(f"{p}: line {n}: not a JSON episode record ({exc})") from None
+                rec = json.loads(raw.decode("utf-8"))
+            except (ValueError, UnicodeDecodeError, RecursionError) as exc:
+                what = " ".join(str(exc).split())[:200] or exc.__class__.__name__
+                raise ValueError(f"{p}: line {n}: not a JSON episode record ({what})") from None
             if not isinstance(rec, dict):
                 raise ValueError(f"{p}: line {n}: expected a JSON object")
             yield rec
 
 
 def read_episodes(
-    path: str | os.PathLike[str], skip: Collection[str] = ("trajectory", "altitudes")
+    path: str | os.PathLike[str],
+    skip: Collection[str] = ("trajectory", "altitudes"),
+    **bounds: int | None,
 ) -> dict[str, list[Any]]:
     """A JSON Lines file as per-episode lists (the format-1 ``per_episode`` block), leaving out
-    the fields in ``skip`` (by default the trajectories and altitudes, which no figure needs)."""
+    the fields in ``skip`` (by default the trajectories and altitudes, which no figure needs);
+    ``bounds``: :func:`iter_episodes`' ``max_lines`` and ``max_line_bytes``."""
     per: dict[str, list[Any]] = {}
-    for i, rec in enumerate(iter_episodes(path)):
+    for i, rec in enumerate(iter_episodes(path, **bounds)):
         for k, v in rec.items():
             if k in skip:
                 continue
@@ -329,7 +354,8 @@ def read_results_json(p: Path) -> dict[str, Any]:
     """A results file's JSON object, of a format this uavmulti reads; ``ValueError`` (or
     ``FileNotFoundError``) naming the file otherwise. Nothing else is checked here."""
     try:
-        text = p.read_text(encoding="utf-8")
+        with open_regular(p, "results file") as fh:
+            text = fh.read().decode("utf-8")
     except FileNotFoundError:
         raise FileNotFoundError(f"{p}: no such results file") from None
     except (OSError, UnicodeDecodeError) as exc:
@@ -338,6 +364,9 @@ def read_results_json(p: Path) -> dict[str, Any]:
         data = json.loads(text)
     except json.JSONDecodeError as exc:
         raise ValueError(f"{p}: not a JSON results file (line {exc.lineno}: {exc.msg})") from None
+    except (ValueError, RecursionError) as exc:  # a number of too many digits, deep nesting
+        what = " ".join(str(exc).split())[:200] or exc.__class__.__name__
+        raise ValueError(f"{p}: not a JSON results file ({what})") from None
     if not isinstance(data, dict):
         raise ValueError(f"{p}: not a results file (expected a JSON object)")
     fmt = data.get("format", FORMAT_INLINE)
@@ -362,12 +391,11 @@ def load_results(
     data = read_results_json(p)
     fmt = data.get("format", FORMAT_INLINE)
     if fmt == FORMAT_STREAMED and "per_episode" not in data:
-        name = data.get("episodes_file")
-        if not isinstance(name, str) or not name:
-            raise ValueError(f"{p}: missing field 'episodes_file'")
-        lines = p.parent / name
+        check_header(data, str(p))  # the bounds of the lines come from the header
+        lines = episodes_file_of(p, data)
+        bounds = {"max_lines": data.get("episodes"), "max_line_bytes": line_limit(data)}
         try:
-            data["per_episode"] = read_episodes(lines, skip=skip)
+            data["per_episode"] = read_episodes(lines, skip=skip, **bounds)
         except FileNotFoundError:
             raise ValueError(f"{p}: episodes_file: no such file {str(lines)!r}") from None
         got = len(data["per_episode"].get("distinct_users", []))
@@ -393,20 +421,22 @@ def check_results(data: Mapping[str, Any], source: str = "results") -> dict[str,
             _get(data, f)
         except KeyError:
             raise ValueError(f"{source}: missing field {f!r}") from None
+    check_header(data, source)
     per = data["per_episode"]
+    if not isinstance(per, Mapping) or not isinstance(per["distinct_users"], list):
+        raise ValueError(f"{source}: per_episode: expected an object of per-episode lists")
     n = len(per["distinct_users"])
     if n == 0:
         raise ValueError(f"{source}: per_episode.distinct_users is empty")
-    for f in ("avg_delay", "fairness", "coverage_curve", "gap_ratio", "altitudes"):
+    if n != data["episodes"]:
+        raise ValueError(
+            f"{source}: per_episode.distinct_users: {n} episodes, the file says {data['episodes']}"
+        )
+    for f in ("avg_delay", "fairness", "coverage_curve", "gap_ratio", "gap_ratio_lb", "altitudes"):
         if f in per and (not isinstance(per[f], list) or len(per[f]) != n):
             raise ValueError(
                 f"{source}: per_episode.{f}: expected a list of {n} values like distinct_users"
             )
-    if not all(isinstance(u, int) and not isinstance(u, bool) for u in per["distinct_users"]):
-        raise ValueError(f"{source}: per_episode.distinct_users: expected integers")
-    for f in ("avg_delay", "fairness", "gap_ratio"):
-        if f in per and not all(_is_number_or_null(v) for v in per[f]):
-            raise ValueError(f"{source}: per_episode.{f}: expected numbers (or null)")
     if "altitudes" in per and not all(_is_altitude_path(a) for a in per["altitudes"]):
         raise ValueError(
             f"{source}: per_episode.altitudes: expected per episode a list of slots, each a list "
@@ -417,14 +447,19 @@ def check_results(data: Mapping[str, Any], source: str = "results") -> dict[str,
         raise ValueError(f"{source}: scenario_model: expected an object, got {model!r}")
     out = dict(data)
     out["_path"] = source
+    name = data["scenario"]
     if "n_users" not in out:
-        try:
-            out["n_users"] = load_scenario(str(data["scenario"])).users.count
-        except ValueError:
+        # only a bundled name: a results file never makes its reader open a file it names
+        if name not in bundled_scenarios():
             raise ValueError(
-                f"{source}: missing field 'n_users' "
-                f"(and scenario {data['scenario']!r} is not a bundled name)"
-            ) from None
+                f"{source}: missing field 'n_users' (and scenario {name!r} is not a bundled name)"
+            )
+        out["n_users"] = load_scenario(name).users.count
     if not isinstance(out["n_users"], int) or out["n_users"] < 1:
         raise ValueError(f"{source}: n_users: expected a positive integer, got {out['n_users']!r}")
+    n_max, t_max = out["n_users"], data.get("slots")
+    if name in bundled_families():  # the header holds one draw's sizes; bound by the largest
+        family = load_scenario(name).family
+        n_max, t_max = max(n_max, family.users.high), max(t_max or 0, family.slots.high)
+    check_per_episode(per, n_max, t_max, source)
     return out
