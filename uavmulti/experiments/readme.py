@@ -24,10 +24,11 @@ import os
 import shutil
 from pathlib import Path
 
-from ..io import atomic_write_bytes, atomic_write_text
+from ..io import atomic_write_bytes, atomic_write_text, open_regular
 from .figures import FIGURES
 
 __all__ = [
+    "MAX_RESULT_FILE_BYTES",
     "RESULT_FILES",
     "begin_marker",
     "collect",
@@ -222,28 +223,71 @@ def update_readme(results: Path, readme: Path, name: str, check: bool = False) -
     return True
 
 
-def collect(run: Path, results: Path) -> list[Path]:
-    """Copy the small result files of the sweep folder ``run`` into ``results`` (each
-    atomically; figures no longer in ``run`` are removed); the files written."""
-    if not (run / "table.csv").is_file():
+#: The most bytes one file of a results folder may have (a figure is some 100 KB).
+MAX_RESULT_FILE_BYTES = 32 << 20
+_PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
+
+
+def _read_source(path: Path, kind: str) -> bytes:
+    """The bytes of one source file, checked: a regular file, not a symbolic link, within
+    :data:`MAX_RESULT_FILE_BYTES`, of its ``kind`` (``png``: a PNG; ``text``: UTF-8)."""
+    try:
+        with open_regular(path, "result file", follow_symlinks=False) as fh:
+            data = fh.read(MAX_RESULT_FILE_BYTES + 1)
+    except (FileNotFoundError, ValueError) as exc:
+        raise ValueError(f"--from: {exc}") from None
+    if len(data) > MAX_RESULT_FILE_BYTES:
+        raise ValueError(f"--from: {path}: larger than {MAX_RESULT_FILE_BYTES} bytes")
+    if kind == "png" and not data.startswith(_PNG_SIGNATURE):
+        raise ValueError(f"--from: {path}: not a PNG image")
+    if kind == "text":
+        try:
+            data.decode("utf-8")
+        except UnicodeDecodeError:
+            raise ValueError(f"--from: {path}: not UTF-8 text") from None
+    return data
+
+
+def _sources(run: Path) -> tuple[dict[str, bytes], dict[str, bytes]]:
+    """Every file :func:`collect` copies from ``run``, read and checked before anything is
+    written: (name -> bytes of :data:`RESULT_FILES`, name -> bytes of the figures)."""
+    if not run.is_dir():
+        raise ValueError(f"--from {run}: not a sweep folder")
+    if not (run / "table.csv").is_file() and not (run / "table.csv").is_symlink():
         raise ValueError(f"--from {run}: not a sweep folder (no table.csv)")
-    written = []
-    for name in RESULT_FILES:
-        src = run / name
-        if src.is_file():
-            atomic_write_bytes(results / name, src.read_bytes())
-            written.append(results / name)
-        elif (results / name).is_file():
-            (results / name).unlink()
+    files = {
+        name: _read_source(run / name, "text")
+        for name in RESULT_FILES
+        if name == "table.csv" or (run / name).exists() or (run / name).is_symlink()
+    }
     figs = run / FIGURES
-    keep = {p.name for p in figs.glob("*.png")} if figs.is_dir() else set()
-    if (results / FIGURES).is_dir():
+    if figs.is_symlink():
+        raise ValueError(f"--from: {figs}: a symbolic link (refused: figures must be a folder)")
+    pngs = sorted(figs.glob("*.png")) if figs.is_dir() else []
+    return files, {png.name: _read_source(png, "png") for png in pngs}
+
+
+def collect(run: Path, results: Path) -> list[Path]:
+    """Copy the small result files of the sweep folder ``run`` into ``results``; the files
+    written. Every source file is read and checked first (present, a regular file and no
+    symbolic link, a PNG for a figure, UTF-8 for the text files; a one-line ``ValueError``
+    otherwise, before anything in ``results`` changes); then each is written atomically, and
+    only then are the files no longer in ``run`` removed."""
+    files, figures = _sources(run)
+    written = []
+    for name, data in files.items():
+        atomic_write_bytes(results / name, data)
+        written.append(results / name)
+    for name, data in figures.items():
+        atomic_write_bytes(results / FIGURES / name, data)
+        written.append(results / FIGURES / name)
+    for name in RESULT_FILES:
+        if name not in files and ((results / name).is_file() or (results / name).is_symlink()):
+            (results / name).unlink()
+    if (results / FIGURES).is_dir() and not (results / FIGURES).is_symlink():
         for old in (results / FIGURES).glob("*.png"):
-            if old.name not in keep:
+            if old.name not in figures:
                 old.unlink()
-    for png in sorted(keep):
-        atomic_write_bytes(results / FIGURES / png, (figs / png).read_bytes())
-        written.append(results / FIGURES / png)
-    if (results / FIGURES).is_dir() and not any((results / FIGURES).iterdir()):
-        shutil.rmtree(results / FIGURES)
+        if not any((results / FIGURES).iterdir()):
+            shutil.rmtree(results / FIGURES)
     return written
