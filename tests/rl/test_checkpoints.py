@@ -408,3 +408,109 @@ def test_resume_refuses_other_settings(checkpointed: Path, tmp_path: Path, capsy
     assert (
         len(err.splitlines()) == 1 and "resume: episodes is 6 here but 4 in the checkpoint" in err
     )
+
+
+# ---------------------------------------------------------------------------- state.json's types
+def _state_json(**changes) -> dict:
+    """A ``state.json`` of valid types (its files absent: the type checks come first)."""
+    import numpy as np
+
+    from uavmulti.rl.checkpoints import CHECKPOINT_FORMAT, global_rng_state
+
+    rng = {
+        **global_rng_state(),
+        "action_space": np.random.default_rng(3).bit_generator.state,
+        "env_copies": [{"seed": 7}, {"rng": np.random.default_rng(1).bit_generator.state,
+                                     "actions": [[1, 2]]}],
+    }  # fmt: skip
+    st = {
+        "format": CHECKPOINT_FORMAT,
+        "episodes_done": 4,
+        "num_timesteps": 80,
+        "files": {},
+        "best": {"distinct_users": 3.5, "avg_delay": None, "timesteps": 80, "episode": 4},
+        "probes": [{"distinct_users": 3.5, "avg_delay": None, "timesteps": 80, "episode": 4}],
+        "next_probe": 100,
+        "next_ckpt": 8,
+        "rng": json.loads(json.dumps(rng)),
+        "config": asdict(TrainConfig()),
+    }
+    for key, value in changes.items():
+        if key.startswith("rng."):
+            st["rng"][key[4:]] = value
+        else:
+            st[key] = value
+    return st
+
+
+def _load_state(tmp_path: Path, st: dict) -> str:
+    from uavmulti.rl.checkpoints import load_checkpoint
+
+    ck = tmp_path / "run" / "checkpoints"
+    ck.mkdir(parents=True, exist_ok=True)
+    (ck / "state.json").write_text(json.dumps(st))
+    with pytest.raises(ValueError) as info:
+        load_checkpoint(tmp_path / "run")
+    msg = str(info.value)
+    assert "\n" not in msg and msg.startswith(f"resume: {ck / 'state.json'}: "), msg
+    return msg
+
+
+def test_a_state_of_valid_types_reaches_the_file_checks(tmp_path: Path) -> None:
+    assert "'files' does not name a model" in _load_state(tmp_path, _state_json())
+
+
+@pytest.mark.parametrize(
+    ("changes", "needle"),
+    [
+        ({"rng": [1, 2, 3]}, "rng: expected an object with python, numpy, torch"),
+        ({"rng.python": [3, [1, 2], None]}, "rng: python: not a state of Python's generator"),
+        ({"rng.python": "x"}, "rng: python: not a state"),
+        ({"rng.numpy": ["MT19937", [1] * 10, 0, 0, 0.0]}, "rng: numpy: not a state"),
+        ({"rng.torch": "not base64!"}, "rng: torch: not a state of torch's generator"),
+        ({"rng.torch": "AAAA"}, "rng: torch: not a state"),
+        ({"rng.action_space": {"bit_generator": "os"}}, "rng: action_space: not a numpy"),
+        ({"rng.action_space": {"bit_generator": "PCG64", "state": 1}}, "rng: action_space"),
+        ({"rng.env_copies": "x"}, "rng: env_copies: expected a list"),
+        ({"rng.env_copies": [{"seed": "7"}]}, "rng: env_copies[0]: expected a seed"),
+        ({"rng.env_copies": [{"seed": 7, "actions": [["a"]]}]}, "rng: env_copies[0]"),
+        ({"rng.env_copies": [{"rng": {"__class__": {}}}]}, "rng: env_copies[0]"),
+        ({"next_probe": "soon"}, "next_probe: expected a number of steps"),
+        ({"next_ckpt": -1}, "next_ckpt: expected a number"),
+        ({"probes": "x"}, "probes: expected a list of probe records"),
+        ({"probes": [{"distinct_users": "3"}]}, "probes: expected a list of probe records"),
+        ({"best": [1]}, "best: expected a probe record"),
+        ({"episodes_done": "4"}, "episodes_done: expected a non-negative integer"),
+        ({"num_timesteps": -1}, "num_timesteps: expected a non-negative integer"),
+        ({"config": []}, "config: expected an object"),
+    ],
+)
+def test_fields_of_the_wrong_type_are_refused_in_one_line(
+    tmp_path: Path, changes: dict, needle: str
+) -> None:
+    msg = _load_state(tmp_path, _state_json(**changes))
+    assert needle in msg and "trusted input" in msg
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize(
+    ("field", "value", "needle"),
+    [
+        ("rng", [1, 2, 3], "rng: expected an object"),
+        ("next_probe", "soon", "next_probe: expected a number"),
+        ("probes", "x", "probes: expected a list"),
+    ],
+)
+def test_resume_refuses_a_state_of_wrong_types(
+    checkpointed: Path, tmp_path: Path, capsys, field: str, value, needle: str
+) -> None:
+    run = tmp_path / "run"
+    shutil.copytree(checkpointed, run)
+    state_path = run / "checkpoints" / "state.json"
+    state = json.loads(state_path.read_text())
+    state[field] = value
+    state_path.write_text(json.dumps(state))
+    assert main(_resume_cli(run, "--episodes", "4", "--eval-episodes", "0")) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and err.startswith("uavmulti: error: resume: "), err
+    assert needle in err and "internal error" not in err

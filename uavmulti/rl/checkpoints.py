@@ -200,6 +200,109 @@ def _verified(ck: Path, files: Any) -> dict[str, Path]:
     return out
 
 
+def _is_int(v: Any, low: int = 0) -> bool:
+    return isinstance(v, int) and not isinstance(v, bool) and v >= low
+
+
+def _is_number(v: Any) -> bool:
+    return isinstance(v, int | float) and not isinstance(v, bool) and math.isfinite(v)
+
+
+def _is_probe(row: Any) -> bool:
+    """A probe's record: numbers (``null`` for an undefined delay), ``distinct_users`` among them."""
+    return (
+        isinstance(row, dict)
+        and _is_number(row.get("distinct_users"))
+        and all(isinstance(k, str) and (v is None or _is_number(v)) for k, v in row.items())
+    )
+
+
+# what a library raises on a generator state of the wrong shape (tried on a fresh generator)
+_STATE_ERRORS = (TypeError, ValueError, OverflowError, IndexError, KeyError, RuntimeError)
+
+
+def _bit_generator_ok(state: Any) -> bool:
+    """Whether ``state`` is a state numpy accepts for the bit generator it names (tried on a
+    fresh generator of that kind: nothing of the process changes)."""
+    name = state.get("bit_generator") if isinstance(state, dict) else None
+    cls = getattr(np.random, name, None) if isinstance(name, str) else None
+    if not (isinstance(cls, type) and issubclass(cls, np.random.BitGenerator)):
+        return False
+    try:
+        cls().state = state
+    except _STATE_ERRORS:
+        return False
+    return True
+
+
+def _check_rng(rng: Any) -> str | None:
+    """What is wrong with a checkpoint's ``rng`` (:func:`capture_rng`'s layout), or None; each
+    generator's state is tried on a fresh generator of its kind."""
+    if not isinstance(rng, dict) or not {"python", "numpy", "torch"} <= set(rng):
+        return "expected an object with python, numpy, torch, action_space and env_copies"
+    try:
+        version, internal, gauss_next = rng["python"]
+        random.Random().setstate((version, tuple(internal), gauss_next))
+    except _STATE_ERRORS:
+        return "python: not a state of Python's generator"
+    try:
+        name, keys, pos, has_gauss, gauss = rng["numpy"]
+        keys = np.array(keys, dtype=np.uint32) if isinstance(keys, list) else None
+        np.random.RandomState().set_state((name, keys, pos, has_gauss, gauss))
+    except _STATE_ERRORS:
+        return "numpy: not a state of numpy's global generator"
+    try:
+        raw = bytearray(base64.b64decode(rng["torch"], validate=True))
+        torch.Generator().set_state(torch.frombuffer(raw, dtype=torch.uint8).clone())
+    except _STATE_ERRORS:
+        return "torch: not a state of torch's generator (base64)"
+    if "action_space" in rng and not _bit_generator_ok(rng["action_space"]):
+        return "action_space: not a numpy bit generator's state"
+    copies = rng.get("env_copies", [])
+    if not isinstance(copies, list):
+        return "env_copies: expected a list, one record per env copy"
+    for i, rec in enumerate(copies):
+        if not isinstance(rec, dict):
+            return f"env_copies[{i}]: expected an object"
+        if "seed" in rec:
+            ok = _is_int(rec["seed"])
+        else:
+            gens = rec.get("rng")
+            gens = {"_rng": gens} if isinstance(gens, dict) and "bit_generator" in gens else gens
+            ok = isinstance(gens, dict) and all(
+                isinstance(k, str) and k.startswith("_") and _bit_generator_ok(v)
+                for k, v in gens.items()
+            )
+        acts = rec.get("actions", [])
+        ok = ok and isinstance(acts, list)
+        ok = ok and all(isinstance(a, list) and all(_is_int(x) for x in a) for a in acts)
+        if not ok:
+            return f"env_copies[{i}]: expected a seed or generator states, and lists of actions"
+    return None
+
+
+def _check_state(st: dict[str, Any], where: Path) -> None:
+    """The types of every field of ``state.json`` that resuming uses (one-line refusals)."""
+    for key in ("episodes_done", "num_timesteps"):
+        if not _is_int(st[key]):
+            raise _refuse(where, f"{key}: expected a non-negative integer, got {st[key]!r:.60}")
+    for key in ("next_probe", "next_ckpt"):
+        v = st.get(key)
+        if v is not None and not (_is_number(v) and v >= 0):
+            raise _refuse(where, f"{key}: expected a number of steps or episodes, got {v!r:.60}")
+    probes = st.get("probes")
+    if probes is not None and not (isinstance(probes, list) and all(map(_is_probe, probes))):
+        raise _refuse(where, "probes: expected a list of probe records (objects of numbers)")
+    best = st.get("best")
+    if best is not None and not _is_probe(best):
+        raise _refuse(where, "best: expected a probe record (an object of numbers) or null")
+    if not isinstance(st["config"], dict):
+        raise _refuse(where, "config: expected an object (the run's settings)")
+    why = _check_rng(st["rng"])
+    if why is not None:
+        raise _refuse(where, f"rng: {why}")
+
+
 def _nan_delays(rows: list[dict[str, Any]]) -> list[dict[str, Any]]:
     """JSON keeps no NaN: probes that covered nobody read back with ``avg_delay`` NaN again."""
     return [
@@ -229,6 +332,7 @@ def load_checkpoint(run: Path) -> dict[str, Any] | None:
     for key in ("episodes_done", "num_timesteps", "rng", "config"):
         if key not in st:
             raise _refuse(where, f"no {key!r}")
+    _check_state(st, where)
     files = _verified(ck, st.get("files"))
     state: dict[str, Any] = {
         "model": files["model"],
