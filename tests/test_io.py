@@ -161,3 +161,65 @@ def test_save_figure_failure_keeps_the_old_file(tmp_path):
     with pytest.raises(OSError, match="disk full"):
         save_figure(Broken(), p)
     assert p.read_bytes() == b"old" and [q.name for q in tmp_path.iterdir()] == ["a.png"]
+
+
+# ------------------------------------------------------------------- stale temporaries, regular files
+def test_stale_temporaries_of_the_target_only_are_removed(tmp_path):
+    from uavmulti.io import remove_stale_temporaries
+
+    target = tmp_path / "r.json"
+    stale = [tmp_path / ".r.json.0a1b2c3d.tmp", tmp_path / ".r.json.ffffffff.tmp"]
+    kept = [
+        tmp_path / ".r.json.0a1b2c3d.tmp.png",  # another suffix
+        tmp_path / ".r.json.0a1b2c3.tmp",  # not 8 hex digits
+        tmp_path / ".r.json.0A1B2C3D.tmp",  # not what atomic_path makes
+        tmp_path / ".r.jsonx.0a1b2c3d.tmp",  # another target
+        tmp_path / ".x.r.json.0a1b2c3d.tmp",
+        tmp_path / "r.json.0a1b2c3d.tmp",
+        tmp_path / ".r.episodes.jsonl.0a1b2c3d.tmp",
+    ]
+    for p in stale + kept:
+        p.write_text("x")
+    (tmp_path / ".r.json.00000000.tmp").mkdir()  # a folder of that name
+    outside = tmp_path / "outside.txt"
+    outside.write_text("keep")
+    (tmp_path / ".r.json.11111111.tmp").symlink_to(outside)  # a link of that name
+    assert sorted(remove_stale_temporaries(target)) == sorted(stale)
+    assert all(p.exists() for p in kept) and not any(p.exists() for p in stale)
+    assert (tmp_path / ".r.json.00000000.tmp").is_dir() and outside.read_text() == "keep"
+    assert (tmp_path / ".r.json.11111111.tmp").is_symlink()
+    assert remove_stale_temporaries(tmp_path / "absent" / "r.json") == []
+
+
+@pytest.mark.skipif(os.name != "posix", reason="POSIX locks")
+def test_the_temporary_of_a_living_writer_is_kept(tmp_path):
+    from uavmulti.io import remove_stale_temporaries
+
+    target = tmp_path / "r.json"
+    with atomic_path(target, lock=True) as tmp:
+        tmp.write_text("in flight")
+        assert remove_stale_temporaries(target) == [] and tmp.read_text() == "in flight"
+    assert target.read_text() == "in flight"
+    with pytest.raises(FileNotFoundError), atomic_path(target) as tmp:
+        # without the lock it counts as left by a killed writer, and its rename then fails
+        assert remove_stale_temporaries(target) == [tmp] and not tmp.exists()
+    assert target.read_text() == "in flight"
+
+
+def test_open_regular_refuses_devices_fifos_folders_and_links(tmp_path):
+    from uavmulti.io import open_regular
+
+    f = tmp_path / "f.txt"
+    f.write_text("ok")
+    with open_regular(f, "thing") as fh:
+        assert fh.read() == b"ok"
+    os.mkfifo(tmp_path / "fifo")
+    for p in (tmp_path / "fifo", tmp_path, "/dev/zero"):
+        with pytest.raises(ValueError, match="not a regular file \\(the thing must be one\\)"):
+            open_regular(p, "thing")
+    (tmp_path / "link").symlink_to(f)
+    assert open_regular(tmp_path / "link", "thing").read() == b"ok"
+    with pytest.raises(ValueError, match="link: a symbolic link"):
+        open_regular(tmp_path / "link", "thing", follow_symlinks=False)
+    with pytest.raises(FileNotFoundError, match="no such thing"):
+        open_regular(tmp_path / "absent", "thing")

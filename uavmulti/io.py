@@ -17,6 +17,7 @@ import contextlib
 import json
 import math
 import os
+import re
 import secrets
 import stat
 from collections.abc import Iterator
@@ -26,6 +27,7 @@ from typing import Any, BinaryIO
 __all__ = [
     "atomic_path",
     "atomic_write_bytes",
+    "remove_stale_temporaries",
     "atomic_write_text",
     "write_json",
     "read_json",
@@ -36,6 +38,11 @@ __all__ = [
 ]
 
 _TMP_FLAGS = os.O_WRONLY | os.O_CREAT | os.O_EXCL | getattr(os, "O_BINARY", 0)
+
+try:  # POSIX: a temporary's writer holds a lock on it, which the kernel drops when it dies
+    import fcntl
+except ImportError:  # pragma: no cover - Windows, where an open file cannot be removed anyway
+    fcntl = None  # type: ignore[assignment]
 
 
 def _create_temp(target: Path, suffix: str) -> Path:
@@ -52,16 +59,25 @@ def _create_temp(target: Path, suffix: str) -> Path:
 
 
 @contextlib.contextmanager
-def atomic_path(path: str | os.PathLike[str], suffix: str = "") -> Iterator[Path]:
+def atomic_path(
+    path: str | os.PathLike[str], suffix: str = "", lock: bool = False
+) -> Iterator[Path]:
     """Yield a temporary path beside ``path``; on success it is renamed onto ``path``.
 
     For writers that take a file name (``model.save(tmp)``, ``fig.savefig(tmp)``). ``suffix``
-    keeps an extension that the writer insists on (``.zip``, ``.png``).
+    keeps an extension that the writer insists on (``.zip``, ``.png``). ``lock``: hold a lock
+    on the temporary while it is written, so that :func:`remove_stale_temporaries` of a later
+    run leaves it alone while this one lives (POSIX; the kernel drops it when the process dies).
     """
     target = Path(path)
     target.parent.mkdir(parents=True, exist_ok=True)
     tmp_path = _create_temp(target, suffix)
+    held = None
     try:
+        if lock and fcntl is not None:
+            held = open(tmp_path, "rb")  # noqa: SIM115 - closed below
+            with contextlib.suppress(OSError):  # best effort (some network file systems)
+                fcntl.flock(held.fileno(), fcntl.LOCK_EX | fcntl.LOCK_NB)
         yield tmp_path
         with open(tmp_path, "rb") as fh:
             os.fsync(fh.fileno())
@@ -69,6 +85,40 @@ def atomic_path(path: str | os.PathLike[str], suffix: str = "") -> Iterator[Path
     finally:
         with contextlib.suppress(FileNotFoundError):
             tmp_path.unlink()
+        if held is not None:
+            held.close()
+
+
+def remove_stale_temporaries(path: str | os.PathLike[str], suffix: str = "") -> list[Path]:
+    """Remove what killed writers of ``path`` left beside it: the files named like
+    :func:`atomic_path`'s temporaries of that very target (``.<name>.<8 hex>.tmp<suffix>``),
+    regular files only, and only those no living writer holds (those of ``lock=True`` writers
+    that still run are kept; without POSIX locks a file still open cannot be removed and is
+    kept too). Returns the files removed."""
+    target = Path(path)
+    pattern = re.compile(rf"\.{re.escape(target.name)}\.[0-9a-f]{{8}}\.tmp{re.escape(suffix)}")
+    removed = []
+    try:
+        names = os.listdir(target.parent)
+    except OSError:
+        return removed
+    for name in names:
+        if not pattern.fullmatch(name):
+            continue
+        tmp = target.parent / name
+        with contextlib.suppress(OSError):
+            flags = os.O_RDONLY | getattr(os, "O_NOFOLLOW", 0) | getattr(os, "O_NONBLOCK", 0)
+            fd = os.open(tmp, flags)
+            try:
+                if not os.path.isfile(tmp) or os.path.islink(tmp):
+                    continue
+                if fcntl is not None:
+                    fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)  # held: BlockingIOError
+                tmp.unlink()
+                removed.append(tmp)
+            finally:
+                os.close(fd)
+    return removed
 
 
 def atomic_write_bytes(path: str | os.PathLike[str], data: bytes) -> None:

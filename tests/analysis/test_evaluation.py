@@ -124,3 +124,42 @@ def test_evaluate_rejects_bad_arguments():
         evaluate("paper/large_var_k4", "greedy", episodes=0)
     with pytest.raises(ValueError, match="unknown policy"):
         evaluate("paper/large_var_k4", "nope", episodes=1)
+
+
+def test_a_run_removes_the_temporaries_a_killed_run_into_the_same_file_left(tmp_path):
+    out = tmp_path / "r.json"
+    stale = [tmp_path / ".r.episodes.jsonl.0123abcd.tmp", tmp_path / ".r.json.89abcdef.tmp"]
+    others = [tmp_path / ".other.episodes.jsonl.0123abcd.tmp", tmp_path / ".r.json.0123abcd.tmpx"]
+    for p in stale + others:
+        p.write_text('{"seed": 0}\n')
+    evaluate("paper/large_var_k4", "greedy", episodes=1, out=out, overrides={"slots": 5})
+    assert out.is_file() and not any(p.exists() for p in stale)
+    assert all(p.exists() for p in others)  # another target's, or not a temporary's name
+
+
+@pytest.mark.slow
+def test_after_a_sigkill_the_next_run_leaves_no_temporary(tmp_path):
+    import os
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    out = tmp_path / "r.json"
+    code = (
+        "from uavmulti.analysis.evaluation import evaluate\n"
+        f"evaluate('paper/large_var_k4', 'greedy', episodes=100000, out={str(out)!r})\n"
+    )
+    proc = subprocess.Popen([sys.executable, "-c", code], env=os.environ.copy())
+    try:
+        deadline = time.monotonic() + 60
+        while not list(tmp_path.glob(".r.episodes.jsonl.*.tmp")) and time.monotonic() < deadline:
+            time.sleep(0.1)
+        time.sleep(0.3)
+    finally:
+        proc.send_signal(signal.SIGKILL)
+        proc.wait()
+    left = list(tmp_path.glob(".r.*.tmp"))
+    assert left and not out.exists()  # what the killed run left
+    evaluate("paper/large_var_k4", "greedy", episodes=2, out=out, overrides={"slots": 5})
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["r.episodes.jsonl", "r.json"]

@@ -5,7 +5,8 @@ user draws, and the same scenario, policy, model and seed give the same file, bi
 
 With ``out``, each episode's record is written as it ends to the JSON Lines file beside the
 results file (:func:`uavmulti.analysis.results.episodes_path`), under a temporary name renamed
-at the end. Runs of at most ``inline_episodes`` episodes also keep the per-episode lists in the
+at the end; a run locks its temporaries while it writes them and first removes those of the
+same two targets that a killed run left (:func:`uavmulti.io.remove_stale_temporaries`). Runs of at most ``inline_episodes`` episodes also keep the per-episode lists in the
 JSON (format 1, unchanged); longer runs keep in memory only the scalars the summary needs
 (:data:`~uavmulti.analysis.results.SUMMARY_FIELDS`, 8 bytes each per episode), so their memory
 does not grow with the trajectories and curves, and write a format-2 JSON. Without ``out``
@@ -25,7 +26,7 @@ from pathlib import Path
 from typing import Any
 
 from ..envs.coverage import CoverageParallelEnv
-from ..io import atomic_path, to_jsonable
+from ..io import atomic_path, remove_stale_temporaries, to_jsonable
 from ..policies import Policy, make_policy
 from ..scenario import Scenario, load_scenario
 from ..sim.metrics import avg_delay, first_cover_counts
@@ -124,7 +125,7 @@ class _SummaryColumns:
 def _write_results(out: str | Path, results: dict[str, Any]) -> None:
     """:func:`uavmulti.io.write_json`'s bytes, atomically, but encoded straight into the file:
     an indented ``json.dumps`` first builds the whole text from millions of small pieces."""
-    with atomic_path(out) as tmp, open(tmp, "w", encoding="utf-8") as fh:
+    with atomic_path(out, lock=True) as tmp, open(tmp, "w", encoding="utf-8") as fh:
         json.dump(to_jsonable(results), fh, indent=1, allow_nan=False)
         fh.write("\n")
 
@@ -196,7 +197,9 @@ def evaluate(
     with contextlib.ExitStack() as stack:
         lines = None
         if out is not None:
-            tmp = stack.enter_context(atomic_path(episodes_path(out)))
+            for target in (Path(out), episodes_path(out)):  # what a killed run into out left
+                remove_stale_temporaries(target)
+            tmp = stack.enter_context(atomic_path(episodes_path(out), lock=True))
             lines = stack.enter_context(open(tmp, "w", encoding="utf-8"))
         for i in it:
             res = run_episode(env, pol, seed + i)
