@@ -160,24 +160,7 @@ def test_a_line_that_never_ends_is_refused(streamed: Path, tmp_path: Path) -> No
     _refused(p, "line 1: longer than the", p.with_name("r.episodes.jsonl"))
 
 
-# ------------------------------------------------------------------------- sizes
-@pytest.mark.parametrize(
-    ("changes", "field"),
-    [
-        ({"n_users": 300_000_000}, "n_users: 300000000 users, more than any scenario"),
-        ({"slots": 10**9}, "slots, n_uavs: 1000000000 slots of 1 UAV"),
-        ({"n_uavs": 10**8}, "slots, n_uavs: 12 slots of 100000000 UAV"),
-    ],
-)
-def test_sizes_no_scenario_can_have_are_refused_before_anything_is_read(
-    inline: dict[str, Any], tmp_path: Path, changes: dict[str, Any], field: str, capsys
-) -> None:
-    p = tmp_path / "r.json"
-    p.write_text(json.dumps(inline | changes))
-    _refused(p, field)
-    _plot_refuses(p, tmp_path, capsys, field.split(":")[0])
-
-
+# ------------------------------------------------------------------------- sizes, types, values
 def test_the_size_limits_follow_the_memory_budget(monkeypatch) -> None:
     monkeypatch.setenv("UAVMULTI_MEMORY_BUDGET_MB", "1")
     assert size_limits() == (2**20 // 166, 2**20)
@@ -186,10 +169,14 @@ def test_the_size_limits_follow_the_memory_budget(monkeypatch) -> None:
     assert users == 2048 * 2**20 // 166
 
 
-# ------------------------------------------------------------------------- types and values
 @pytest.mark.parametrize(
     ("changes", "match"),
     [
+        # sizes no scenario can have under the memory budget, refused before anything is read
+        ({"n_users": 300_000_000}, "n_users: 300000000 users, more than any scenario"),
+        ({"slots": 10**9}, "slots, n_uavs: 1000000000 slots of 1 UAV"),
+        ({"n_uavs": 10**8}, "slots, n_uavs: 12 slots of 100000000 UAV"),
+        # fields of the wrong type
         ({"scenario": ["list"]}, "scenario: expected a name"),
         ({"policy": {"a": 1}}, "policy: expected a name"),
         ({"n_uavs": "2"}, "n_uavs: expected a positive integer"),
@@ -202,7 +189,7 @@ def test_the_size_limits_follow_the_memory_budget(monkeypatch) -> None:
         ({"episodes": 5}, "4 episodes, the file says 5"),
     ],
 )
-def test_fields_of_the_wrong_type_are_refused(
+def test_header_fields_of_a_wrong_type_or_size_are_refused(
     inline: dict[str, Any], tmp_path: Path, changes: dict[str, Any], match: str, capsys
 ) -> None:
     p = tmp_path / "r.json"

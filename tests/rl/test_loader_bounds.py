@@ -29,14 +29,7 @@ from uavmulti.rl.loader import (
 )
 from uavmulti.rl.networks import NETWORKS, policy_kwargs_for
 
-DATA = Path(__file__).resolve().parents[1] / "data"
-MODEL = DATA / "legacy_rnn_v1.zip"
-MLP = DATA / "legacy_mlp_v1.zip"
-
-
-def _members(path: Path) -> dict[str, bytes]:
-    with zipfile.ZipFile(path) as zf:
-        return {i.filename: zf.read(i) for i in zf.infolist()}
+from test_loader import MLP, MODEL, _members, _refused, _torch_bytes  # isort: skip
 
 
 def _zip(path: Path, members: dict[str, bytes]) -> Path:
@@ -46,24 +39,10 @@ def _zip(path: Path, members: dict[str, bytes]) -> Path:
     return path
 
 
-def _torch_bytes(obj: Any) -> bytes:
-    buf = io.BytesIO()
-    torch.save(obj, buf)
-    return buf.getvalue()
-
-
 def _meta(source: Path = MODEL, **changes: Any) -> dict[str, Any]:
     meta = json.loads(_members(source)["uavmulti.json"])
     meta.update(changes)
     return meta
-
-
-def _refused(path: Path, match: str) -> str:
-    with pytest.raises(ModelFileError, match=match) as info:
-        load_model(path)
-    msg = str(info.value)
-    assert "\n" not in msg and msg.startswith(f"model {path}: "), msg
-    return msg
 
 
 def _expanded_model(tmp_path: Path, hidden: list[int]) -> Path:
