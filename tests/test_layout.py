@@ -16,7 +16,7 @@ ROOT = Path(__file__).resolve().parents[1] / "uavmulti"
 
 #: The layers, lowest first: a layer may import only layers before it (and itself).
 LAYERS = (
-    ("io", "lattice", "channel"),
+    ("io", "lattice", "channel", "console"),
     ("scenario",),
     ("sim",),
     ("envs",),

@@ -28,6 +28,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from ..console import progress_bar
 from ..envs.coverage import CoverageParallelEnv
 from ..io import atomic_path, remove_stale_temporaries, to_jsonable
 from ..policies import Policy, make_policy
@@ -182,6 +183,9 @@ def evaluate(
     Up to ``inline_episodes`` episodes the JSON (and the returned dict) also carries
     ``per_episode`` (format 1); beyond, neither does (format 2: read the lines with
     :func:`uavmulti.analysis.results.load_results` or ``iter_episodes``).
+
+    ``progress``: report the episodes done on stderr, a bar on a terminal and plain lines in a
+    pipe or a log (:func:`uavmulti.console.progress_bar`).
     """
     if episodes < 1:
         raise ValueError(f"episodes: expected a positive number, got {episodes}")
@@ -192,19 +196,18 @@ def evaluate(
     keys = (*_KEYS, "altitudes") if env.rules.n_levels > 1 else _KEYS
     per: dict[str, list[Any]] = {k: [] for k in ("seed", *keys)}
     columns = _SummaryColumns()
-    it = range(episodes)
-    if progress:
-        from tqdm.auto import tqdm
-
-        it = tqdm(it, desc=f"{pol.name} on {scn.name}", unit="ep", leave=False)
     with contextlib.ExitStack() as stack:
+        bar = None
+        if progress:  # closed before anything else is printed, even after an error
+            bar = progress_bar(episodes, f"{pol.name} on {scn.name}", "episode", leave=False)
+            stack.callback(bar.close)
         lines = None
         if out is not None:
             for target in (Path(out), episodes_path(out)):  # what a killed run into out left
                 remove_stale_temporaries(target)
             tmp = stack.enter_context(atomic_path(episodes_path(out), lock=True))
             lines = stack.enter_context(open(tmp, "w", encoding="utf-8"))
-        for i in it:
+        for i in range(episodes):
             res = run_episode(env, pol, seed + i)
             if gap:
                 res.extra.update(_gap_fields(env, seed + i, res.distinct_users, oracle_time_limit))
@@ -220,6 +223,8 @@ def evaluate(
                 columns.add(res)
             if on_episode is not None:
                 on_episode(i, res)
+            if bar is not None:
+                bar.update(1)
     # the JSON Lines file is complete under its final name; now the results file
     ident = dict(
         scenario=scn.name,

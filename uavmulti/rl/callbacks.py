@@ -14,8 +14,9 @@ record and its actions so far (:mod:`uavmulti.rl.vec_env`). A run resumed from t
 as if it had never stopped (see :mod:`uavmulti.rl.checkpoints`). A stop request
 (:meth:`RunCallback.request_stop`, e.g. from Ctrl-C) is served at the next clean point: a
 checkpoint, then :class:`StopTraining`. Nothing here assumes a fixed T: the curve has a row
-per finished episode, the probes run each episode to its end, and the progress bar counts
-episodes (a budget in episodes) or transitions (a budget in ``timesteps``).
+per finished episode, the probes run each episode to its end, and the progress report counts
+episodes (a budget in episodes) or transitions (a budget in ``timesteps``): a bar on a
+terminal, plain lines in a pipe or a log (:func:`uavmulti.console.progress_bar`).
 
 The learning curve is a CSV (:data:`CURVE_FIELDS`), written by :func:`write_curve` and read back
 exactly by :func:`read_curve`.
@@ -35,6 +36,7 @@ import numpy as np
 import torch
 from stable_baselines3.common.callbacks import BaseCallback
 
+from ..console import Progress, progress_bar
 from ..envs.coverage import CoverageParallelEnv
 from ..io import atomic_write_text
 from ..sim.metrics import avg_delay, first_cover_counts
@@ -122,7 +124,7 @@ class RunCallback(BaseCallback):
         self.ckpt_due = False
         self.stop_requested = False
         self.last_checkpoint: Path | None = None
-        self.bar: Any = None
+        self.bar: Progress | None = None
 
     # ------------------------------------------------------------ SB3 hooks
     def _on_training_start(self) -> None:
@@ -136,15 +138,12 @@ class RunCallback(BaseCallback):
                 else math.inf
             )
         if cfg.progress:
-            from tqdm.auto import tqdm
-
             in_steps = cfg.timesteps is not None
-            self.bar = tqdm(
+            self.bar = progress_bar(
                 total=cfg.timesteps if in_steps else cfg.episodes,
                 initial=int(self.model.num_timesteps) if in_steps else len(self.curve),
-                unit="transition" if in_steps else "ep",
+                unit="transition" if in_steps else "episode",
                 desc=f"dqn-{cfg.net}",
-                dynamic_ncols=True,
             )
 
     def _on_training_end(self) -> None:
