@@ -170,3 +170,37 @@ def test_the_default_baselines_include_the_planner() -> None:
 
     assert TrainConfig().baselines == ["greedy", "lookahead", "random"]
     assert LOOKAHEAD_HORIZON == 2
+
+
+def test_a_family_report_states_the_family_ranges_not_one_draw(tmp_path) -> None:
+    from uavmulti.rl.config import preset
+
+    def family_res(policy: str, users: float) -> dict:
+        # what evaluate() records for a family: the sizes of the last drawn scenario
+        res = _res(policy, users, 0.1, 9.0, obs_mode="demand")
+        res.update(scenario="families/mixed", n_uavs=3, n_users=147, slots=55)
+        return res
+
+    results = {"dqn": family_res("dqn", 80.0), "greedy": family_res("greedy", 90.0)}
+    for n_uavs, team in ((None, "1–4 UAVs"), (3, "3 UAVs"), (1, "1 UAV")):
+        cfg = preset("generalist", scenario="families/mixed", n_uavs=n_uavs)
+        text = render_report(tmp_path, cfg, results, {"episodes_done": 5}, {"train_s": 1.0}, [])
+        header = text.splitlines()[2]
+        assert header.startswith(
+            f"A scenario family, each episode drawn from it: {team}, 50–150 users, 20–67 slots. "
+            "Evaluation: 10 episodes, seeds 0..9"
+        ), header
+        assert "147" not in text and "UAV(s)" not in text
+        assert "Pr(U = N) 0.10 vs 0.10" in text
+        assert "**greedy beats the DQN** on distinct users (90.0 vs 80.0)." in text
+    # overrides of the run narrow the ranges the header names
+    cfg = preset("generalist", scenario="families/mixed", overrides={"n_users": [60, 80]})
+    text = render_report(tmp_path, cfg, results, {}, {"train_s": 1.0}, [])
+    assert ": 1–4 UAVs, 60–80 users, 20–67 slots." in text.splitlines()[2]
+    assert "(n/a episodes, n/a transitions)" in text
+
+
+def test_one_scenario_report_counts_in_the_singular_for_one(tmp_path) -> None:
+    text = _report(tmp_path, "default", "paper", 80.0)
+    assert text.splitlines()[2].startswith("1 UAV, 100 users, 67 slots. Evaluation: 10 episodes")
+    assert "Pr(U = 100) 0.20 vs 0.00" in text

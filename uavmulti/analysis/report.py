@@ -26,8 +26,10 @@ from typing import Any
 
 import numpy as np
 
+from ..console import plural
 from ..io import atomic_write_text, new_figure, read_json, save_figure
 from ..rl.config import TrainConfig, scenario_overrides
+from ..scenario import ScenarioFamily, load_scenario
 from .evaluation import evaluate
 from .figures import plot_results
 
@@ -70,12 +72,13 @@ def observation_kind(mode: str) -> str:
     return f"{kind} (observation `{mode}`: {sees})"
 
 
-def _beats(name: str, base: dict[str, Any], dqn: dict[str, Any], n_users: int) -> str | None:
-    """Where baseline ``name`` does better than the DQN (users, Pr(U = N), delay), or None."""
+def _beats(name: str, base: dict[str, Any], dqn: dict[str, Any], all_users: str) -> str | None:
+    """Where baseline ``name`` does better than the DQN (users, ``all_users`` = Pr(U = N),
+    delay), or None."""
     wins = []
     pairs = (
         ("distinct users", "distinct_users_mean", 1, 1),
-        (f"Pr(U = {n_users})", "p_all_users", 2, 1),
+        (all_users, "p_all_users", 2, 1),
         ("mean first-coverage delay", "avg_delay_mean", 1, -1),
     )
     for label, key, nd, sign in pairs:
@@ -117,6 +120,36 @@ def plot_learning_curve(
     return save_figure(fig, path)
 
 
+def _counted(n: Any, word: str) -> str:
+    """``plural(n, word)``; ``n/a`` for a count the run did not record."""
+    return plural(n, word) if isinstance(n, int) else f"n/a {word}s"
+
+
+def _count(dist: Any, word: str) -> str:
+    """A family's range of a count (``1–4 UAVs``; ``1 UAV`` when it is fixed)."""
+    return plural(dist.low, word) if dist.fixed else f"{dist.describe()} {word}s"
+
+
+def _sizes(cfg: TrainConfig, res: dict[str, Any]) -> tuple[str, str]:
+    """``(sizes, Pr label)`` of the report's header: the scenario's team, users and slots and
+    ``Pr(U = 100)``; for a scenario family, whose every episode draws its own, the ranges it
+    draws from (with the run's team size and overrides) and ``Pr(U = N)``."""
+    scn = load_scenario(cfg.scenario)
+    if not isinstance(scn, ScenarioFamily):
+        n = res["n_users"]
+        sizes = (
+            f"{plural(res['n_uavs'], 'UAV')}, {plural(n, 'user')}, {plural(res['slots'], 'slot')}"
+        )
+        return sizes, f"Pr(U = {n})"
+    team = {"n_uavs": cfg.n_uavs} if cfg.n_uavs is not None else {}
+    f = scn.replace(**{**team, **scenario_overrides(cfg)}).family
+    sizes = (
+        f"a scenario family, each episode drawn from it: {_count(f.uavs, 'UAV')}, "
+        f"{_count(f.users, 'user')}, {_count(f.slots, 'slot')}"
+    )
+    return sizes, "Pr(U = N)"
+
+
 def _fmt(x: float | None, nd: int = 1) -> str:
     return "n/a" if x is None or (isinstance(x, float) and math.isnan(x)) else f"{x:.{nd}f}"
 
@@ -132,12 +165,13 @@ def render_report(
     """The text of ``report.md``."""
     any_res = next(iter(results.values()))
     scn = any_res["scenario"]
-    n_users = any_res["n_users"]
+    sizes, all_users = _sizes(cfg, any_res)
+    first, e = any_res["seed"], any_res["episodes"]
     lines = [
         f"# DQN on `{scn}` — dqn-{cfg.net}, preset `{cfg.preset}`, seed {cfg.seed}",
         "",
-        f"{any_res['n_uavs']} UAV(s), {n_users} users, {any_res['slots']} slots. Evaluation: "
-        f"{any_res['episodes']} episodes, seeds {any_res['seed']}..{any_res['seed'] + any_res['episodes'] - 1} "
+        f"{sizes[0].upper()}{sizes[1:]}. Evaluation: {plural(e, 'episode')}, "
+        f"{f'seed {first}' if e == 1 else f'seeds {first}..{first + e - 1}'} "
         "(the same user draws for every policy); deterministic DQN (argmax Q).",
         "",
         "| policy | distinct users (mean ± 95 % CI) | Pr(U = N) | mean first-coverage delay (slots) | fairness |",
@@ -158,13 +192,13 @@ def render_report(
         rel = 100.0 * (d - g) / g if g else math.nan
         lines.append(
             f"**Ours:** DQN covers {_fmt(abs(rel))} % {'more' if rel >= 0 else 'fewer'} distinct users than greedy "
-            f"({_fmt(d)} vs {_fmt(g)}); Pr(U = {n_users}) {_fmt(results['dqn']['summary']['p_all_users'], 2)} "
+            f"({_fmt(d)} vs {_fmt(g)}); {all_users} {_fmt(results['dqn']['summary']['p_all_users'], 2)} "
             f"vs {_fmt(results['greedy']['summary']['p_all_users'], 2)}."
         )
     if "dqn" in results:
         dqn = results["dqn"]["summary"]
         wins = [
-            _beats(name, res["summary"], dqn, n_users)
+            _beats(name, res["summary"], dqn, all_users)
             for name, res in results.items()
             if name != "dqn"
         ]
@@ -183,7 +217,7 @@ def render_report(
     bp = train_info.get("best_probe")
     if bp:
         lines.append(
-            f"Best probe during training ({cfg.probe_episodes} episodes, seeds from {cfg.probe_seed}): "
+            f"Best probe during training ({plural(cfg.probe_episodes, 'episode')}, seeds from {cfg.probe_seed}): "
             f"{_fmt(bp['distinct_users'])} users at transition {bp['timesteps']} "
             f"(episode {bp['episode']}); weights kept: {train_info.get('kept_best')}."
         )
@@ -191,8 +225,9 @@ def render_report(
     lines += [
         "## Wall time",
         "",
-        f"- training: {_fmt(timings.get('train_s'))} s ({train_info.get('episodes_done')} episodes, "
-        f"{train_info.get('timesteps')} transitions)",
+        f"- training: {_fmt(timings.get('train_s'))} s "
+        f"({_counted(train_info.get('episodes_done'), 'episode')}, "
+        f"{_counted(train_info.get('timesteps'), 'transition')})",
     ]
     for k, v in timings.items():
         if k.startswith("eval_"):

@@ -5,6 +5,7 @@ from __future__ import annotations
 from typing import Any
 
 from ..analysis.metrics import format_mean_ci
+from ..console import plural
 
 __all__ = ["describe_scenario", "results_table"]
 
@@ -16,7 +17,8 @@ def _motion(scn: Any) -> str:
     mob = u.mobility
     if mob is not None and mob.model == "random_waypoint":
         (v0, v1), (p0, p1) = mob.speed, mob.pause
-        return f"random-waypoint users ({v0:g}–{v1:g} m/slot, pause {p0}–{p1} slots)"
+        pause = f"{p0} slot" if p0 == p1 == 1 else f"{p0}–{p1} slots"
+        return f"random-waypoint users ({v0:g}–{v1:g} m/slot, pause {pause})"
     if mob is not None and mob.model == "gauss_markov":
         return (
             f"Gauss–Markov users (α = {mob.alpha:g}, {mob.speed:g} m/slot at "
@@ -61,15 +63,15 @@ def describe_scenario(scn: Any) -> str:
     """The one-line summary ``validate`` prints for a scenario (the radio and motion settings
     only where they are not the defaults)."""
     u, a = scn.users, scn.uavs
-    k = a.count
     if isinstance(a.start, str):
         start = f"start {a.start}"
     else:
         start = "start " + " ".join(f"({x:g}, {y:g})" for x, y in a.start)
-    cap = f", capacity {scn.capacity} users per UAV" if scn.capacity is not None else ""
+    cap = f", capacity {plural(scn.capacity, 'user')} per UAV" if scn.capacity is not None else ""
     return (
-        f"{scn.name}: {k} UAV{'s' if k != 1 else ''}, {u.count} users, {len(u.clusters)} clusters, "
-        f"{a.slots} slots, {_radius(scn)}{cap}, {scn.area.side:g} m × {scn.area.side:g} m "
+        f"{scn.name}: {plural(a.count, 'UAV')}, {plural(u.count, 'user')}, "
+        f"{plural(len(u.clusters), 'cluster')}, {plural(a.slots, 'slot')}, {_radius(scn)}{cap}, "
+        f"{scn.area.side:g} m × {scn.area.side:g} m "
         f"in {scn.area.cells_per_side}×{scn.area.cells_per_side} cells, {start}, {_motion(scn)}, "
         f"observation {scn.observation.mode}"
     )
@@ -81,11 +83,15 @@ _fmt = format_mean_ci
 def results_table(results: dict[str, Any]) -> str:
     """The short text table ``evaluate`` prints."""
     s = results["summary"]
-    k = results["n_uavs"]
     e = results["episodes"]
+    seeds = (
+        f"seed {results['seed']}"
+        if e == 1
+        else f"seeds {results['seed']}..{results['seed'] + e - 1}"
+    )
     lines = [
-        f"{results['policy']} on {results['scenario']}: {k} UAV{'s' if k != 1 else ''}, "
-        f"{e} episodes (seeds {results['seed']}..{results['seed'] + e - 1})",
+        f"{results['policy']} on {results['scenario']}: {plural(results['n_uavs'], 'UAV')}, "
+        f"{plural(e, 'episode')} ({seeds})",
         f"  distinct users   {_fmt(s['distinct_users_mean'], s['distinct_users_ci95'])}  of {results['n_users']} (95 % CI)",
         f"  Pr(U = N)        {s['p_all_users']:.3f}",
         f"  mean delay       {_fmt(s['avg_delay_mean'], s.get('avg_delay_ci95'))} slots"
