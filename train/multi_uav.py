@@ -88,7 +88,7 @@ def run_one(args: Args) -> str:
         args, scenario_overrides(args), baselines=BASELINES, **multi_uav_defaults(args.preset)
     )
     t0 = time.perf_counter()
-    out = train_and_report(cfg)
+    out = train_and_report(cfg, bundled_table=args.bundled_table)
     report = out.run / "report.md"
     where = report if report.is_file() else out.run
     print(

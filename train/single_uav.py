@@ -61,7 +61,7 @@ def run_one(args: Args) -> tuple[Path, str]:
     """Train, evaluate beside greedy and random, report; (run folder, status)."""
     cfg = config_from_args(args)
     t0 = time.perf_counter()
-    out = train_and_report(cfg)
+    out = train_and_report(cfg, bundled_table=args.bundled_table)
     report = out.run / "report.md"
     if report.is_file():  # the results table of the report, then where everything is
         print(_table_of(report), flush=True)

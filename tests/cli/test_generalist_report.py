@@ -1,4 +1,5 @@
-"""Training a generalist ends with one table over the bundled scenarios in its report."""
+"""Training a generalist ends with one table over the bundled scenarios in its report (a full
+run, or one asked with --bundled-table); a small try leaves it out."""
 
 from __future__ import annotations
 
@@ -17,7 +18,7 @@ def test_a_generalist_report_has_the_table_across_scenarios(tmp_path, monkeypatc
     run = tmp_path / "gen"
     argv = ["train", "families/mixed", "--preset", "generalist", "--n-uavs", "1"]
     argv += ["--timesteps", "600", "--eval-episodes", "2", "--out", str(run), "--no-progress"]
-    argv += ["--demo-episodes", "2", "--pretrain-steps", "10"]
+    argv += ["--demo-episodes", "2", "--pretrain-steps", "10", "--bundled-table"]
     assert cli.main(argv) == 0
     report = (run / "report.md").read_text()
     assert "## Every bundled scenario" in report
@@ -56,3 +57,31 @@ def test_the_cli_trains_a_family_with_its_smallest_team_and_says_so(capsys):
     every = config_from_args(TrainArgs(scenario="families/mixed", preset="generalist"))
     assert every.n_uavs is None and capsys.readouterr().err == ""
     assert copy_teams(every) == [1, 2, 3, 4, 1, 2, 3, 4]
+
+
+@pytest.mark.parametrize(
+    ("flags", "expected"),
+    [
+        (["--demo-episodes", "2", "--timesteps", "2000"], False),  # a tiny try
+        (["--demo-episodes", "2", "--timesteps", "2000", "--bundled-table"], True),
+        ([], True),  # the preset's full budget
+        (["--no-bundled-table"], False),
+    ],
+)
+def test_the_bundled_table_only_for_a_full_run_unless_asked(tmp_path, monkeypatch, flags, expected):
+    from uavmulti.analysis import report
+    from uavmulti.cli import train_args
+    from uavmulti.rl.train import TrainOutcome
+
+    called: list[str] = []
+
+    def trained(cfg):
+        return TrainOutcome(tmp_path, "finished", cfg, train_wall_s=1.0)
+
+    monkeypatch.setattr(train_args, "run_training", trained)
+    monkeypatch.setattr(report, "plot_learning_curve", lambda *a, **k: None)
+    monkeypatch.setattr(report, "evaluate_and_report", lambda *a, **k: called.append("report"))
+    monkeypatch.setattr(train_args, "_report_across", lambda *a: called.append("table"))
+    argv = ["train", "families/mixed", "--preset", "generalist", "--out", str(tmp_path), *flags]
+    assert cli.main(argv) == 0
+    assert called == (["report", "table"] if expected else ["report"])

@@ -210,3 +210,100 @@ def test_a_budget_in_transitions_from_the_command_line() -> None:
         parser.parse_args(["families/mixed", "--preset", "generalist", "--episodes", "8"])
     )
     assert (short.timesteps, short.episodes) == (None, 8)
+
+
+def _train_help() -> str:
+    parser = add_train_arguments(argparse.ArgumentParser(prog="train"))
+    return " ".join(parser.format_help().split())
+
+
+def _flag_help(text: str, flag: str) -> str:
+    """The help of one ``flag`` in the flattened help ``text``."""
+    metavar = flag.lstrip("-").replace("-", "_").upper()
+    heads = (f"{flag} {metavar} ", f"{flag}, --no-{flag[2:]} ")
+    head = max(heads, key=text.rfind)
+    start = text.rfind(head) + len(head)
+    end = text.find(" --", start)
+    return text[start : end if end >= 0 else len(text)]
+
+
+def test_the_help_quotes_the_presets_figures() -> None:
+    from uavmulti.rl.config import preset
+
+    gen, default, paper = preset("generalist"), preset("default"), preset("paper")
+    text = _train_help()
+    steps = _flag_help(text, "--pretrain-steps")
+    assert f"{gen.pretrain_steps:,} for generalist" in steps
+    assert f"{default.pretrain_steps} for default and paper" in steps
+    assert f"{gen.demo_episodes} for generalist" in _flag_help(text, "--demo-episodes")
+    assert f"the generalist's: {gen.timesteps:,}" in _flag_help(text, "--timesteps")
+    assert f"{default.episodes:,} for default, {paper.episodes:,} for paper" in text
+    assert (
+        f"{default.n_envs} for default, {paper.n_envs} for paper, {gen.n_envs} for generalist"
+        in _flag_help(text, "--n-envs")
+    )
+    assert f"{gen.pretrain_steps:,} pre-training steps, {gen.dagger_rounds} DAgger rounds" in text
+    assert "40000" not in text and "40,000" not in text
+
+
+def test_the_help_follows_a_changed_preset(monkeypatch) -> None:
+    from uavmulti.rl.config import PRESETS
+
+    monkeypatch.setitem(PRESETS["generalist"], "pretrain_steps", 12_345)
+    monkeypatch.setitem(PRESETS["paper"], "n_envs", 3)
+    text = _train_help()
+    assert "12,345 for generalist" in _flag_help(text, "--pretrain-steps")
+    assert "3 for paper" in _flag_help(text, "--n-envs")
+    assert "12,345 pre-training steps" in _flag_help(text, "--bundled-table")
+
+
+def test_the_generalist_docs_quote_the_preset() -> None:
+    import re
+
+    from uavmulti.rl.config import preset
+
+    gen = preset("generalist")
+    text = " ".join((ROOT / "docs" / "generalist.md").read_text(encoding="utf-8").split())
+
+    def number(s: str) -> float:
+        return float(s.replace(",", ""))
+
+    quoted = re.findall(r"`(\w+)` \(([\d.,]+)\)", text)  # "`pretrain_steps` (30,000)"
+    assert {name for name, _ in quoted} >= {"demo_episodes", "pretrain_steps", "dagger_rounds"}
+    for name, value in quoted:
+        assert number(value) == getattr(gen, name), (name, value)
+    claims = {
+        r"`pretrain_steps` \([\d,]+\) gradient steps of batch (\d+)": [gen.batch_size],
+        r"the network flies (\d+) more episodes": [gen.demo_episodes],
+        r"([\d,]+) more pre-training steps": [gen.pretrain_steps],
+        r"(\d+)k transitions on (\d+) env copies": [gen.timesteps / 1000, gen.n_envs],
+        r"ε from ([\d.]+) to ([\d.]+)": [gen.exploration_initial_eps, gen.exploration_final_eps],
+        r"minibatch of (\d+) demonstrations \(`demo_batch`": [gen.demo_batch],
+        r"Probes every ([\d,]+) transitions \((\d+) family episodes": [
+            gen.eval_every,
+            gen.probe_episodes,
+        ],
+    }
+    for pattern, expected in claims.items():
+        m = re.search(pattern, text)
+        assert m is not None, pattern
+        assert [number(g) for g in m.groups()] == expected, (pattern, m.groups())
+
+
+def test_the_demo_batch_is_documented_as_what_it_is() -> None:
+    from uavmulti.cli.dataclass_cli import field_docs
+    from uavmulti.rl.config import TrainConfig
+
+    docs = field_docs(TrainConfig)
+    assert "beside each replay minibatch" in docs["demo_batch"]
+    assert "pre-training draws ``batch_size``" in docs["demo_batch"]
+    assert "demonstrations in pre-training" in docs["batch_size"]
+
+
+def test_training_flags_check_their_values() -> None:
+    parser = add_train_arguments(argparse.ArgumentParser())
+    for flag, value in (("--seed", "-1"), ("--n-uavs", "0"), ("--lr", "-1"), ("--n-envs", "0")):
+        with pytest.raises(SystemExit):
+            parser.parse_args(["paper/small_var_k4", flag, value])
+    ok = parser.parse_args(["paper/small_var_k4", "--seed", "0", "--eval-episodes", "0"])
+    assert (ok.seed, ok.eval_episodes, ok.bundled_table) == (0, 0, None)

@@ -192,3 +192,20 @@ def test_training_leaves_the_process_state_alone(tmp_path: Path) -> None:
     assert random.getstate() == before[1]
     assert torch.equal(torch.get_rng_state(), before[2])
     assert signal.getsignal(signal.SIGINT) is handler
+
+
+def test_a_run_that_fails_before_training_leaves_no_folder(tmp_path: Path, monkeypatch) -> None:
+    import uavmulti.rl.train as train_mod
+
+    out = tmp_path / "run"
+    with pytest.raises(ValueError, match=r"^seed: expected a number >= 0, got -1"):
+        train(tiny(out, seed=-1))
+    assert not out.exists()
+
+    def broken(*args, **kwargs):
+        raise ValueError("the model cannot be built")
+
+    monkeypatch.setattr(train_mod, "build_model", broken)
+    with pytest.raises(ValueError, match="cannot be built"):
+        train(tiny(out))
+    assert not out.exists()  # the folder is made once everything is checked and built

@@ -47,3 +47,26 @@ def test_multi_uav_defaults() -> None:
     assert multi_uav_defaults("paper") == {}
     cfg = preset("default", **multi_uav_defaults())
     assert (cfg.batch_size, cfg.n_steps) == (128, 3)
+
+
+@pytest.mark.parametrize("name", ["seed", "eval_seed", "probe_seed"])
+def test_seeds_are_non_negative(name: str) -> None:
+    assert getattr(preset(**{name: 0}), name) == 0
+    with pytest.raises(ValueError, match=rf"^{name}: expected a number >= 0, got -1$"):
+        preset(**{name: -1})
+
+
+def test_the_bundled_table_is_for_a_full_generalist_run_only() -> None:
+    from uavmulti.rl.config import bundled_table_default
+
+    full = preset("generalist")
+    assert bundled_table_default(full)
+    assert bundled_table_default(preset("generalist", timesteps=2 * full.timesteps))
+    # a tiny try: fewer transitions, demonstrations or pre-training steps than the preset's
+    assert not bundled_table_default(preset("generalist", demo_episodes=2, timesteps=2000))
+    assert not bundled_table_default(preset("generalist", timesteps=full.timesteps - 1))
+    assert not bundled_table_default(preset("generalist", demo_episodes=full.demo_episodes - 1))
+    assert not bundled_table_default(preset("generalist", pretrain_steps=10))
+    assert not bundled_table_default(preset("generalist", episodes=10_000))  # no timesteps
+    for other in ("default", "paper"):
+        assert not bundled_table_default(preset(other))

@@ -1,8 +1,12 @@
 """The ``uavmulti`` command line: validate, evaluate, train, plot, render, sweep.
 
 Every error a user can cause (a bad scenario file, a bad option, an unreadable results file)
-ends with one line ``uavmulti: error: ...`` on stderr and exit status 2, never a traceback;
-Ctrl-C ends with exit status 130. Heavy modules (matplotlib, torch) load only in the
+ends with one line ``uavmulti: error: ...`` on stderr naming the file or option and exit status
+2, never a traceback; Ctrl-C ends with exit status 130, and a reader of stdout that goes away
+(``| head``) ends it quietly with status 1. Progress goes to stderr
+(:func:`uavmulti.console.progress_bar`: a bar on a terminal, plain lines elsewhere). ``--n-uavs``
+on a scenario family must be one of the team sizes it draws
+(:func:`~uavmulti.cli.arg_types.check_team_size`). Heavy modules (matplotlib, torch) load only in the
 subcommands that need them.
 
 ``evaluate`` and ``render`` run a ``dqn`` policy with torch on
@@ -24,13 +28,15 @@ import importlib
 import json
 import math
 import os
+import re
 import sys
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any, NoReturn
 
+from ..console import plural
 from ..rl.device import DEVICES
-from .arg_types import integer, positive_float, positive_int
+from .arg_types import check_team_size, non_negative_int, positive_float, positive_int
 from .errors import CLIError
 from .policy_options import build_policy, split_overrides, torch_threads_for
 from .text import describe_scenario, results_table
@@ -40,14 +46,18 @@ __all__ = ["main", "build_parser", "parse_overrides"]
 PROG = "uavmulti"
 EXIT_USAGE = 2
 EXIT_INTERRUPTED = 130
+#: Exit status when stdout's reader goes away (a closed pipe), as Python's documentation has it.
+EXIT_BROKEN_PIPE = 1
 
 
 class _Parser(argparse.ArgumentParser):
-    """argparse, but a usage error is one line naming the subcommand (exit 2)."""
+    """argparse, but a usage error is one line naming the subcommand and the option (exit 2):
+    ``uavmulti: error: evaluate: --seed: expected a non-negative integer, got -5``."""
 
     def error(self, message: str) -> NoReturn:
         cmd = self.prog.partition(" ")[2]
         where = f"{cmd}: " if cmd else ""
+        message = re.sub(r"^argument ([^:\s]+)(?:/[^:\s]+)*: ", r"\1: ", message)
         self.exit(EXIT_USAGE, f"{PROG}: error: {where}{message} (see `{self.prog} --help`)\n")
 
 
@@ -84,9 +94,13 @@ def _episode_inputs(args: argparse.Namespace) -> tuple[Any, dict[str, Any], dict
     """``(scenario, scenario overrides, policy options)`` of ``evaluate`` and ``render``; a bad
     name, file, override or model path fails here, before any work."""
     overrides, options = split_overrides(parse_overrides(args.set), args.policy)
+    if "n_uavs" in overrides:  # the keyword of the env itself: one way to give it
+        raise CLIError(
+            "--set n_uavs: give the team size with --n-uavs K (a family's range with "
+            "--set family__uavs=[LOW,HIGH])"
+        )
     scn = _scenario_with_overrides(args.scenario, {})
-    if overrides:
-        scn.replace(**overrides)
+    check_team_size(scn.replace(**overrides) if overrides else scn, args.n_uavs)
     if args.model is not None and not Path(args.model).is_file():
         raise CLIError(f"--model {args.model}: no such file")
     return scn, overrides, options
@@ -155,9 +169,7 @@ def cmd_render(args: argparse.Namespace) -> int:
         env = CoverageParallelEnv(scn, n_uavs=args.n_uavs, **overrides)
         res = run_episode(env, policy, args.seed)
     k = env.n_uavs
-    head = (
-        f"{env.scenario.name} · {policy.name} · {k} UAV{'s' if k != 1 else ''} · seed {args.seed}"
-    )
+    head = f"{env.scenario.name} · {policy.name} · {plural(k, 'UAV')} · seed {args.seed}"
     from ..envs import rendering
 
     if args.out.lower().endswith(".gif"):
@@ -248,7 +260,7 @@ def _episode_parser(
     )
     if episodes:
         p.add_argument("--episodes", type=positive_int, default=100, help="episodes (default 100)")
-    p.add_argument("--seed", type=integer, default=0, help=seed_help)
+    p.add_argument("--seed", type=non_negative_int, default=0, help=seed_help)
     p.add_argument(
         "--n-uavs", type=positive_int, default=None, metavar="K", help="override uavs.count"
     )
@@ -329,7 +341,12 @@ def build_parser(argv: Sequence[str] = ()) -> argparse.ArgumentParser:
         help="also solve each episode with the oracle and report the gap",
     )
     p.add_argument("--out", required=True, metavar="FILE.json", help="results file to write")
-    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.add_argument(
+        "--no-progress",
+        action="store_true",
+        help="no progress report (a bar on a terminal, a line per tenth of the episodes in a "
+        "pipe or a log)",
+    )
     p.set_defaults(func=cmd_evaluate)
 
     # train
@@ -389,13 +406,26 @@ def _one_line(exc: BaseException) -> str:
     return " ".join(msg.split())
 
 
+def _stdout_closed() -> int:
+    """The reader of stdout went away (``uavmulti validate --list | head -1``): stop quietly.
+    Python's documented way: point stdout at devnull, so the flush at exit cannot fail again."""
+    devnull = os.open(os.devnull, os.O_WRONLY)
+    os.dup2(devnull, sys.stdout.fileno())
+    return EXIT_BROKEN_PIPE
+
+
 def main(argv: Sequence[str] | None = None) -> int:
-    """Run the CLI; return the exit status (0 ok, 2 user error, 130 interrupted)."""
+    """Run the CLI; return the exit status (0 ok, 2 user error, 130 interrupted, 1 when the
+    reader of stdout went away)."""
     argv = list(sys.argv[1:] if argv is None else argv)
     try:
         parser = build_parser(argv)
         args = parser.parse_args(argv)
-        return _run(args)
+        code = _run(args)
+        sys.stdout.flush()  # a closed pipe fails here, inside the handlers, not at exit
+        return code
+    except BrokenPipeError:
+        return _stdout_closed()
     except SystemExit as exc:  # argparse (--help, usage errors)
         code = exc.code
         return code if isinstance(code, int) else (0 if code is None else EXIT_USAGE)

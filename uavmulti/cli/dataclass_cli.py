@@ -4,8 +4,12 @@ One argparse parser is generated from a dataclass: one ``--flag`` per field (und
 dashes), its type and default, and the docstring under the field as its help. Field types:
 ``str``, ``int``, ``float`` (optionally ``| None``), ``bool`` and ``list[str]``. ``bool`` fields
 become ``--x/--no-x`` switches, except fields named ``no_*``, which are plain ``--no-*`` flags;
-``list[str]`` fields are repeatable flags (``--set a=1 --set b=2``). A field's
-``metadata={"choices": [...]}`` restricts its values. Fields named in ``positional`` become
+``list[str]`` fields are repeatable flags (``--set a=1 --set b=2``). A field's metadata
+may add: ``"choices"`` (the values allowed), ``"type"`` (an argparse type that checks the value,
+e.g. :func:`uavmulti.cli.arg_types.non_negative_int`, instead of the bare ``int``),
+``"metavar"``, and ``"help_values"``: a function returning a mapping that the docstring is
+formatted with (``str.format_map``) when the parser is built, so a help text can quote values
+that live elsewhere (``{generalist.pretrain_steps:,}``). Fields named in ``positional`` become
 positional arguments. The flags depend on nothing but the dataclass (the standard library only).
 """
 
@@ -55,6 +59,15 @@ def _kind(tp: Any) -> tuple[type, bool]:
     return tp, False
 
 
+def _help(f: dataclasses.Field, doc: str | None) -> str | None:
+    """A field's help: its docstring, formatted with its ``help_values`` (``%`` escaped for
+    argparse)."""
+    values = f.metadata.get("help_values")
+    if doc is not None and values is not None:
+        doc = doc.format_map(values())
+    return None if doc is None else doc.replace("%", "%%")
+
+
 def add_dataclass_arguments(
     parser: argparse.ArgumentParser, cls: type, positional: Sequence[str] = ()
 ) -> argparse.ArgumentParser:
@@ -63,7 +76,8 @@ def add_dataclass_arguments(
     hints = typing.get_type_hints(cls)
     for f in dataclasses.fields(cls):  # type: ignore[arg-type]
         base, many = _kind(hints[f.name])
-        help_ = docs.get(f.name)
+        help_ = _help(f, docs.get(f.name))
+        check = f.metadata.get("type", base)
         choices = f.metadata.get("choices")
         default = (
             f.default_factory()  # type: ignore[misc]
@@ -71,7 +85,7 @@ def add_dataclass_arguments(
             else f.default
         )
         if f.name in positional:
-            parser.add_argument(f.name, type=base, choices=choices, help=help_)
+            parser.add_argument(f.name, type=check, choices=choices, help=help_)
             continue
         flag = "--" + f.name.replace("_", "-")
         if base is bool and f.name.startswith("no_"):  # --no-x would read as x=False
@@ -85,13 +99,13 @@ def add_dataclass_arguments(
                 flag,
                 dest=f.name,
                 action="append",
-                type=base,
+                type=check,
                 default=list(default),
                 metavar=f.metadata.get("metavar", f.name.upper()),
                 help=help_,
             )
         else:
-            parser.add_argument(flag, type=base, default=default, choices=choices, help=help_)
+            parser.add_argument(flag, type=check, default=default, choices=choices, help=help_)
     return parser
 
 

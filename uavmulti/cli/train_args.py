@@ -17,12 +17,22 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from ..rl.config import PRESETS, TrainConfig, preset, replace_config, varying_team
+from ..rl.config import (
+    PRESETS,
+    TrainConfig,
+    bundled_table_default,
+    preset,
+    replace_config,
+    scenario_overrides,
+    varying_team,
+)
 from ..rl.device import DEVICES
 from ..rl.networks import NETWORKS
 from ..rl.train import TrainOutcome, run_training
 from ..scenario import parse_overrides
+from .arg_types import check_team_size, non_negative_int, positive_float, positive_int
 from .dataclass_cli import add_dataclass_arguments, from_namespace
+from .errors import CLIError
 
 __all__ = [
     "NET_CHOICES",
@@ -40,34 +50,68 @@ NET_CHOICES: list[str] = sorted(NETWORKS)
 EXIT_INTERRUPTED = 130
 
 
+class _ByPreset:
+    """``{by.FIELD}`` in a help text: the field's value per preset, presets that agree named
+    together (``0 for default and paper, 30,000 for generalist``; ``200 for every preset``)."""
+
+    def __init__(self, configs: dict[str, TrainConfig]) -> None:
+        self._configs = configs
+
+    def __getattr__(self, name: str) -> str:
+        groups: dict[str, list[str]] = {}
+        for preset_name, cfg in self._configs.items():
+            groups.setdefault(_value_text(getattr(cfg, name)), []).append(preset_name)
+        if len(groups) == 1:
+            return f"{next(iter(groups))} for every preset"
+        return ", ".join(f"{v} for {' and '.join(names)}" for v, names in groups.items())
+
+
+def _value_text(value: Any) -> str:
+    if isinstance(value, bool) or not isinstance(value, int | float):
+        return str(value)
+    return f"{value:,}" if isinstance(value, int) else f"{value:g}"
+
+
+def preset_help_values() -> dict[str, Any]:
+    """What the help texts of :class:`TrainArgs` quote: each preset's configuration by name
+    (``{generalist.pretrain_steps:,}``) and ``by`` (``{by.n_envs}``, see :class:`_ByPreset`),
+    read from :data:`~uavmulti.rl.config.PRESETS` when the parser is built."""
+    configs = {name: preset(name) for name in PRESETS}
+    return {**configs, "by": _ByPreset(configs)}
+
+
+#: Field metadata of a help text that quotes the presets.
+_QUOTES = {"help_values": preset_help_values}
+
+
 @dataclass
 class TrainArgs:
     """The command-line arguments of a training run (None: the preset's or the scenario's)."""
 
     scenario: str = "paper/large_var_k4"
     """bundled scenario name (paper/large_var_k4) or YAML file"""
-    preset: str = field(default="default", metadata={"choices": sorted(PRESETS)})
-    """hyperparameter preset: default (ours, measured), paper (the paper's CNN, lr 1e-4, 500 episodes) or generalist (an informed DQN on the demand observation that learns from the look-ahead planner first, then 500k transitions on every team size of a family)"""
-    net: str | None = field(default=None, metadata={"choices": NET_CHOICES})
-    """network: mlp, cnn (the paper's), rnn (GRU over the history) or map (CNN over map grids); default: the preset's"""
-    episodes: int | None = None
-    """training episodes (default: the preset's: 1000 for default, 500 for paper)"""
-    timesteps: int | None = None
-    """training budget in transitions over all UAVs and env copies instead of episodes (for scenario families, whose T varies; the generalist's: 500000); --episodes without it replaces a preset's"""
-    seed: int = 0
+    preset: str = field(default="default", metadata={"choices": sorted(PRESETS), **_QUOTES})
+    """hyperparameter preset: default (ours, measured), paper (the paper's CNN, lr {paper.lr:g}, {paper.episodes} episodes) or generalist (an informed DQN on the {generalist.obs} observation that learns from the look-ahead planner first: {generalist.demo_episodes} planner episodes per team size, {generalist.pretrain_steps:,} pre-training steps, {generalist.dagger_rounds} DAgger rounds; then {generalist.timesteps:,} transitions on every team size of a family)"""
+    net: str | None = field(default=None, metadata={"choices": NET_CHOICES, **_QUOTES})
+    """network: mlp, cnn (the paper's), rnn (GRU over the history) or map (CNN over map grids); default: the preset's, {by.net}"""
+    episodes: int | None = field(default=None, metadata={"type": positive_int, **_QUOTES})
+    """training episodes (default: the preset's, {default.episodes:,} for default, {paper.episodes:,} for paper; the generalist counts transitions, see --timesteps)"""
+    timesteps: int | None = field(default=None, metadata={"type": positive_int, **_QUOTES})
+    """training budget in transitions over all UAVs and env copies instead of episodes (for scenario families, whose T varies; the generalist's: {generalist.timesteps:,}); --episodes without it replaces a preset's"""
+    seed: int = field(default=0, metadata={"type": non_negative_int})
     """seed of the network, replay sampling and training envs (part of the run folder's name)"""
-    n_uavs: int | None = None
-    """number of UAVs, one network shared by all (default: the scenario's uavs.count)"""
-    obs: str | None = None
-    """observation mode: paper, team (paper rows + the others' relative positions + the UAV's index), map or demand (informed: where the unserved users are; the generalist's)"""
-    n_envs: int | None = None
-    """env copies stepped together (default: the preset's)"""
-    lr: float | None = None
-    """initial learning rate (default: the preset's)"""
-    eval_episodes: int | None = None
-    """evaluation episodes per policy after training (seeds eval_seed..; 0: no evaluation; default 200)"""
-    eval_seed: int = 0
-    """first evaluation seed (episode i uses eval_seed + i, the same for every policy)"""
+    n_uavs: int | None = field(default=None, metadata={"type": positive_int})
+    """number of UAVs, one network shared by all (default: the scenario's uavs.count; for a scenario family one of the team sizes it draws)"""
+    obs: str | None = field(default=None, metadata=_QUOTES)
+    """observation mode: paper, team (paper rows + the others' relative positions + the UAV's index), map or demand (informed: where the unserved users are); default: the scenario's, {generalist.obs} for generalist"""
+    n_envs: int | None = field(default=None, metadata={"type": positive_int, **_QUOTES})
+    """env copies stepped together (default: the preset's, {by.n_envs})"""
+    lr: float | None = field(default=None, metadata={"type": positive_float, **_QUOTES})
+    """initial learning rate (default: the preset's, {by.lr})"""
+    eval_episodes: int | None = field(default=None, metadata={"type": non_negative_int, **_QUOTES})
+    """evaluation episodes per policy after training (seeds eval_seed..; 0: no evaluation; default: the preset's, {by.eval_episodes})"""
+    eval_seed: int = field(default=0, metadata={"type": non_negative_int})
+    """first evaluation seed (episode i uses eval_seed + i, the same for every policy; default 0, with every preset)"""
     out: str | None = None
     """run folder (default runs_dir/<scenario>__dqn-<net>__<seed>)"""
     runs_dir: str = "runs"
@@ -77,13 +121,15 @@ class TrainArgs:
     set: list[str] = field(default_factory=list, metadata={"metavar": "FIELD=VALUE"})
     """scenario override, e.g. --set slots=20 (repeatable)"""
     progress: bool = True
-    """show progress bars"""
-    demo_episodes: int | None = None
-    """look-ahead planner episodes per team size to learn from first (0: none; default: the preset's, 800 for generalist, 0 otherwise)"""
-    pretrain_steps: int | None = None
-    """gradient steps on the demonstrations alone before the DQN's own training (default: the preset's, 40000 for generalist)"""
+    """report progress on stderr: a bar on a terminal, plain lines in a pipe or a log"""
+    demo_episodes: int | None = field(default=None, metadata={"type": non_negative_int, **_QUOTES})
+    """look-ahead planner episodes per team size to learn from first (0: none; default: the preset's, {by.demo_episodes})"""
+    pretrain_steps: int | None = field(default=None, metadata={"type": non_negative_int, **_QUOTES})
+    """gradient steps on the demonstrations alone before the DQN's own training, and again after each DAgger round (default: the preset's, {by.pretrain_steps})"""
     device: str = field(default="auto", metadata={"choices": list(DEVICES)})
     """torch device of training: auto (a CUDA GPU when torch sees one, else the CPU), cpu or cuda (an error without a GPU); results on the CPU are reproducible bit for bit on the same machine and library build"""
+    bundled_table: bool | None = field(default=None, metadata=_QUOTES)
+    """end the report with a table over every bundled scenario: the model beside greedy, greedy-seq, the look-ahead planner and the oracle (minutes of evaluation); default: on for a generalist run with the preset's full budget ({generalist.timesteps:,} transitions, {generalist.demo_episodes} planner episodes per team size, {generalist.pretrain_steps:,} pre-training steps), off for a smaller try and for the other presets"""
 
 
 def add_train_arguments(parser: argparse.ArgumentParser) -> argparse.ArgumentParser:
@@ -99,7 +145,9 @@ def config_from_args(
     """The :class:`TrainConfig` of the arguments: the preset with the arguments given applied.
 
     ``overrides`` are added to the ``--set`` overrides; ``changes`` are further TrainConfig
-    fields (e.g. ``baselines``; None values are ignored). Bad values: a one-line ValueError.
+    fields (e.g. ``baselines``; None values are ignored). Bad values: a one-line ValueError
+    (a :class:`~uavmulti.cli.errors.CLIError` for a team size the scenario family never draws).
+    Nothing is written.
     """
     if isinstance(args, argparse.Namespace):
         args = from_namespace(TrainArgs, args)
@@ -126,6 +174,10 @@ def config_from_args(
         "pretrain_steps": args.pretrain_steps,
     }
     cfg = preset(args.preset, **{**values, **changes})
+    if cfg.n_uavs is not None:
+        from ..scenario import load_scenario
+
+        check_team_size(load_scenario(cfg.scenario).replace(**scenario_overrides(cfg)), cfg.n_uavs)
     if (team := varying_team(cfg)) is not None:
         print(
             f"note: {cfg.scenario} draws {team[0]}–{team[1]} UAVs per episode; training with "
@@ -136,10 +188,12 @@ def config_from_args(
     return cfg
 
 
-def train_and_report(cfg: TrainConfig) -> TrainOutcome:
+def train_and_report(cfg: TrainConfig, bundled_table: bool | None = None) -> TrainOutcome:
     """Train per ``cfg``, draw ``learning_curve.png``, then (unless the run was interrupted or
     ``eval_episodes`` is 0) evaluate and write ``report.md``. A resumed run that had finished
-    is only evaluated if its report is missing.
+    is only evaluated if its report is missing. ``bundled_table``: end the report with the
+    table over every bundled scenario (None: :func:`~uavmulti.rl.config.bundled_table_default`,
+    on for a generalist run with the preset's full budget only).
 
     Meant for command lines: it sets this process's torch threads to ``cfg.threads`` for the
     evaluation too.
@@ -157,13 +211,15 @@ def train_and_report(cfg: TrainConfig) -> TrainOutcome:
         return out
     if out.status == "finished" or not (run / "report.md").is_file():
         evaluate_and_report(run, out.config, train_wall_s=out.train_wall_s)
-        if out.config.preset == "generalist":
+        if bundled_table is None:
+            bundled_table = bundled_table_default(out.config)
+        if bundled_table:
             _report_across(run, out.config)
     return out
 
 
 def _report_across(run: Path, cfg: TrainConfig) -> None:
-    """A generalist's report gets one table over every bundled scenario: the model beside
+    """The report gets one table over every bundled scenario: the model beside
     greedy, greedy-seq, the look-ahead planner (h = 2) and the oracle (on at most 20 of the
     episodes), written to ``run/across/`` and appended to ``report.md``."""
     from ..analysis.across import generalist_specs
@@ -189,7 +245,7 @@ def _report_across(run: Path, cfg: TrainConfig) -> None:
 def run_train(args: argparse.Namespace) -> int:
     """``uavmulti train``: train, report, print where the run folder is; the exit status
     (0, or 130 when Ctrl-C stopped the run with a checkpoint)."""
-    out = train_and_report(config_from_args(args))
+    out = train_and_report(config_from_args(args), bundled_table=args.bundled_table)
     report = out.run / "report.md"
     print(f"run folder: {out.run}" + (f"\nreport: {report}" if report.is_file() else ""))
     return EXIT_INTERRUPTED if out.status == "interrupted" else 0
@@ -197,11 +253,12 @@ def run_train(args: argparse.Namespace) -> int:
 
 def run_script(body: Callable[[], int]) -> int:
     """Run a ``train/`` script's work and return its exit status: ``body()``'s, 2 after a
-    one-line ``error: ...`` for bad input (a ValueError, ScenarioError included), 130 after a
+    one-line ``error: ...`` for bad input (a ValueError, ScenarioError included, or a
+    :class:`~uavmulti.cli.errors.CLIError`), 130 after a
     second Ctrl-C or one during the evaluation (the model and the last checkpoint are kept)."""
     try:
         return body()
-    except ValueError as exc:
+    except (ValueError, CLIError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:

@@ -31,6 +31,7 @@ from .training_reward import training_reward
 __all__ = [
     "TrainConfig",
     "PRESETS",
+    "bundled_table_default",
     "MULTI_UAV_DEFAULTS",
     "multi_uav_defaults",
     "preset",
@@ -86,7 +87,7 @@ class TrainConfig:
     buffer_size: int = 50_000
     """Replay buffer capacity in transitions."""
     batch_size: int = 128
-    """Minibatch size of a gradient step."""
+    """Minibatch size of a gradient step (replay transitions; demonstrations in pre-training)."""
     train_freq: int = 1
     """Vector steps between training calls."""
     gradient_steps: int | None = 1
@@ -168,7 +169,8 @@ class TrainConfig:
     per team size, the planner labels every state it visits, and ``pretrain_steps`` more steps
     run on all demonstrations so far (DAgger; 0: none)."""
     demo_batch: int = 64
-    """Demonstrations per gradient step (pre-training, and beside each replay minibatch after)."""
+    """Demonstrations beside each replay minibatch in the DQN's own training (pre-training draws
+    ``batch_size`` demonstrations per step)."""
     demo_margin: float = 0.8
     """Margin m of the large-margin loss (Q of the planner's action above the others by m)."""
     demo_weight: float = 1.0
@@ -258,6 +260,18 @@ def multi_uav_defaults(preset_name: str = "default") -> dict[str, Any]:
     return dict(MULTI_UAV_DEFAULTS) if preset_name == "default" else {}
 
 
+def bundled_table_default(cfg: TrainConfig) -> bool:
+    """Whether a run's report ends with the table over every bundled scenario (the model beside
+    the baselines and the oracle, minutes of work) when not told: for a ``generalist`` run with
+    at least the preset's budget (transitions, demonstrations, pre-training), not for a try."""
+    full = preset("generalist")
+    return cfg.preset == "generalist" and (
+        (cfg.timesteps or 0) >= (full.timesteps or 0)
+        and cfg.demo_episodes >= full.demo_episodes
+        and cfg.pretrain_steps >= full.pretrain_steps
+    )
+
+
 def preset(name: str = "default", **changes: Any) -> TrainConfig:
     """The :class:`TrainConfig` of preset ``name`` with ``changes`` applied (None values ignored)."""
     if name not in PRESETS:
@@ -309,6 +323,9 @@ def validate_config(cfg: TrainConfig) -> TrainConfig:
         if getattr(cfg, name) < 1:
             raise ValueError(f"{name}: expected a positive number, got {getattr(cfg, name)}")
     non_negative = (
+        "seed",
+        "eval_seed",
+        "probe_seed",
         "learning_starts",
         "eval_every",
         "checkpoint_every",

@@ -42,6 +42,7 @@ from typing import Any
 from stable_baselines3.common.logger import Logger
 from stable_baselines3.common.utils import set_random_seed
 
+from ..console import plural
 from ..envs.coverage import CoverageParallelEnv
 from ..envs.observations import identical_observations
 from ..io import write_json
@@ -263,8 +264,8 @@ def _run(cfg: TrainConfig) -> TrainOutcome:
         if done is not None:
             checkpoints.check_resume_config(done["config"], cfg, run)
             print(
-                f"resume: {run} already finished ({done.get('episodes_done')} episodes, "
-                f"{done['timesteps']} transitions); nothing to do",
+                f"resume: {run} already finished ({plural(done.get('episodes_done') or 0, 'episode')}, "
+                f"{plural(done['timesteps'], 'transition')}); nothing to do",
                 file=sys.stderr,
             )
             return TrainOutcome(run, "already_finished", cfg, title=title)
@@ -279,7 +280,6 @@ def _run(cfg: TrainConfig) -> TrainOutcome:
     warning = identical_observation_warning(cfg)
     if warning:
         print(warning, file=sys.stderr)
-    run.mkdir(parents=True, exist_ok=True)
     meta = model_metadata(cfg, env0, train_device=resolve_device(cfg.device))
     tb = None
     if cfg.tensorboard:
@@ -299,13 +299,14 @@ def _run(cfg: TrainConfig) -> TrainOutcome:
     if state:
         print(
             f"resume: continuing {run} from episode {state['episodes_done']} "
-            f"({model.num_timesteps} transitions)",
+            f"({plural(int(model.num_timesteps), 'transition')})",
             file=sys.stderr,
         )
     if resumed_demos is not None:
         model.use_demonstrations(resumed_demos, cfg.demo_batch, cfg.demo_margin, cfg.demo_weight)
     elif not state:
         demo_info = learn_from_demonstrations(cfg, model, env0.n_uavs)
+    run.mkdir(parents=True, exist_ok=True)  # everything checked and built: the folder is used now
     cb = RunCallback(
         cfg,
         state,
