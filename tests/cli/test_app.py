@@ -335,3 +335,15 @@ def test_render_bad_output_suffix(tmp_path, capsys):
     argv = ["render", "paper/large_var_k4", "--policy", "greedy", "--out", str(tmp_path / "x.jpg")]
     assert cli.main(argv) == 2
     assert ".png or .gif" in capsys.readouterr().err
+
+
+def test_progress_in_a_pipe_is_whole_lines(tmp_path):
+    proc = run_cli(
+        "evaluate", "paper/small_var_k4", "--policy", "greedy", "--episodes", "20",
+        "--out", str(tmp_path / "r.json"),
+    )  # fmt: skip
+    assert proc.returncode == 0, proc.stderr
+    assert "\r" not in proc.stderr
+    lines = proc.stderr.splitlines()
+    assert len(lines) == 10 and all(ln.startswith("greedy on paper/small_var_k4: ") for ln in lines)
+    assert lines[5].startswith("greedy on paper/small_var_k4: 12/20 episodes (60 %, ")

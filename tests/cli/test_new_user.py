@@ -1,6 +1,5 @@
-"""What a new user trips over on the command line: progress in a pipe, option names in type
-errors, a seed checked before anything is made, a closed pipe, a family's team sizes, counted
-nouns."""
+"""What a new user trips over on the command line: option names in type errors, a seed checked
+before anything is made, a closed pipe, a family's team sizes, counted nouns."""
 
 from __future__ import annotations
 
@@ -20,36 +19,11 @@ from uavmulti.scenario import load_scenario
 ROOT = Path(__file__).resolve().parents[2]
 
 
-def _run(*args: str, **kw) -> subprocess.CompletedProcess:
-    env = {k: v for k, v in os.environ.items() if k != "UAVMULTI_DEBUG"}
-    return subprocess.run(
-        [sys.executable, "-m", "uavmulti", *args],
-        capture_output=True,
-        text=True,
-        cwd=ROOT,
-        env=env,
-        timeout=120,
-        **kw,
-    )
-
-
 def _one_line(err: str) -> str:
     err = err.strip()
     assert "Traceback" not in err and len(err.splitlines()) == 1, err
     assert err.startswith("uavmulti: error: "), err
     return err
-
-
-def test_progress_in_a_pipe_is_whole_lines(tmp_path):
-    proc = _run(
-        "evaluate", "paper/small_var_k4", "--policy", "greedy", "--episodes", "20",
-        "--out", str(tmp_path / "r.json"),
-    )  # fmt: skip
-    assert proc.returncode == 0, proc.stderr
-    assert "\r" not in proc.stderr
-    lines = proc.stderr.splitlines()
-    assert len(lines) == 10 and all(ln.startswith("greedy on paper/small_var_k4: ") for ln in lines)
-    assert lines[5].startswith("greedy on paper/small_var_k4: 12/20 episodes (60 %, ")
 
 
 @pytest.mark.parametrize(
@@ -165,3 +139,10 @@ def test_counted_nouns_are_singular_for_one():
     assert "1 UAV, 1 user, 1 cluster, 1 slot, " in line, line
     many = describe_scenario(load_scenario("multi/k4_two_uavs"))
     assert ": 2 UAVs, 100 users, 4 clusters, " in many, many
+
+
+def test_a_family_summary_counts_in_the_singular_for_one():
+    one = load_scenario("families/wide").replace(family__clusters__count=1, n_users=1)
+    assert ": a scenario family: 1 cluster (" in one.summary()
+    assert ", 1 user, 1 UAV, 67 slots, " in one.summary()
+    assert ", 1–4 UAVs, 20–67 slots, " in load_scenario("families/mixed").summary()

@@ -125,11 +125,6 @@ def _counted(n: Any, word: str) -> str:
     return plural(n, word) if isinstance(n, int) else f"n/a {word}s"
 
 
-def _count(dist: Any, word: str) -> str:
-    """A family's range of a count (``1–4 UAVs``; ``1 UAV`` when it is fixed)."""
-    return plural(dist.low, word) if dist.fixed else f"{dist.describe()} {word}s"
-
-
 def _sizes(cfg: TrainConfig, res: dict[str, Any]) -> tuple[str, str]:
     """``(sizes, Pr label)`` of the report's header: the scenario's team, users and slots and
     ``Pr(U = 100)``; for a scenario family, whose every episode draws its own, the ranges it
@@ -144,8 +139,8 @@ def _sizes(cfg: TrainConfig, res: dict[str, Any]) -> tuple[str, str]:
     team = {"n_uavs": cfg.n_uavs} if cfg.n_uavs is not None else {}
     f = scn.replace(**{**team, **scenario_overrides(cfg)}).family
     sizes = (
-        f"a scenario family, each episode drawn from it: {_count(f.uavs, 'UAV')}, "
-        f"{_count(f.users, 'user')}, {_count(f.slots, 'slot')}"
+        f"a scenario family, each episode drawn from it: {f.uavs.counted('UAV')}, "
+        f"{f.users.counted('user')}, {f.slots.counted('slot')}"
     )
     return sizes, "Pr(U = N)"
 

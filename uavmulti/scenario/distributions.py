@@ -26,6 +26,7 @@ import numpy as np
 from annotated_types import Ge, Le
 from pydantic import Field, model_validator
 
+from ..console import plural
 from .schema import Count, Num, _Model
 
 __all__ = ["IntDist", "Prob", "RealDist", "StartDist", "START_KINDS"]
@@ -113,6 +114,10 @@ class IntDist(_Model):
             lo, hi = self.uniform
             return f"{lo}" if lo == hi else f"{lo}–{hi}"
         return "{" + ", ".join(map(str, self.choice or [])) + "}"
+
+    def counted(self, word: str) -> str:
+        """The count with its noun: ``1–4 UAVs``, ``{1, 3} UAVs``; ``1 UAV`` when fixed at 1."""
+        return plural(self.low, word) if self.fixed else f"{self.describe()} {word}s"
 
 
 class RealDist(_Model):

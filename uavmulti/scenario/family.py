@@ -388,10 +388,9 @@ class ScenarioFamily(_Model):
             motion = "stationary clusters"
         a = self.area
         return (
-            f"{self.name}: a scenario family: {c.count.describe()} clusters ({weights} weights), "
+            f"{self.name}: a scenario family: {c.count.counted('cluster')} ({weights} weights), "
             f"means in [{x0:g}, {x1:g}] × [{y0:g}, {y1:g}] m, σ {c.std.describe('m')}, {motion}, "
-            f"{f.users.describe()} users, {f.uavs.describe()} UAV{'s' if f.uavs.high > 1 else ''}, "
-            f"{f.slots.describe()} slots, "
+            f"{f.users.counted('user')}, {f.uavs.counted('UAV')}, {f.slots.counted('slot')}, "
             f"{f.start.describe()}, R = {self.coverage_radius:g} m, {a.side:g} m × {a.side:g} m "
             f"in {a.cells_per_side}×{a.cells_per_side} cells, observation {self.observation.mode}"
         )
