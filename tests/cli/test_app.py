@@ -337,6 +337,7 @@ def test_render_bad_output_suffix(tmp_path, capsys):
     assert ".png or .gif" in capsys.readouterr().err
 
 
+@pytest.mark.slow
 def test_progress_in_a_pipe_is_whole_lines(tmp_path):
     proc = run_cli(
         "evaluate", "paper/small_var_k4", "--policy", "greedy", "--episodes", "20",

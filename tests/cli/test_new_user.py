@@ -67,6 +67,7 @@ def test_a_bad_training_argument_is_refused_before_the_run_folder_exists(
     assert not run.exists()
 
 
+@pytest.mark.slow
 def test_a_closed_pipe_ends_quietly():
     read, write = os.pipe()
     os.close(read)  # `| head -1` that has already gone away: every write to stdout fails

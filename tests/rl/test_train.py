@@ -194,6 +194,7 @@ def test_training_leaves_the_process_state_alone(tmp_path: Path) -> None:
     assert signal.getsignal(signal.SIGINT) is handler
 
 
+@pytest.mark.slow
 def test_a_run_that_fails_before_training_leaves_no_folder(tmp_path: Path, monkeypatch) -> None:
     import uavmulti.rl.train as train_mod
 
