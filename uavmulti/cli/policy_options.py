@@ -18,10 +18,15 @@ from typing import Any
 
 from .errors import CLIError
 
-__all__ = ["DQN_THREADS", "build_policy", "flag_options", "split_overrides", "torch_threads_for"]
+__all__ = [
+    "DQN_THREADS",
+    "NETWORK_POLICIES",
+    "build_policy", "flag_options", "split_overrides", "torch_threads_for"]
 
 #: torch threads for running a ``dqn`` policy (training's default, ``TrainConfig.threads``).
 DQN_THREADS = 1
+#: The policies that run a network: ``dqn`` on a file, ``generalist`` on the bundled model.
+NETWORK_POLICIES = ("dqn", "generalist")
 
 
 @contextlib.contextmanager
@@ -30,7 +35,7 @@ def torch_threads_for(policy: str, threads: int = DQN_THREADS) -> Iterator[None]
     policy is built), the caller's count put back after. Other policies: nothing, and torch is
     not imported. The library leaves the thread count alone; command lines fix it, since a conv
     network's Q-values for several UAVs can differ in the last bits between thread counts."""
-    if policy != "dqn":
+    if policy not in NETWORK_POLICIES:
         yield
         return
     from ..rl.device import torch_threads
@@ -115,13 +120,13 @@ def flag_options(args: argparse.Namespace) -> dict[str, Any]:
         if args.policy != "dqn":
             raise CLIError(f"--model is for --policy dqn, not {args.policy!r}")
         kwargs["model"] = args.model
-        if getattr(args, "allow_other_scenario", False):
-            kwargs["allow_other_scenario"] = True
+    if args.policy in NETWORK_POLICIES and getattr(args, "allow_other_scenario", False):
+        kwargs["allow_other_scenario"] = True
     if args.policy == "oracle" and args.oracle_time_limit is not None:
         kwargs["time_limit"] = args.oracle_time_limit
     if args.device is not None:
-        if args.policy != "dqn":
-            raise CLIError(f"--device is for --policy dqn, not {args.policy!r}")
+        if args.policy not in NETWORK_POLICIES:
+            raise CLIError(f"--device is for --policy dqn or generalist, not {args.policy!r}")
         from ..rl.device import resolve_device
 
         resolve_device(args.device, "--device")  # `cuda` without a GPU: one line, before any work

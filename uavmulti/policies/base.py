@@ -55,7 +55,11 @@ class Policy:
 #: name -> factory (kwargs such as ``model=`` pass through).
 POLICIES: dict[str, Callable[..., Policy]] = {}
 #: Policies defined in modules that are imported only when asked for (heavy dependencies).
-_LAZY = {"dqn": "uavmulti.policies.dqn", "oracle": "uavmulti.policies.oracle"}
+_LAZY = {
+    "dqn": "uavmulti.policies.dqn",
+    "generalist": "uavmulti.policies.generalist",
+    "oracle": "uavmulti.policies.oracle",
+}
 
 
 def register_policy(name: str) -> Callable[[Callable[..., Policy]], Callable[..., Policy]]:
