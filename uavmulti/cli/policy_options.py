@@ -21,7 +21,11 @@ from .errors import CLIError
 __all__ = [
     "DQN_THREADS",
     "NETWORK_POLICIES",
-    "build_policy", "flag_options", "split_overrides", "torch_threads_for"]
+    "build_policy",
+    "flag_options",
+    "split_overrides",
+    "torch_threads_for",
+]
 
 #: torch threads for running a ``dqn`` policy (training's default, ``TrainConfig.threads``).
 DQN_THREADS = 1
