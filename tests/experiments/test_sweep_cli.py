@@ -8,6 +8,7 @@ import pytest
 
 from uavmulti.cli.app import main
 from uavmulti.experiments import runner
+from uavmulti.experiments.store import WORK
 from uavmulti.experiments.table import read_table
 
 TINY = """\
@@ -84,7 +85,8 @@ def test_ctrl_c_keeps_finished_cells(
     seen: list[str] = []
 
     def interrupt_after_two(msg: str) -> None:
-        seen.append(msg)
+        if msg.startswith("["):  # a finished cell (not the estimate before the cells)
+            seen.append(msg)
         if len(seen) == 2:
             raise KeyboardInterrupt
 
@@ -92,7 +94,7 @@ def test_ctrl_c_keeps_finished_cells(
     assert main(["sweep", str(path), "--out", str(out), "--workers", "1"]) == 130
     assert "interrupted" in capsys.readouterr().err
     kept = sorted(p.name for p in (out / "cells").iterdir())
-    assert len(kept) == 2 and not any(k.startswith(".tmp") for k in kept)
+    assert len(kept) == 2 and not (out / WORK).exists()
     assert len(read_table(out / "table.csv")) == 2
     monkeypatch.undo()
     assert main(["sweep", str(path), "--out", str(out), "--workers", "1"]) == 0
@@ -131,17 +133,17 @@ def test_sigint_stops_the_pool_and_resume_finishes(tmp_path: Path) -> None:
     rest = proc.stderr.read()
     assert proc.wait(timeout=60) == 130, rest
     assert "interrupted" in rest
-    done = [p for p in (out / "cells").iterdir() if not p.name.startswith(".tmp")]
+    done = list((out / "cells").iterdir())
     assert 2 <= len(done) < 24
     for p in done:
         assert (p / "results.json").is_file() and (p / "cell.json").is_file()
     assert len(read_table(out / "table.csv")) == len(done)
-    assert not list((out / "cells").glob(".tmp-*"))  # the stopped workers' folders removed
+    assert not (out / WORK).exists()  # the stopped workers' folders removed
     again = subprocess.run(cmd, capture_output=True, text=True, timeout=300)
     assert again.returncode == 0, again.stderr
     assert f"{len(done)} of 24 cells already finished" in again.stderr
     assert len(read_table(out / "table.csv")) == 24
-    assert not list((out / "cells").glob(".tmp-*"))
+    assert not (out / WORK).exists()
 
 
 def test_unreachable_ray_address_fails_fast(

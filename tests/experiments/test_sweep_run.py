@@ -10,11 +10,12 @@ from pathlib import Path
 
 import pytest
 
+from uavmulti.experiments import runner
 from uavmulti.experiments.aggregate import bootstrap_ci, iqm, stratified_bootstrap_ci
 from uavmulti.experiments.cells import expand
 from uavmulti.experiments.runner import run_sweep
 from uavmulti.experiments.spec import load_sweep
-from uavmulti.experiments.store import CELLS, write_cell
+from uavmulti.experiments.store import CELLS, WORK, write_cell
 from uavmulti.experiments.table import read_table
 
 TINY = """\
@@ -49,7 +50,7 @@ def test_resume_recomputes_nothing_finished(tmp_path: Path) -> None:
     for c in cells:
         if c.id not in keep:
             shutil.rmtree(out / CELLS / c.id)
-    (out / CELLS / f".tmp-{cells[1].id}-dead").mkdir()
+    (out / WORK / "uavmulti-cell-dead_1").mkdir(parents=True)  # a killed worker's folder
     before = _mtimes(out)
     second = run_sweep(sweep, out, workers=1, log=None)
     assert sorted(second.skipped) == sorted(keep)
@@ -59,7 +60,7 @@ def test_resume_recomputes_nothing_finished(tmp_path: Path) -> None:
         for name, t in before.items():
             if name.startswith(c):
                 assert after[name] == t
-    assert not list((out / CELLS).glob(".tmp-*"))
+    assert not (out / WORK).exists()
     assert read_table(out / "table.csv", drop_wall=True) == read_table_bytes(table, tmp_path)
     third = run_sweep(sweep, out, workers=1, log=None)
     assert third.computed == [] and len(third.skipped) == 8
@@ -151,7 +152,11 @@ def test_iqm_and_bootstrap() -> None:
 
 
 @pytest.mark.slow
-def test_a_failing_cell_is_reported_and_the_others_finish(tmp_path: Path) -> None:
+def test_a_failing_cell_is_reported_and_the_others_finish(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    # the check before the run refuses such a model; skipped here, the cell fails in its worker
+    monkeypatch.setattr(runner, "check_sweep", lambda sweep, allow_large=False: "")
     (tmp_path / "broken.zip").write_bytes(b"not a model")
     text = TINY.replace(
         "policies: [greedy, random]",

@@ -9,40 +9,79 @@ cell seeds everything it uses and runs torch on one thread.
 - ``local``: :class:`concurrent.futures.ProcessPoolExecutor` with the ``spawn`` start method
   (no state inherited from the driver); each worker runs in its own session, so a Ctrl-C at
   the terminal reaches only the driver, which then stops the workers (the cells in flight are
-  lost, the finished ones kept).
+  lost, the finished ones kept). A worker dies with its driver however the driver ends
+  (SIGKILL, the OOM killer): on Linux the kernel sends it SIGKILL when the driver dies
+  (``prctl(PR_SET_PDEATHSIG)``), and everywhere a watchdog thread ends it within a second
+  of its parent process changing.
 - ``ray``: one task per cell (``num_cpus=1``; ``num_gpus=1`` too for a cell whose DQN asks
   for ``cuda``, or ``auto`` on a cluster with GPUs), gathered with ``ray.wait``; ``address`` joins
   an existing cluster (``auto``: the one this machine belongs to), otherwise a local instance
   with ``workers`` CPUs is started and shut down afterwards. On a cluster every node needs
-  the package (and any scenario file given by path) at the same place.
+  the package (and any scenario file given by path) at the same place. Ray is an optional
+  extra (``pip install "uavmulti[ray]"``). A task works in the driver's ``workdir`` (inside
+  ``--out``), created on its node where that node does not share the driver's disk.
 """
 
 from __future__ import annotations
 
+import ctypes
+import ctypes.util
+import importlib.util
 import multiprocessing
 import os
 import signal
 import socket
+import sys
+import threading
+import time
 from collections.abc import Iterator
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
 from typing import Any
 
 from .cells import Cell, run_cell, wants_gpu
 
-__all__ = ["BACKENDS", "check_backend", "run_cells"]
+__all__ = ["BACKENDS", "RAY_MISSING", "check_backend", "run_cells"]
 
 BACKENDS = ("local", "ray")
+#: The error of ``--backend ray`` without Ray.
+RAY_MISSING = '--backend ray needs Ray: pip install "uavmulti[ray]"'
+#: Linux's ``prctl`` option that asks for a signal when the parent dies.
+_PR_SET_PDEATHSIG = 1
 
 Outcome = tuple[Cell, dict[str, bytes] | None, str | None]
 
 
-def _init_worker() -> None:
-    """A local worker: its own session (no terminal Ctrl-C), one thread for BLAS and torch."""
+def _die_with_parent(parent: int) -> None:
+    """End this process when the process ``parent`` ends: the kernel's parent-death signal on
+    Linux, and a watchdog thread polling :func:`os.getppid` everywhere (it also covers a
+    parent that died before the signal was asked for)."""
+    if sys.platform.startswith("linux"):
+        try:
+            libc = ctypes.CDLL(ctypes.util.find_library("c") or "libc.so.6", use_errno=True)
+            libc.prctl(_PR_SET_PDEATHSIG, signal.SIGKILL, 0, 0, 0)
+        except (OSError, AttributeError):
+            pass
+    if os.getppid() != parent:
+        os._exit(1)
+
+    def watch() -> None:
+        while os.getppid() == parent:
+            time.sleep(0.5)
+        os._exit(1)
+
+    threading.Thread(target=watch, name="uavmulti-parent-watchdog", daemon=True).start()
+
+
+def _init_worker(parent: int) -> None:
+    """A local worker: dies with the driver ``parent``, its own session (no terminal Ctrl-C),
+    one thread for BLAS and torch."""
+    _die_with_parent(parent)
     try:
         os.setsid()
     except OSError:
         pass
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
     for var in ("OMP_NUM_THREADS", "MKL_NUM_THREADS", "OPENBLAS_NUM_THREADS"):
         os.environ[var] = "1"
 
@@ -53,7 +92,9 @@ def _message(exc: BaseException) -> str:
 
 def _local(cells: list[Cell], workers: int, workdir: str | None) -> Iterator[Outcome]:
     ctx = multiprocessing.get_context("spawn")
-    pool = ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=_init_worker)
+    pool = ProcessPoolExecutor(
+        max_workers=workers, mp_context=ctx, initializer=_init_worker, initargs=(os.getpid(),)
+    )
     clean = False
     try:
         pending: dict[Future[dict[str, bytes]], Cell] = {
@@ -81,18 +122,26 @@ def _local(cells: list[Cell], workers: int, workdir: str | None) -> Iterator[Out
                 p.join(timeout=10)
 
 
-def _ray_cell(cell: Cell) -> dict[str, bytes]:
+def _ray_cell(cell: Cell, workdir: str | None) -> dict[str, bytes]:
     os.environ.setdefault("OMP_NUM_THREADS", "1")
-    return run_cell(cell)
+    if workdir is not None:
+        os.makedirs(workdir, exist_ok=True)  # a node without the driver's disk
+    return run_cell(cell, workdir)
 
 
-def _ray(cells: list[Cell], workers: int, address: str | None) -> Iterator[Outcome]:
+def _import_ray() -> Any:
+    """The ``ray`` module; a one-line ValueError naming the extra when it is not installed."""
     try:
         import ray
     except ImportError:
-        raise ValueError(
-            "--backend ray: ray is not installed (pip install 'ray>=2.9' in this environment)"
-        ) from None
+        raise ValueError(RAY_MISSING) from None
+    return ray
+
+
+def _ray(
+    cells: list[Cell], workers: int, address: str | None, workdir: str | None
+) -> Iterator[Outcome]:
+    ray = _import_ray()
     started = not ray.is_initialized()
     if started:
         kwargs: dict[str, Any] = {"include_dashboard": False, "log_to_driver": False}
@@ -108,7 +157,7 @@ def _ray(cells: list[Cell], workers: int, address: str | None) -> Iterator[Outco
         for c in cells:  # a GPU only for a cell that will use one
             wants = wants_gpu(c)
             use = wants == "cuda" or (wants == "auto" and gpus)
-            pending[(on_gpu if use else task).remote(c)] = c
+            pending[(on_gpu if use else task).remote(c, workdir)] = c
         try:
             while pending:
                 done, _ = ray.wait(list(pending), num_returns=1)
@@ -135,13 +184,13 @@ def run_cells(
     workdir: str | None = None,
 ) -> Iterator[Outcome]:
     """Run ``cells`` on ``backend`` with ``workers`` processes/CPUs; yield as they finish.
-    Local workers work in ``workdir`` (a stopped worker's leftovers stay there for the driver
-    to remove); Ray's in their node's temporary folder."""
+    Workers work in ``workdir`` (a stopped worker's leftovers stay there for the driver to
+    remove; None: the system's temporary folder)."""
     check_backend(backend, workers, address)
     if not cells:
         return iter(())
     if backend == "ray":
-        return _ray(cells, workers, address)
+        return _ray(cells, workers, address, workdir)
     return _local(cells, workers, workdir)
 
 
@@ -153,6 +202,8 @@ def check_backend(backend: str, workers: int, address: str | None) -> None:
         raise ValueError(f"--workers: expected a positive number, got {workers}")
     if address and backend != "ray":
         raise ValueError("--address is for --backend ray")
+    if backend == "ray" and importlib.util.find_spec("ray") is None:
+        raise ValueError(RAY_MISSING)
     if address and address != "auto":
         _probe(address)
 

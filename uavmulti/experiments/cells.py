@@ -1,7 +1,9 @@
 """Cells: the product scenarios × n_uavs × policies × seeds, and running one cell.
 
 A cell id reads ``<scenario>__k<K>__<label>__s<seed>`` (``paper-large_var_k4__k1__greedy__s0``;
-the scenario's ``/`` becomes ``-``). The order of :func:`expand` is the order of the sweep
+the scenario's ``/`` becomes ``-``); a scenario name or label that holds ``__`` or begins or
+ends with ``_`` has every ``_`` written ``+`` there (:func:`.spec.id_part`), so two cells never
+share an id. The order of :func:`expand` is the order of the sweep
 file: scenarios, then team sizes, then policies, then seeds.
 
 Evaluation seeds: the cell with seed s evaluates episodes ``evaluate.seed + s × episodes + i``
@@ -28,11 +30,14 @@ import time
 from contextlib import ExitStack
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from .. import __version__
 from ..io import to_jsonable
-from .spec import Sweep, slug
+from .spec import Sweep, id_part
+
+if TYPE_CHECKING:
+    from ..rl.config import TrainConfig
 
 __all__ = [
     "EPISODES_FILE",
@@ -42,6 +47,7 @@ __all__ = [
     "cell_json",
     "expand",
     "run_cell",
+    "train_config",
     "wants_gpu",
 ]
 
@@ -89,7 +95,7 @@ def expand(sweep: Sweep) -> list[Cell]:
                     n = scn.default_uavs if k is None else k
                     cells.append(
                         Cell(
-                            id=f"{slug(scn.name)}__k{n}__{pol.label}__s{seed}",
+                            id=f"{id_part(scn.name)}__k{n}__{id_part(pol.label)}__s{seed}",
                             scenario=scn.source,
                             scenario_name=scn.name,
                             n_uavs=n,
@@ -130,17 +136,15 @@ def cell_json(cell: Cell, train_wall_s: float | None, eval_wall_s: float) -> dic
     }
 
 
-def _train(cell: Cell, folder: Path) -> tuple[Path, float, dict[str, Any]]:
-    """Train the cell's DQN into ``folder``: the model, the wall time and the scenario overrides
-    the model was trained with (``obs``, ``overrides``: its evaluation needs the same)."""
-    from ..rl.config import preset, scenario_overrides
-    from ..rl.train import run_training
+def train_config(cell: Cell, folder: Path) -> TrainConfig:
+    """The training configuration of the cell's DQN (trained into ``folder``)."""
+    from ..rl.config import preset
 
     assert cell.train is not None
     opts = {k: v for k, v in cell.train.items() if k != "preset"}
     # the CPU unless the sweep says otherwise: results reproducible bit for bit on any machine
     quiet = {"checkpoint_every": 0, "tensorboard": False, "threads": 1, "device": "cpu"}
-    cfg = preset(
+    return preset(
         str(cell.train.get("preset", "default")),
         **{**quiet, **opts},
         scenario=cell.scenario,
@@ -150,6 +154,15 @@ def _train(cell: Cell, folder: Path) -> tuple[Path, float, dict[str, Any]]:
         eval_episodes=0,
         progress=False,
     )
+
+
+def _train(cell: Cell, folder: Path) -> tuple[Path, float, dict[str, Any]]:
+    """Train the cell's DQN into ``folder``: the model, the wall time and the scenario overrides
+    the model was trained with (``obs``, ``overrides``: its evaluation needs the same)."""
+    from ..rl.config import scenario_overrides
+    from ..rl.train import run_training
+
+    cfg = train_config(cell, folder)
     t0 = time.perf_counter()
     outcome = run_training(cfg)
     if outcome.status != "finished":

@@ -4,7 +4,9 @@
 checks the whole sweep file first (a one-line error, exit 2, before any cell starts), then runs
 the unfinished cells, one progress line per finished cell on stderr, and ends with the table
 and the aggregate (summary, figures, reproduction). Rerunning the same command resumes:
-finished cells are never recomputed. Ctrl-C stops (exit 130) keeping every finished cell. Exit
+finished cells are never recomputed. Ctrl-C or SIGTERM stops (exit 130) keeping every finished
+cell; a second run into a folder in use is refused. ``--allow-large`` lets a sweep whose
+episode files would pass 20 GiB run (:mod:`.check`). Exit
 0 when every cell is done, 1 when some cell failed (each named on stderr). ``--aggregate-only``
 runs no cell: it rewrites the table and the aggregate from the finished cells.
 
@@ -66,6 +68,12 @@ def add_sweep_command(sub: argparse._SubParsersAction) -> argparse.ArgumentParse
         default=None,
         metavar="ADDR",
         help="an existing Ray cluster (auto, or host:port); only with --backend ray",
+    )
+    p.add_argument(
+        "--allow-large",
+        action="store_true",
+        help="run a sweep whose episode files would pass the bound (20 GiB; the estimate is "
+        "printed first)",
     )
     p.add_argument(
         "--aggregate-only",
@@ -143,7 +151,13 @@ def run_sweep_command(args: argparse.Namespace) -> int:
         return 0
     workers = args.workers or max(1, len(os.sched_getaffinity(0)))
     outcome = runner.run_sweep(
-        sweep, args.out, args.backend, workers, args.address, log=runner.progress
+        sweep,
+        args.out,
+        args.backend,
+        workers,
+        args.address,
+        log=runner.progress,
+        allow_large=args.allow_large,
     )
     for cell_id, error in outcome.failed.items():
         print(f"uavmulti: cell {cell_id} failed: {error}", file=sys.stderr)

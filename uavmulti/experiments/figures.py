@@ -15,7 +15,7 @@ For every (scenario, K) of the sweep, over its finished cells (:mod:`.celldata`)
   distinct users against K per policy, with the 95 % bootstrap interval across seeds
   (:func:`.stats.bootstrap_ci`).
 
-``<scenario>`` is the scenario's name with ``/`` as ``-`` (:func:`.spec.slug`). Every policy keeps
+``<scenario>`` is the scenario's name with ``/`` as ``-`` (:func:`.spec.id_part`). Every policy keeps
 one colour in all figures of a sweep (policies that appear in more groups first, then in sweep
 order; the oracle dashed black). Figures are written atomically by
 :func:`uavmulti.io.save_figure` and are the same bytes for the same cells.
@@ -32,7 +32,7 @@ import numpy as np
 from ..analysis.figures import ORACLE, ccdf_figure, curve_mean_ci95, delay_cdf_figure
 from ..io import new_figure, save_figure
 from .celldata import CellData
-from .spec import slug
+from .spec import id_part
 from .stats import bootstrap_ci
 
 __all__ = ["FIGURES", "WINDOW", "figure_stem", "label_order", "write_figures"]
@@ -47,7 +47,7 @@ Group = tuple[str, int]
 
 def figure_stem(scenario: str, n_uavs: int) -> str:
     """The file-name stem of the figures of ``scenario`` with ``n_uavs`` UAVs."""
-    return f"{slug(scenario)}__k{n_uavs}"
+    return f"{id_part(scenario)}__k{n_uavs}"
 
 
 def _groups(data: Sequence[CellData]) -> dict[Group, list[CellData]]:
@@ -244,6 +244,6 @@ def write_figures(out: Path, data: Sequence[CellData]) -> list[Path]:
         written += _distribution_figures(cells, order, styles, stem)
     for scenario in dict.fromkeys(s for s, _ in groups):
         if sum(1 for s, _ in groups if s == scenario) > 1:
-            path = folder / f"{slug(scenario)}__scaling.png"
+            path = folder / f"{id_part(scenario)}__scaling.png"
             written.append(save_figure(_scaling_figure(scenario, groups, order, styles), path))
     return written

@@ -1,27 +1,36 @@
 """Running a sweep: skip what is finished, run the rest, write the table and the summary.
 
-:func:`run_sweep` checks every finished cell against the sweep (:func:`.store.check_finished`),
+:func:`run_sweep` checks the whole sweep first (:func:`.check.check_sweep`: nothing is
+written before), locks ``out`` (:func:`.store.lock_out`: a second run into it is refused),
+checks every finished cell against the sweep (:func:`.store.check_finished`),
 removes what an interrupted run left, runs the remaining cells on the backend, writes each
 cell's folder as it arrives and, at the end (also after Ctrl-C or failed cells), ``table.csv``
 and the aggregate (``summary.md``, ``figures/``, ``reproduction.md``:
 :func:`.aggregate.write_aggregate`) over the finished cells, and ``sweep.json`` (the cells'
-definitions). :func:`aggregate_sweep` rewrites the table and the aggregate alone.
+definitions). SIGTERM (``timeout``, a batch scheduler) stops it as Ctrl-C does: the finished
+cells kept, the workers stopped, the temporaries removed, then :class:`KeyboardInterrupt`.
+:func:`aggregate_sweep` rewrites the table and the aggregate alone.
 """
 
 from __future__ import annotations
 
+import contextlib
+import signal
 import sys
+import threading
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 from ..io import write_json
 from .aggregate import write_aggregate
 from .backends import check_backend, run_cells
 from .cells import Cell, expand
+from .check import check_sweep
 from .spec import Sweep
-from .store import CELLS, check_finished, clean_temporary, finished, write_cell
+from .store import WORK, check_finished, clean_temporary, finished, lock_out, work_dir, write_cell
 from .table import cell_row, write_table
 
 __all__ = ["SweepOutcome", "aggregate_sweep", "progress", "run_sweep"]
@@ -66,6 +75,23 @@ def aggregate_sweep(sweep: Sweep, out: str | Path) -> int:
     return len(done)
 
 
+@contextlib.contextmanager
+def _sigterm_as_ctrl_c() -> Iterator[None]:
+    """SIGTERM raises KeyboardInterrupt while the block runs (in the main thread only)."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+
+    def handler(signum: int, frame: Any) -> None:
+        raise KeyboardInterrupt
+
+    previous = signal.signal(signal.SIGTERM, handler)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+
+
 def run_sweep(
     sweep: Sweep,
     out: str | Path,
@@ -73,20 +99,36 @@ def run_sweep(
     workers: int = 1,
     address: str | None = None,
     log: Callable[[str], None] | None = None,
+    allow_large: bool = False,
 ) -> SweepOutcome:
     """Run every unfinished cell of ``sweep`` into ``out`` (module docstring); ``log`` gets one
-    line per finished cell (e.g. :func:`progress`; None: quiet)."""
+    line per finished cell (e.g. :func:`progress`; None: quiet). ``allow_large`` lets a sweep
+    past the bound on its episode files run (:func:`.check.check_sweep`)."""
     say = log or (lambda _msg: None)
     check_backend(backend, workers, address)
     out = Path(out)
     if out.exists() and not out.is_dir():
         raise ValueError(f"--out {out}: exists and is not a folder")
+    estimate = check_sweep(sweep, allow_large=allow_large)
+    out.mkdir(parents=True, exist_ok=True)
+    with lock_out(out), _sigterm_as_ctrl_c():
+        say(estimate)
+        return _run(sweep, out, backend, workers, address, say)
+
+
+def _run(
+    sweep: Sweep,
+    out: Path,
+    backend: str,
+    workers: int,
+    address: str | None,
+    say: Callable[[str], None],
+) -> SweepOutcome:
     cells = expand(sweep)
     done = [c for c in cells if finished(out, c)]
     for c in done:
         check_finished(out, c)
     todo = [c for c in cells if not finished(out, c)]
-    out.mkdir(parents=True, exist_ok=True)
     if clean_temporary(out):
         say("removed the unfinished cells of an interrupted run")
     write_json(
@@ -98,8 +140,7 @@ def run_sweep(
         say(f"{len(done)} of {len(cells)} cells already finished in {out}: not recomputed")
     t0 = time.perf_counter()
     n = len(done)
-    work = out / CELLS / ".tmp-work"
-    work.mkdir(parents=True, exist_ok=True)
+    work = work_dir(out).resolve()
     outcomes = run_cells(todo, backend, workers, address, str(work))
     try:
         for cell, files, error in outcomes:
@@ -120,5 +161,7 @@ def run_sweep(
         if close is not None:
             close()  # stops the workers of an unfinished run (Ctrl-C, an error)
         clean_temporary(out)
+        with contextlib.suppress(OSError):
+            (out / WORK).rmdir()  # only when empty
         _finish(out, sweep, cells)
     return result

@@ -45,7 +45,17 @@ from ..scenario import load_scenario
 from ..scenario.errors import validation_message
 from ..scenario.yamlfile import read_yaml_file
 
-__all__ = ["SWEEP_SET", "PolicySpec", "ScenarioSpec", "Sweep", "SweepError", "load_sweep", "slug"]
+__all__ = [
+    "MAX_NAME",
+    "SWEEP_SET",
+    "PolicySpec",
+    "ScenarioSpec",
+    "Sweep",
+    "SweepError",
+    "id_part",
+    "load_sweep",
+    "slug",
+]
 
 #: TrainConfig fields a sweep sets itself in every cell (not allowed under ``train``).
 SWEEP_SET = frozenset(
@@ -141,6 +151,22 @@ class Sweep:
 def slug(text: str) -> str:
     """A file-name-safe form of ``text``: ``/`` becomes ``-``, anything else odd ``_``."""
     return re.sub(r"[^A-Za-z0-9_.-]", "_", text.replace("/", "-"))
+
+
+#: The longest file name (bytes) a cell id or a figure may have (most file systems' limit).
+MAX_NAME = 255
+
+
+def id_part(text: str) -> str:
+    """``text`` as one part of a cell id or a figure name, which joins its parts with ``__``:
+    :func:`slug`, and where that holds ``__`` or begins or ends with ``_`` (it could run into
+    the separator), every ``_`` written ``+`` (a character no slug has). A slug without such
+    underscores is kept as it is, so the parts of a name can always be told apart and two
+    different slugs never give one name."""
+    s = slug(text)
+    if "__" in s or s.startswith("_") or s.endswith("_"):
+        return s.replace("_", "+")
+    return s
 
 
 def _repeated(values: list[Any]) -> Any:

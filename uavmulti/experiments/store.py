@@ -1,9 +1,16 @@
 """The sweep's folder: one folder per finished cell, each written whole or not at all.
 
 ``<out>/cells/<id>/`` appears by one rename of a complete temporary folder
-(``<out>/cells/.tmp-<id>-<random>/``), so a folder that exists is a finished cell: a rerun
+(``<out>/.sweep-work/stage-<random>/``), so a folder that exists is a finished cell: a rerun
 skips it (:func:`finished`), and an interrupted run leaves at most temporary folders, which the
-next run removes (:func:`clean_temporary`). A finished cell whose ``cell.json`` records another
+next run removes (:func:`clean_temporary`). Temporaries live only in :data:`WORK`, beside
+``cells/`` and never inside it, so no cell id can name one, and the clean-up removes only the
+names this module and :func:`.cells.run_cell` give there (``stage-<hex>``,
+``uavmulti-cell-*``).
+
+:func:`lock_out` holds ``<out>/.sweep.lock`` (an exclusive ``flock``) for the length of a run,
+so a second run into the same folder is refused at once; the kernel drops the lock when its
+process ends, however it ends, so a killed run never blocks the next. A finished cell whose ``cell.json`` records another
 definition than the sweep's (the sweep file changed under the same id) is an error, never
 silently reused or overwritten.
 
@@ -15,18 +22,74 @@ file and are read as they are.
 
 from __future__ import annotations
 
+import contextlib
 import json
 import os
+import re
 import secrets
 import shutil
+from collections.abc import Iterator
 from pathlib import Path
 
 from .cells import Cell
 
-__all__ = ["CELLS", "cell_dir", "check_finished", "clean_temporary", "finished", "write_cell"]
+__all__ = [
+    "CELLS",
+    "LOCK",
+    "WORK",
+    "cell_dir",
+    "check_finished",
+    "clean_temporary",
+    "finished",
+    "lock_out",
+    "work_dir",
+    "write_cell",
+]
 
 #: Folder of the cell folders inside ``--out``.
 CELLS = "cells"
+#: Folder of the temporaries inside ``--out`` (cells being written, the workers' folders).
+WORK = ".sweep-work"
+#: The lock file inside ``--out``.
+LOCK = ".sweep.lock"
+#: The names of temporaries in :data:`WORK`, the only ones :func:`clean_temporary` removes.
+_TEMPORARY = re.compile(r"^(stage-[0-9a-f]{16}|uavmulti-cell-[A-Za-z0-9_]+)$")
+
+
+def work_dir(out: Path) -> Path:
+    """The folder of the sweep's temporaries (created)."""
+    path = out / WORK
+    path.mkdir(parents=True, exist_ok=True)
+    return path
+
+
+@contextlib.contextmanager
+def lock_out(out: Path) -> Iterator[None]:
+    """Hold the lock of the sweep folder ``out`` while the block runs; a one-line ValueError
+    when another process holds it (module docstring). Where ``fcntl`` is missing (Windows)
+    nothing is locked."""
+    try:
+        import fcntl
+    except ImportError:  # pragma: no cover - not on POSIX
+        yield
+        return
+    path = out / LOCK
+    fd = os.open(path, os.O_RDWR | os.O_CREAT, 0o644)
+    try:
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError:
+            holder = os.pread(fd, 32, 0).decode("ascii", "replace").strip()
+            who = f" (process {holder})" if holder.isdigit() else ""
+            raise ValueError(
+                f"--out {out}: another sweep is running into this folder{who}; wait for it "
+                "to end or use another --out"
+            ) from None
+        os.ftruncate(fd, 0)
+        os.pwrite(fd, f"{os.getpid()}\n".encode("ascii"), 0)
+        yield
+    finally:
+        os.close(fd)  # releases the lock
 
 
 def cell_dir(out: Path, cell_id: str) -> Path:
@@ -55,14 +118,16 @@ def check_finished(out: Path, cell: Cell) -> None:
 
 
 def clean_temporary(out: Path) -> int:
-    """Remove the temporary folders an interrupted run left; how many there were."""
-    root = out / CELLS
+    """Remove the temporaries an interrupted run left in :data:`WORK` (only the names a sweep
+    gives there); how many there were. Call it holding :func:`lock_out`."""
+    root = out / WORK
     if not root.is_dir():
         return 0
     n = 0
-    for p in root.glob(".tmp-*"):
-        shutil.rmtree(p, ignore_errors=True)
-        n += 1
+    for p in root.iterdir():
+        if _TEMPORARY.match(p.name) and p.is_dir() and not p.is_symlink():
+            shutil.rmtree(p, ignore_errors=True)
+            n += 1
     return n
 
 
@@ -84,7 +149,7 @@ def write_cell(out: Path, cell_id: str, files: dict[str, bytes]) -> Path:
     root = out / CELLS
     root.mkdir(parents=True, exist_ok=True)
     target = root / cell_id
-    tmp = root / f".tmp-{cell_id}-{secrets.token_hex(4)}"
+    tmp = work_dir(out) / f"stage-{secrets.token_hex(8)}"
     tmp.mkdir()
     try:
         for name, data in sorted(files.items()):

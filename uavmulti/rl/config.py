@@ -20,6 +20,7 @@ per ``n_envs · n_uavs · train_freq / gradient_steps`` transitions
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field, fields, replace
 from pathlib import Path
 from typing import Any
@@ -303,9 +304,31 @@ def training_only(name: str = "default", **changes: Any) -> TrainConfig:
     return preset(name, **{**TRAINING_ONLY, **changes})
 
 
+#: The real-valued fields: each must be a finite number (``lr: inf`` would train a NaN model).
+_REAL = (
+    "lr",
+    "lr_final",
+    "gamma",
+    "max_grad_norm",
+    "exploration_fraction",
+    "exploration_initial_eps",
+    "exploration_final_eps",
+    "demo_noise",
+    "demo_margin",
+    "demo_weight",
+)
+
+
 def validate_config(cfg: TrainConfig) -> TrainConfig:
     """Check ranges; a one-line ValueError naming the field."""
     from .networks import NETWORKS
+
+    for name in _REAL:
+        value = getattr(cfg, name)
+        if isinstance(value, (int, float)) and not math.isfinite(value):
+            raise ValueError(f"{name}: expected a finite number, got {value}")
+    if isinstance(cfg.max_grad_norm, (int, float)) and not cfg.max_grad_norm > 0:
+        raise ValueError(f"max_grad_norm: expected a positive number, got {cfg.max_grad_norm}")
 
     if cfg.net not in NETWORKS:
         raise ValueError(f"net: unknown network {cfg.net!r} (known: {', '.join(sorted(NETWORKS))})")

@@ -56,12 +56,11 @@ from .config import (
     scenario_overrides,
     training_budget,
     training_overrides,
-    validate_config,
-    varying_team,
 )
 from .device import resolve_device, torch_threads
 from .dqn import UavDQN, new_dqn
 from .networks import policy_kwargs_for
+from .precheck import check_config
 from .pretraining import demonstrations_of_a_resumed_run, learn_from_demonstrations
 from .training_reward import training_reward
 from .vec_env import make_vec_env
@@ -237,13 +236,7 @@ def run_training(cfg: TrainConfig) -> TrainOutcome:
     Bad input (configuration, scenario, a resume folder that does not match its ``state.json``
     or whose settings differ) raises a one-line ValueError.
     """
-    cfg = validate_config(cfg)
-    if (team := varying_team(cfg)) is not None:
-        raise ValueError(
-            f"n_uavs: the family {cfg.scenario!r} draws {team[0]}–{team[1]} UAVs per episode and "
-            "a run trains one team size: set n_uavs (CLI --n-uavs)"
-        )
-    resolve_device(cfg.device)  # `cuda` without a GPU fails here, before any work
+    cfg = check_config(cfg)  # every check before any work: one-line ValueErrors
     if cfg.timesteps is None:
         # no more copies than episodes; the budget rounds up to whole rounds of the copies
         cfg = replace(cfg, n_envs=min(cfg.n_envs, cfg.episodes))

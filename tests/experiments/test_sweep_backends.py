@@ -1,0 +1,172 @@
+"""Backends: workers die with their driver, SIGTERM acts as Ctrl-C, Ray is optional, a cell's
+temporaries stay under --out."""
+
+from __future__ import annotations
+
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from uavmulti.cli.app import main
+from uavmulti.experiments import backends, cells
+from uavmulti.experiments.cells import expand
+from uavmulti.experiments.spec import load_sweep
+from uavmulti.experiments.store import CELLS, WORK
+from uavmulti.experiments.table import read_table
+
+LONG = """\
+name: long
+scenarios: [paper/large_var_k4, paper/mobile_k4]
+seeds: [0, 1, 2, 3]
+policies: [greedy, random]
+evaluate: {episodes: 60, seed: 1000}
+"""
+
+
+def _children(pid: int) -> set[int]:
+    """The processes whose parent is ``pid`` (from /proc)."""
+    kids = set()
+    for entry in Path("/proc").iterdir():
+        if entry.name.isdigit():
+            try:
+                stat = (entry / "stat").read_text()
+            except OSError:
+                continue
+            if int(stat.rsplit(")", 1)[1].split()[1]) == pid:
+                kids.add(int(entry.name))
+    return kids
+
+
+def _alive(pid: int) -> bool:
+    try:
+        state = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0]
+    except OSError:
+        return False
+    return state != "Z"
+
+
+def _workers_gone(pids: set[int], within: float = 10.0) -> bool:
+    end = time.monotonic() + within
+    while time.monotonic() < end:
+        if not any(_alive(p) for p in pids):
+            return True
+        time.sleep(0.1)
+    return False
+
+
+def _start(tmp_path: Path) -> tuple[subprocess.Popen[str], list[str], Path]:
+    path = tmp_path / "long.yaml"
+    path.write_text(LONG, encoding="utf-8")
+    out = tmp_path / "out"
+    cmd = [sys.executable, "-m", "uavmulti", "sweep", str(path), "--out", str(out)]
+    proc = subprocess.Popen([*cmd, "--workers", "2"], stderr=subprocess.PIPE, text=True)
+    return proc, cmd, out
+
+
+def _wait_for_cell(proc: subprocess.Popen[str], prefix: str) -> None:
+    assert proc.stderr is not None
+    for line in proc.stderr:
+        if line.startswith(prefix):
+            return
+    raise AssertionError(f"the sweep ended before {prefix!r}")
+
+
+def _workers(proc: subprocess.Popen[str]) -> set[int]:
+    # the pool's workers, not the resource tracker (which ends on its own once the pipe closes)
+    kids = _children(proc.pid)
+    return {
+        k for k in kids if "spawn_main" in Path(f"/proc/{k}/cmdline").read_text(errors="replace")
+    }
+
+
+def _resume(cmd: list[str], out: Path, done: int) -> None:
+    again = subprocess.run(cmd, capture_output=True, text=True, timeout=300)
+    assert again.returncode == 0, again.stderr
+    assert f"{done} of 16 cells already finished" in again.stderr
+    assert len(read_table(out / "table.csv")) == 16
+    assert not (out / WORK).exists()
+
+
+@pytest.mark.slow
+@pytest.mark.skipif(not Path("/proc/self/stat").exists(), reason="needs /proc")
+def test_workers_die_with_a_killed_driver_and_a_rerun_resumes(tmp_path: Path) -> None:
+    proc, cmd, out = _start(tmp_path)
+    _wait_for_cell(proc, "[1/")
+    workers = _workers(proc)
+    assert len(workers) == 2
+    proc.kill()  # SIGKILL: the OOM killer, `timeout -s KILL`
+    proc.wait(timeout=30)
+    assert _workers_gone(workers), "workers outlived their driver"
+    done = [p for p in (out / CELLS).iterdir()]
+    assert 1 <= len(done) < 16
+    _resume(cmd, out, len(done))
+
+
+@pytest.mark.slow
+@pytest.mark.skipif(not Path("/proc/self/stat").exists(), reason="needs /proc")
+def test_sigterm_stops_like_ctrl_c(tmp_path: Path) -> None:
+    proc, cmd, out = _start(tmp_path)
+    _wait_for_cell(proc, "[2/")
+    workers = _workers(proc)
+    proc.send_signal(signal.SIGTERM)  # `timeout`, a batch scheduler
+    assert proc.stderr is not None
+    rest = proc.stderr.read()
+    assert proc.wait(timeout=60) == 130, rest
+    assert "uavmulti: interrupted" in rest
+    assert _workers_gone(workers)
+    done = list((out / CELLS).iterdir())
+    assert 2 <= len(done) < 16
+    assert len(read_table(out / "table.csv")) == len(done)  # what finished, in the table
+    assert not (out / WORK).exists()  # the stopped workers' folders removed
+    _resume(cmd, out, len(done))
+
+
+@pytest.mark.slow
+def test_a_worker_whose_driver_is_already_gone_ends() -> None:
+    code = (
+        "import os, time\n"
+        "from uavmulti.experiments.backends import _die_with_parent\n"
+        "_die_with_parent(os.getppid() + 1)  # not its parent: as if the driver had died\n"
+        "time.sleep(30)\n"
+    )
+    r = subprocess.run([sys.executable, "-c", code], timeout=60, cwd=Path.cwd())
+    assert r.returncode == 1
+
+
+def test_ray_backend_without_ray_names_the_extra(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    monkeypatch.setitem(sys.modules, "ray", None)  # import ray fails as if not installed
+    path = tmp_path / "t.yaml"
+    path.write_text(LONG, encoding="utf-8")
+    out = tmp_path / "out"
+    assert main(["sweep", str(path), "--out", str(out), "--backend", "ray"]) == 2
+    err = capsys.readouterr().err
+    assert err == 'uavmulti: error: --backend ray needs Ray: pip install "uavmulti[ray]"\n'
+    assert not out.exists()
+    with pytest.raises(ValueError, match=r"needs Ray: pip install"):
+        next(backends._ray(expand(load_sweep(path)), 1, None, None))
+
+
+def test_a_ray_task_works_under_the_given_folder(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    seen: list[str | None] = []
+    real = cells.tempfile.TemporaryDirectory
+
+    def spy(*args: object, dir: str | None = None, **kw: object):  # noqa: A002 - tempfile's name
+        seen.append(dir)
+        return real(*args, dir=dir, **kw)  # type: ignore[call-overload]
+
+    monkeypatch.setattr(cells.tempfile, "TemporaryDirectory", spy)
+    monkeypatch.setenv("OMP_NUM_THREADS", "1")  # what the task sets, put back afterwards
+    path = tmp_path / "t.yaml"
+    path.write_text(LONG.replace("episodes: 150", "episodes: 1"), encoding="utf-8")
+    work = tmp_path / "out" / WORK
+    files = backends._ray_cell(expand(load_sweep(path))[0], str(work))
+    assert seen == [str(work)] and "results.json" in files
+    assert work.is_dir() and not any(work.iterdir())

@@ -1,0 +1,61 @@
+"""Checks of a training configuration before any work: :func:`check_config`.
+
+:func:`~uavmulti.rl.config.validate_config` checks each field alone; :func:`check_config` adds
+what needs the scenario or the machine (a family's team size, the device, the replay buffer's
+memory). ``uavmulti train`` (:func:`uavmulti.rl.train.run_training`) and the sweep's check of
+every cell call it, so one place decides.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+
+from ..scenario.limits import _fmt_bytes
+from .config import TrainConfig, copy_teams, scenario_overrides, validate_config, varying_team
+from .device import resolve_device
+
+__all__ = ["check_config", "replay_memory_bytes"]
+
+
+def replay_memory_bytes(cfg: TrainConfig, obs_bytes: int) -> int:
+    """Bytes the replay buffer of ``cfg`` takes when full, with observations of ``obs_bytes``
+    bytes: each transition holds the observation and the next one, an int64 action and three
+    float32 (reward, done, time-out), as stable-baselines3's buffer stores them."""
+    return cfg.buffer_size * (2 * obs_bytes + 8 + 3 * 4)
+
+
+def _physical_memory() -> int | None:
+    try:
+        return int(os.sysconf("SC_PAGE_SIZE")) * int(os.sysconf("SC_PHYS_PAGES"))
+    except (AttributeError, OSError, ValueError):
+        return None
+
+
+def check_config(cfg: TrainConfig) -> TrainConfig:
+    """Everything about ``cfg`` that can be checked before training starts, with a one-line
+    ValueError naming the field: :func:`validate_config`, a scenario family whose team size
+    varies without ``n_uavs`` or ``all_teams``, ``device: cuda`` without a CUDA GPU, and a replay
+    buffer that would not fit in this machine's memory (:func:`replay_memory_bytes` with the
+    scenario's observation; a run that shares the machine can still run short)."""
+    from ..envs.coverage import CoverageParallelEnv
+
+    cfg = validate_config(cfg)
+    if (team := varying_team(cfg)) is not None:
+        raise ValueError(
+            f"n_uavs: the family {cfg.scenario!r} draws {team[0]}–{team[1]} UAVs per episode and "
+            "a run trains one team size: set n_uavs (CLI --n-uavs)"
+        )
+    resolve_device(cfg.device)  # `cuda` without a GPU fails here, before any work
+    teams = copy_teams(cfg) or [cfg.n_uavs]
+    largest = max(teams, key=lambda k: -1 if k is None else k)
+    env = CoverageParallelEnv(cfg.scenario, n_uavs=largest, **scenario_overrides(cfg))
+    space = env.observation_space(env.possible_agents[0])
+    need = replay_memory_bytes(cfg, int(space.dtype.itemsize) * math.prod(space.shape))
+    have = _physical_memory()
+    if have is not None and need > have:
+        raise ValueError(
+            f"buffer_size: {cfg.buffer_size} transitions of {space.shape} observations need "
+            f"about {_fmt_bytes(need)}, more than this machine's {_fmt_bytes(have)} of memory"
+        )
+    return cfg
