@@ -58,29 +58,28 @@ def _workers_gone(pids: set[int], within: float = 10.0) -> bool:
     return False
 
 
-def _start(tmp_path: Path) -> tuple[subprocess.Popen[str], list[str], Path]:
+def _start(tmp_path: Path, prefix: str) -> tuple[subprocess.Popen[str], list[str], Path, set[int]]:
+    """A sweep on 2 workers, once it has printed a line starting with ``prefix``: the driver,
+    its command, its --out and its pool's worker processes."""
     path = tmp_path / "long.yaml"
     path.write_text(LONG, encoding="utf-8")
     out = tmp_path / "out"
     cmd = [sys.executable, "-m", "uavmulti", "sweep", str(path), "--out", str(out)]
     proc = subprocess.Popen([*cmd, "--workers", "2"], stderr=subprocess.PIPE, text=True)
-    return proc, cmd, out
-
-
-def _wait_for_cell(proc: subprocess.Popen[str], prefix: str) -> None:
     assert proc.stderr is not None
     for line in proc.stderr:
         if line.startswith(prefix):
-            return
-    raise AssertionError(f"the sweep ended before {prefix!r}")
-
-
-def _workers(proc: subprocess.Popen[str]) -> set[int]:
+            break
+    else:
+        raise AssertionError(f"the sweep ended before {prefix!r}")
     # the pool's workers, not the resource tracker (which ends on its own once the pipe closes)
-    kids = _children(proc.pid)
-    return {
-        k for k in kids if "spawn_main" in Path(f"/proc/{k}/cmdline").read_text(errors="replace")
+    workers = {
+        k
+        for k in _children(proc.pid)
+        if "spawn_main" in Path(f"/proc/{k}/cmdline").read_text(errors="replace")
     }
+    assert len(workers) == 2
+    return proc, cmd, out, workers
 
 
 def _resume(cmd: list[str], out: Path, done: int) -> None:
@@ -94,14 +93,11 @@ def _resume(cmd: list[str], out: Path, done: int) -> None:
 @pytest.mark.slow
 @pytest.mark.skipif(not Path("/proc/self/stat").exists(), reason="needs /proc")
 def test_workers_die_with_a_killed_driver_and_a_rerun_resumes(tmp_path: Path) -> None:
-    proc, cmd, out = _start(tmp_path)
-    _wait_for_cell(proc, "[1/")
-    workers = _workers(proc)
-    assert len(workers) == 2
+    proc, cmd, out, workers = _start(tmp_path, "[1/")
     proc.kill()  # SIGKILL: the OOM killer, `timeout -s KILL`
     proc.wait(timeout=30)
     assert _workers_gone(workers), "workers outlived their driver"
-    done = [p for p in (out / CELLS).iterdir()]
+    done = list((out / CELLS).iterdir())
     assert 1 <= len(done) < 16
     _resume(cmd, out, len(done))
 
@@ -109,9 +105,7 @@ def test_workers_die_with_a_killed_driver_and_a_rerun_resumes(tmp_path: Path) ->
 @pytest.mark.slow
 @pytest.mark.skipif(not Path("/proc/self/stat").exists(), reason="needs /proc")
 def test_sigterm_stops_like_ctrl_c(tmp_path: Path) -> None:
-    proc, cmd, out = _start(tmp_path)
-    _wait_for_cell(proc, "[2/")
-    workers = _workers(proc)
+    proc, cmd, out, workers = _start(tmp_path, "[2/")
     proc.send_signal(signal.SIGTERM)  # `timeout`, a batch scheduler
     assert proc.stderr is not None
     rest = proc.stderr.read()

@@ -13,11 +13,12 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 from uavmulti.cli.app import main
+from uavmulti.experiments import cells as cells_module
 from uavmulti.experiments import check
 from uavmulti.experiments.cells import expand, run_cell
 from uavmulti.experiments.check import MAX_EPISODE_BYTES, check_sweep
 from uavmulti.experiments.runner import run_sweep
-from uavmulti.experiments.spec import MAX_NAME, SweepError, id_part, load_sweep
+from uavmulti.experiments.spec import MAX_NAME, SweepError, id_part, load_sweep, slug
 from uavmulti.experiments.store import CELLS
 from uavmulti.experiments.table import read_table
 from uavmulti.scenario import SCENARIO_DIR
@@ -44,6 +45,16 @@ def _scenario_named(tmp_path: Path, name: str, file: str) -> None:
 
 # ------------------------------------------------------------------------------------- cell ids
 
+COLLIDING = """\
+name: t
+scenarios: [p.yaml, pq.yaml]
+seeds: [0]
+policies:
+  - {policy: greedy, label: q__k1__random, scenarios: [p.yaml]}
+  - {policy: random, scenarios: [pq.yaml]}
+evaluate: {episodes: 2}
+"""
+
 PART = st.text(string.ascii_letters + string.digits + "_.-", min_size=1, max_size=8)
 
 
@@ -69,16 +80,7 @@ def test_colliding_names_get_their_own_cells_and_resume(tmp_path: Path) -> None:
     # p__k1__q__k1__random__s0, so greedy's numbers sat under random's row
     _scenario_named(tmp_path, "p", "p.yaml")
     _scenario_named(tmp_path, "p__k1__q", "pq.yaml")
-    text = """\
-name: t
-scenarios: [p.yaml, pq.yaml]
-seeds: [0]
-policies:
-  - {policy: greedy, label: q__k1__random, scenarios: [p.yaml]}
-  - {policy: random, scenarios: [pq.yaml]}
-evaluate: {episodes: 2}
-"""
-    sweep = load_sweep(_file(tmp_path, text=text))
+    sweep = load_sweep(_file(tmp_path, text=COLLIDING))
     ids = [c.id for c in expand(sweep)]
     assert ids == ["p__k1__q++k1++random__s0", "p++k1++q__k1__random__s0"]
     out = tmp_path / "run"
@@ -92,6 +94,18 @@ evaluate: {episodes: 2}
     assert ran == ["greedy", "random"]
     again = run_sweep(sweep, out, workers=1, log=None)
     assert sorted(again.skipped) == sorted(ids) and again.computed == []
+
+
+def test_cells_sharing_an_id_would_be_refused(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    # the ids of the colliding case without the escaping: the check refuses them up front
+    _scenario_named(tmp_path, "p", "p.yaml")
+    _scenario_named(tmp_path, "p__k1__q", "pq.yaml")
+    sweep = load_sweep(_file(tmp_path, text=COLLIDING))
+    monkeypatch.setattr(cells_module, "id_part", slug)
+    with pytest.raises(SweepError, match=r"t\.yaml: the cells \(p, q__k1__random\) and "):
+        check_sweep(sweep)
 
 
 def test_a_file_name_too_long_is_refused_before_any_cell(tmp_path: Path) -> None:

@@ -151,6 +151,7 @@ def test_unreachable_ray_address_fails_fast(
 ) -> None:
     import socket
 
+    pytest.importorskip("ray", reason="ray is not installed (the ray backend is optional)")
     with socket.socket() as s:  # a port nobody listens on
         s.bind(("127.0.0.1", 0))
         port = s.getsockname()[1]

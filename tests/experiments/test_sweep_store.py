@@ -12,7 +12,14 @@ from uavmulti.cli.app import main
 from uavmulti.experiments.cells import expand
 from uavmulti.experiments.runner import run_sweep
 from uavmulti.experiments.spec import load_sweep
-from uavmulti.experiments.store import CELLS, LOCK, WORK, clean_temporary, write_cell
+from uavmulti.experiments.store import (
+    CELLS,
+    LOCK,
+    WORK,
+    clean_temporary,
+    lock_out,
+    write_cell,
+)
 from uavmulti.experiments.table import read_table
 from uavmulti.scenario import SCENARIO_DIR
 
@@ -130,3 +137,20 @@ def test_a_stale_lock_file_does_not_block(tmp_path: Path) -> None:
     (out / LOCK).write_text("999999\n")  # left by a killed run: no process holds it
     assert run_sweep(sweep, out, workers=1, log=None).complete
     assert not (out / WORK).exists()  # the temporaries' folder removed once empty
+
+
+def test_links_in_place_of_the_sweeps_own_files_are_refused(tmp_path: Path) -> None:
+    elsewhere = tmp_path / "elsewhere"
+    (elsewhere / ("stage-" + "cd" * 8)).mkdir(parents=True)
+    (elsewhere / "lock").write_text("keep")
+    out = tmp_path / "run"
+    out.mkdir()
+    (out / WORK).symlink_to(elsewhere)
+    with pytest.raises(ValueError, match=r"\.sweep-work: expected the sweep's own folder"):
+        clean_temporary(out)
+    assert (elsewhere / ("stage-" + "cd" * 8)).is_dir()
+    (out / LOCK).symlink_to(elsewhere / "lock")
+    with pytest.raises(OSError):
+        with lock_out(out):
+            pass
+    assert (elsewhere / "lock").read_text() == "keep"

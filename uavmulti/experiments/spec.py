@@ -25,7 +25,8 @@ relative to the sweep file's folder first.
 :func:`load_sweep` reads the file with :mod:`uavmulti.scenario.yamlfile` and raises
 :class:`SweepError` (a ValueError) with one line naming the file and the field: an unknown
 field or policy, empty or repeated seeds, a scenario that does not exist, a bad episode count,
-a training option a DQN cannot take.
+a training option a DQN cannot take. :func:`.check.check_sweep` then checks the cells the
+file gives (ids, training configurations, models, the size of the evaluation) before any runs.
 """
 
 from __future__ import annotations

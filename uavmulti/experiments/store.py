@@ -56,9 +56,17 @@ LOCK = ".sweep.lock"
 _TEMPORARY = re.compile(r"^(stage-[0-9a-f]{16}|uavmulti-cell-[A-Za-z0-9_]+)$")
 
 
-def work_dir(out: Path) -> Path:
-    """The folder of the sweep's temporaries (created)."""
+def _work(out: Path) -> Path:
     path = out / WORK
+    if path.is_symlink() or (path.exists() and not path.is_dir()):
+        raise ValueError(f"{path}: expected the sweep's own folder of temporaries; remove it")
+    return path
+
+
+def work_dir(out: Path) -> Path:
+    """The folder of the sweep's temporaries (created); a one-line ValueError when something
+    else (a link, a file) has its name."""
+    path = _work(out)
     path.mkdir(parents=True, exist_ok=True)
     return path
 
@@ -74,7 +82,7 @@ def lock_out(out: Path) -> Iterator[None]:
         yield
         return
     path = out / LOCK
-    fd = os.open(path, os.O_RDWR | os.O_CREAT, 0o644)
+    fd = os.open(path, os.O_RDWR | os.O_CREAT | getattr(os, "O_NOFOLLOW", 0), 0o644)
     try:
         try:
             fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
@@ -120,7 +128,7 @@ def check_finished(out: Path, cell: Cell) -> None:
 def clean_temporary(out: Path) -> int:
     """Remove the temporaries an interrupted run left in :data:`WORK` (only the names a sweep
     gives there); how many there were. Call it holding :func:`lock_out`."""
-    root = out / WORK
+    root = _work(out)
     if not root.is_dir():
         return 0
     n = 0
