@@ -142,7 +142,8 @@ def train_config(cell: Cell, folder: Path) -> TrainConfig:
 
     assert cell.train is not None
     opts = {k: v for k, v in cell.train.items() if k != "preset"}
-    # the CPU unless the sweep says otherwise: results reproducible bit for bit on any machine
+    # the CPU unless the sweep says otherwise: results reproducible bit for bit on one
+    # machine and library build (a cell that trains on another CPU trains another model)
     quiet = {"checkpoint_every": 0, "tensorboard": False, "threads": 1, "device": "cpu"}
     return preset(
         str(cell.train.get("preset", "default")),
