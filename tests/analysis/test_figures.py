@@ -184,3 +184,58 @@ def test_gap_cdf_uses_the_same_convention(runs):
     assert ln.get_drawstyle() == "steps-pre"
     # Pr(ratio < 1) = 3/6 at r = 1; the rise to 1 is drawn just after 1
     assert y[x == 1.0].tolist() == [0.5] and y[-1] == 1.0 and x[-1] > 1.0
+
+
+def _family_results():
+    """A hand-made family file: N = 40 (all covered, T = 5) and N = 100 (50 covered, T = 9)."""
+    from uavmulti.analysis.results import build_results
+
+    per = {
+        "seed": [0, 1],
+        "n_users": [40, 100],
+        "slots": [5, 9],
+        "n_uavs": [1, 2],
+        "distinct_users": [40, 50],
+        "avg_delay": [3.0, 5.0],
+        "fairness": [1.0, 0.5],
+        "coverage_curve": [[10, 20, 30, 40, 40], [5, 10, 20, 30, 40, 45, 50, 50, 50]],
+    }
+    family = {k: {"min": min(per[k]), "max": max(per[k])} for k in ("n_uavs", "n_users", "slots")}
+    r = build_results(scenario="fam", policy="greedy", policy_info={}, family=family, seed=0,
+                      per_episode=per)  # fmt: skip
+    return check_results(json.loads(json.dumps(r)), "fam.json")
+
+
+def test_a_familys_ccdf_is_of_the_covered_share(runs):
+    fam = _family_results()
+    fig = plots.ccdf_figure([fam, runs[0]], ["fam", "plain"])
+    ax = fig.axes[0]
+    line = next(ln for ln in ax.get_lines() if ln.get_label() == "fam")
+    # shares 1 and 1/2: Pr(U / N > x) is 1 below 1/2, 1/2 up to 1, 0 at 1
+    np.testing.assert_allclose(line.get_xdata(), [0.0, 0.5, 1.0])
+    np.testing.assert_allclose(line.get_ydata(), [1.0, 0.5, 0.0])
+    plain = next(ln for ln in ax.get_lines() if ln.get_label() == "plain")
+    share = np.asarray(runs[0]["per_episode"]["distinct_users"]) / runs[0]["n_users"]
+    assert plain.get_ydata()[0] == np.mean(share > 0)
+    assert "U / N" in ax.get_ylabel() and ax.get_xlim() == (0.0, 1.0)
+
+
+def test_a_familys_coverage_curve_runs_to_the_longest_episode_holding_shares():
+    fig = plots.coverage_curve_figure([_family_results()], ["fam"])
+    ax = fig.axes[0]
+    line = next(ln for ln in ax.get_lines() if ln.get_label() == "fam")
+    first = np.array([10, 20, 30, 40, 40, 40, 40, 40, 40]) / 40  # held at 1 after slot 5
+    second = np.array([5, 10, 20, 30, 40, 45, 50, 50, 50]) / 100
+    np.testing.assert_allclose(line.get_xdata(), np.arange(10))
+    np.testing.assert_allclose(line.get_ydata(), [0.0, *(first + second) / 2])
+    assert "U_t / N" in ax.get_ylabel()
+
+
+def test_plot_results_of_a_family_file_and_a_plain_one(runs, tmp_path):
+    written = plots.plot_results(None, tmp_path, results=[_family_results(), runs[0]])
+    assert {p.name for p in written} >= {"ccdf.png", "coverage_curve.png", "summary.md"}
+    md = (tmp_path / "summary.md").read_text()
+    row = next(line for line in md.splitlines() if "`fam.json`" in line)
+    assert "| 1–2 |" in row and "of 40–100 |" in row and "| 0.500 | 0.750 ± " in row
+    plain = next(line for line in md.splitlines() if "`greedy.json`" in line)
+    assert f"of {runs[0]['n_users']} |" in plain and "| — |" in plain

@@ -13,8 +13,10 @@ from uavmulti.analysis.metrics import mean_ci95
 from uavmulti.analysis.results import (
     FORMAT_INLINE,
     build_results,
+    build_streamed_results,
     check_results,
     load_results,
+    sizes_text,
     summarize,
 )
 from uavmulti.io import to_jsonable
@@ -126,3 +128,78 @@ def test_n_users_falls_back_to_the_bundled_scenario(result):
     r["scenario"] = "not/bundled"
     with pytest.raises(ValueError, match="n_users"):
         check_results(r)
+
+
+def test_summarize_a_family_each_episode_against_its_own_n():
+    """Two episodes of a family, N = 40 and N = 100: the first covers all of its 40, the second
+    50 of its 100. Pr(U = N) = 1/2 (against the last draw's N = 100 it would read 0, against
+    the first's 40 it would count the 50 as 'all'); the covered share is 1 and 1/2."""
+    per = {
+        "n_users": [40, 100],
+        "distinct_users": [40, 50],
+        "avg_delay": [3.0, 5.0],
+        "fairness": [1.0, 0.5],
+    }
+    s = summarize(per)
+    assert s["p_all_users"] == 0.5
+    assert s["covered_fraction_mean"] == 0.75
+    assert (s["covered_fraction_mean"], s["covered_fraction_ci95"]) == mean_ci95([1.0, 0.5])
+    assert summarize(per, n_users=100) == s  # the episodes' own N come first
+    plain = {k: v for k, v in per.items() if k != "n_users"}
+    assert "covered_fraction_mean" not in summarize(plain, 40)
+    with pytest.raises(ValueError, match="n_users"):
+        summarize(plain)
+
+
+FAMILY = {
+    "n_uavs": {"min": 1, "max": 2},
+    "n_users": {"min": 40, "max": 100},
+    "slots": {"min": 5, "max": 9},
+}
+
+
+def _family_per():
+    return {
+        "seed": [0, 1],
+        "scenario": ["fam#0", "fam#1"],
+        "n_clusters": [1, 2],
+        "n_users": [40, 100],
+        "slots": [5, 9],
+        "n_uavs": [1, 2],
+        "distinct_users": [40, 50],
+        "avg_delay": [3.0, 5.0],
+        "fairness": [1.0, 0.5],
+        "coverage_curve": [[10, 20, 30, 40, 40], [5, 10, 20, 30, 40, 45, 50, 50, 50]],
+    }
+
+
+def test_a_family_results_file_by_hand_is_built_and_read():
+    per = _family_per()
+    r = build_results(scenario="fam", policy="p", policy_info={}, family=FAMILY, seed=0,
+                      per_episode=per)  # fmt: skip
+    assert list(r) == [
+        "format", "uavmulti_version", "scenario", "policy", "policy_info", "family",
+        "episodes", "seed", "per_episode", "summary",
+    ]  # fmt: skip
+    assert r["summary"]["p_all_users"] == 0.5 and r["summary"]["covered_fraction_mean"] == 0.75
+    on_disk = json.loads(json.dumps(to_jsonable(r)))
+    checked = check_results(on_disk, "fam.json")
+    assert "n_users" not in checked and checked["family"] == FAMILY
+    assert sizes_text(checked, "n_users") == "40–100" and sizes_text(checked, "n_uavs") == "1–2"
+    # the second episode covers 50 of its 100: fine; 41 of the first one's 40 is not
+    on_disk["per_episode"]["distinct_users"] = [41, 50]
+    with pytest.raises(ValueError, match=r"own N \(episode 1: N = 40\)"):
+        check_results(on_disk, "fam.json")
+
+
+def test_a_streamed_family_file_counts_users_up_to_the_familys_largest_n():
+    per = _family_per()
+    r = build_streamed_results(scenario="fam", policy="p", policy_info={}, family=FAMILY, seed=0,
+                               episodes_file="f.episodes.jsonl", columns=per)  # fmt: skip
+    assert r["distinct_users_counts"] == [0] * 40 + [1] + [0] * 9 + [1] + [0] * 50
+    assert (
+        r["summary"]
+        == build_results(
+            scenario="fam", policy="p", policy_info={}, family=FAMILY, seed=0, per_episode=per
+        )["summary"]
+    )

@@ -18,6 +18,7 @@ from uavmulti.analysis.evaluation import evaluate
 from uavmulti.analysis.results import load_results
 from uavmulti.analysis.results_checks import line_limit, size_limits
 from uavmulti.cli.app import main
+from uavmulti.scenario import family_rng, load_scenario
 
 
 @pytest.fixture(scope="module")
@@ -282,15 +283,105 @@ def test_a_missing_n_users_is_looked_up_only_among_bundled_names(
     _refused(p, "missing field 'n_users' .* is not a bundled name")
 
 
-def test_a_family_run_is_bounded_by_the_familys_largest_draw(tmp_path: Path) -> None:
-    """A family's header holds one draw's N and T; its episodes are checked against the
-    family's largest draw (150 users, 67 slots for families/mixed)."""
-    out = tmp_path / "f.json"
-    r = evaluate("families/mixed", "greedy", episodes=4, out=out)
-    users = r["per_episode"]["distinct_users"]
-    assert max(users) > r["n_users"]  # the case this bound is for
-    assert load_results(out)["per_episode"]["distinct_users"] == users
+@pytest.fixture(scope="module")
+def family_run(tmp_path_factory) -> tuple[Path, dict[str, Any]]:
+    """A real family evaluation (format 1), its slots cut to keep it quick."""
+    out = tmp_path_factory.mktemp("family") / "f.json"
+    r = evaluate("families/mixed", "greedy", episodes=5, out=out, overrides={"slots": 12})
+    return out, r
+
+
+def test_a_family_file_records_each_episodes_own_draw(family_run) -> None:
+    """Each episode's n_users, slots, n_uavs are its draw's (the family drawn again from the
+    episode's seed); the header holds the family's ranges and no one draw's sizes."""
+    out, r = family_run
+    fam = load_scenario("families/mixed").replace(slots=12)
     data = json.loads(out.read_text())
-    data["per_episode"]["distinct_users"][0] = 151
-    out.write_text(json.dumps(data))
-    _refused(out, "distinct_users: expected integers from 0 to N = 150")
+    assert data["family"] == {
+        "n_uavs": {"min": 1, "max": 4},
+        "n_users": {"min": 50, "max": 150},
+        "slots": {"min": 12, "max": 12},
+    }
+    assert not {"n_users", "n_uavs", "slots"} & set(data)
+    per = data["per_episode"]
+    assert list(per)[:6] == ["seed", "scenario", "n_clusters", "n_users", "slots", "n_uavs"]
+    for i, seed in enumerate(per["seed"]):
+        draw = fam.draw(family_rng(seed))
+        assert per["n_users"][i] == draw.users.count
+        assert per["n_uavs"][i] == draw.uavs.count
+        assert per["slots"][i] == 12 == len(per["coverage_curve"][i])
+        assert 0 <= per["distinct_users"][i] <= per["n_users"][i]
+    assert len(set(per["n_users"])) > 1  # the case this is for: N varies
+    own = [u == n for u, n in zip(per["distinct_users"], per["n_users"], strict=True)]
+    assert data["summary"]["p_all_users"] == sum(own) / len(own)
+    loaded = load_results(out)
+    assert "n_users" not in loaded and loaded["per_episode"]["n_users"] == per["n_users"]
+
+
+def test_a_family_files_episodes_are_checked_against_their_own_sizes(
+    family_run, tmp_path: Path
+) -> None:
+    out, _ = family_run
+    data = json.loads(out.read_text())
+    p = tmp_path / "f.json"
+
+    def write(**changes: Any) -> Path:
+        d = copy.deepcopy(data)
+        for key, (i, v) in changes.items():
+            d["per_episode"][key][i] = v
+        p.write_text(json.dumps(d))
+        return p
+
+    n0 = data["per_episode"]["n_users"][0]
+    # one more user than the episode's own N, though within the family's largest
+    _refused(write(distinct_users=(0, n0 + 1)), rf"own N \(episode 1: N = {n0}\)")
+    _refused(write(n_users=(1, 151)), r"per_episode.n_users: expected integers from 50 to 150")
+    _refused(write(slots=(0, 13)), r"per_episode.slots: expected integers from 12 to 12")
+    _refused(write(avg_delay=(2, 12.5)), r"avg_delay: .*own T \(episode 3: T = 12\)")
+    _refused(write(coverage_curve=(0, [0] * 11)), r"coverage_curve: .* one per slot of its T")
+    d = copy.deepcopy(data)
+    del d["per_episode"]["n_uavs"]
+    p.write_text(json.dumps(d))
+    _refused(p, r"missing field 'per_episode.n_uavs'")
+    p.write_text(json.dumps(data | {"n_users": 75}))
+    _refused(p, r"n_users: a scenario family's file records it per episode")
+    bad = copy.deepcopy(data)
+    bad["family"]["n_users"] = {"min": 90, "max": 60}
+    p.write_text(json.dumps(bad))
+    _refused(p, r"family: expected an object of n_uavs, n_users and slots")
+
+
+def test_an_old_family_file_with_one_draws_sizes_is_refused(family_run, tmp_path: Path) -> None:
+    """Written before the sizes per episode: its Pr(U = N) is against the last draw's N."""
+    out, _ = family_run
+    data = json.loads(out.read_text())
+    per = {k: v for k, v in data["per_episode"].items() if k not in ("n_users", "slots", "n_uavs")}
+    old = {k: v for k, v in data.items() if k != "family"} | {
+        "n_uavs": 4, "n_users": 75, "slots": 12, "per_episode": per,
+    }  # fmt: skip
+    p = tmp_path / "old.json"
+    p.write_text(json.dumps(old))
+    _refused(p, r"scenario: 'families/mixed' is a scenario family, .* evaluate it again")
+
+
+def test_a_custom_familys_file_is_read(tmp_path: Path) -> None:
+    """No bundled name to look the family up by: the file's own ranges bound its episodes."""
+    yaml = tmp_path / "fam.yaml"
+    yaml.write_text(
+        "name: myfam\nfamily:\n  clusters: {count: 1, mean: [[400, 600], [400, 600]], std: 20}\n"
+        "  users: [5, 30]\n  uavs: 1\n  slots: [4, 9]\n"
+    )
+    out = tmp_path / "f.json"
+    r = evaluate(str(yaml), "greedy", episodes=6, out=out, inline_episodes=2)
+    assert r["family"] == {
+        "n_uavs": {"min": 1, "max": 1},
+        "n_users": {"min": 5, "max": 30},
+        "slots": {"min": 4, "max": 9},
+    }
+    assert len(r["distinct_users_counts"]) == 31  # U = 0..the family's largest N
+    loaded = load_results(out)  # format 2: the sizes come from the lines
+    per = loaded["per_episode"]
+    assert all(5 <= n <= 30 for n in per["n_users"]) and all(4 <= t <= 9 for t in per["slots"])
+    assert [len(c) for c in per["coverage_curve"]] == per["slots"]
+    own = sum(u == n for u, n in zip(per["distinct_users"], per["n_users"], strict=True))
+    assert r["summary"]["p_all_users"] == own / 6

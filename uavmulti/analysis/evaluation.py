@@ -39,6 +39,7 @@ from .results import (
     build_results,
     build_streamed_results,
     episodes_path,
+    family_ranges,
     scenario_model,
 )
 
@@ -59,6 +60,9 @@ class EpisodeResult:
     extra: dict[str, Any] = field(default_factory=dict)
     #: with altitude levels: start + each slot, each UAV's altitude in metres; else None
     altitudes: list[list[float]] | None = None
+    #: a scenario family's episode: its draw (scenario name, n_clusters, n_users, slots, n_uavs:
+    #: :meth:`CoverageParallelEnv.episode_info`); empty for one scenario
+    draw: dict[str, Any] = field(default_factory=dict)
 
 
 def run_episode(env: CoverageParallelEnv, policy: Policy, seed: int | None) -> EpisodeResult:
@@ -86,13 +90,14 @@ def run_episode(env: CoverageParallelEnv, policy: Policy, seed: int | None) -> E
         trajectory=[list(p) for p in st.trajectory],
         extra=policy.episode_info(),
         altitudes=altitudes,
+        draw=env.episode_info(),
     )
 
 
 def episode_record(res: EpisodeResult) -> dict[str, Any]:
-    """One episode as a record: the per-episode fields in file order (``altitudes`` after the
-    trajectory, with altitude levels only), then the extras."""
-    rec: dict[str, Any] = {"seed": res.seed}
+    """One episode as a record: the per-episode fields in file order (a family's draw after the
+    seed, ``altitudes`` after the trajectory, with altitude levels only), then the extras."""
+    rec: dict[str, Any] = {"seed": res.seed, **res.draw}
     for k in _KEYS:
         rec[k] = getattr(res, k)
     if res.altitudes is not None:
@@ -124,6 +129,8 @@ class _SummaryColumns:
         for key, code in (("gap_ratio", "d"), ("gap_ratio_lb", "d"), ("oracle_optimal", "b")):
             if key in res.extra:
                 self.cols.setdefault(key, array(code)).append(res.extra[key])
+        if res.draw:  # a family's episode: its own N
+            self.cols.setdefault("n_users", array("q")).append(res.draw["n_users"])
 
 
 def _write_results(out: str | Path, results: dict[str, Any]) -> None:
@@ -194,7 +201,8 @@ def evaluate(
     pol = make_policy(policy, **(policy_kwargs or {})) if isinstance(policy, str) else policy
     inline = out is None or episodes <= inline_episodes
     keys = (*_KEYS, "altitudes") if env.rules.n_levels > 1 else _KEYS
-    per: dict[str, list[Any]] = {k: [] for k in ("seed", *keys)}
+    draw = tuple(env.episode_info())  # a family's per-episode sizes, right after the seed
+    per: dict[str, list[Any]] = {k: [] for k in ("seed", *draw, *keys)}
     columns = _SummaryColumns()
     with contextlib.ExitStack() as stack:
         bar = None
@@ -215,6 +223,8 @@ def evaluate(
                 lines.write(_record_line(episode_record(res)))
             if inline:
                 per["seed"].append(seed + i)
+                for k, v in res.draw.items():
+                    per.setdefault(k, []).append(v)
                 for k in keys:
                     per[k].append(getattr(res, k))
                 for k, v in res.extra.items():
@@ -226,13 +236,17 @@ def evaluate(
             if bar is not None:
                 bar.update(1)
     # the JSON Lines file is complete under its final name; now the results file
+    # a family's header has the ranges its episodes are drawn from, a scenario's its sizes
+    sizes: dict[str, Any] = (
+        {"family": family_ranges(env.family)}
+        if env.family is not None
+        else {"n_uavs": env.n_uavs, "n_users": env.n_users, "slots": env.slots}
+    )
     ident = dict(
         scenario=scn.name,
         policy=pol.name,
         policy_info=pol.describe(),
-        n_uavs=env.n_uavs,
-        n_users=env.n_users,
-        slots=env.slots,
+        **sizes,
         seed=seed,
         overrides=overrides,
         model=scenario_model(env.scenario),

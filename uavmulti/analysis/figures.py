@@ -12,6 +12,13 @@ format-1 file carries its ``per_episode`` lists, a format-2 (streamed) file gets
 - :func:`summary_markdown`: one markdown table row per file;
 - :func:`plot_results`: all of the above from paths, written atomically into a folder.
 
+A scenario family's file (each episode its own N and T) has no one N to count users against:
+where any file drawn is one, the ccdf and the coverage curve are of the covered *share* of
+each episode's own users, U / N (plain files alike, against their N), the coverage curve over
+slots up to the longest episode, a shorter episode keeping its final share after its last slot
+(its battery is empty: nobody more is covered), and the table gives N as the family's range
+and the mean covered share.
+
 A results file whose policy is ``oracle`` is drawn as a dashed black reference line. Figures
 are made by :func:`uavmulti.io.new_figure` (no pyplot state) and saved by
 :func:`uavmulti.io.save_figure`; statistics come from :mod:`uavmulti.analysis.metrics`.
@@ -28,8 +35,8 @@ from typing import Any
 import numpy as np
 
 from ..io import atomic_write_text, new_figure, save_figure
-from .metrics import ccdf, cdf, mean_ci95
-from .results import check_results, load_results, summarize
+from .metrics import ccdf, ccdf_at, cdf, mean_ci95
+from .results import check_results, load_results, size_range, sizes_text, summarize
 
 __all__ = [
     "ccdf_figure",
@@ -51,12 +58,13 @@ def labels_for(results: Sequence[Mapping[str, Any]]) -> list[str]:
     """Legend labels: the policy, plus the scenario / UAV count where files differ in them;
     a file name is added where labels would still clash."""
     scen = {r["scenario"] for r in results}
-    uavs = {r["n_uavs"] for r in results}
+    uavs = {sizes_text(r, "n_uavs") for r in results}
     labels = []
     for r in results:
         lab = str(r["policy"])
+        k = sizes_text(r, "n_uavs")
         if len(uavs) > 1:
-            lab += f", {r['n_uavs']} UAV{'s' if r['n_uavs'] != 1 else ''}"
+            lab += f", {k} UAV{'s' if k != '1' else ''}"
         if len(scen) > 1:
             lab += f" ({r['scenario']})"
         labels.append(lab)
@@ -91,14 +99,29 @@ def _title(results: Sequence[Mapping[str, Any]], what: str) -> str:
     return f"{what} — {s}, {e}"
 
 
+def _by_share(results: Sequence[Mapping[str, Any]]) -> bool:
+    """Whether users are drawn as shares U / N (module docstring): some file is a family's."""
+    return any("family" in r for r in results)
+
+
+def _users_of(r: Mapping[str, Any]) -> np.ndarray:
+    """N per episode of a checked results dict (a family's own per episode)."""
+    per = r["per_episode"]
+    n = per["n_users"] if "family" in r else [r["n_users"]] * len(per["distinct_users"])
+    return np.asarray(n, dtype=np.float64)
+
+
 def _delays(r: Mapping[str, Any]) -> list[float]:
     return [math.nan if d is None else float(d) for d in r["per_episode"]["avg_delay"]]
 
 
 # ----------------------------------------------------------------------------- figures
 def ccdf_figure(results: Sequence[Mapping[str, Any]], labels: Sequence[str] | None = None):
-    """Pr(U > n) for n = 0..N (the paper's Figs. 3, 5, 7), one step line per results file."""
+    """Pr(U > n) for n = 0..N (the paper's Figs. 3, 5, 7), one step line per results file;
+    with a family's file, Pr(U / N > x) of the covered share (module docstring)."""
     labels = list(labels or labels_for(results))
+    if _by_share(results):
+        return _share_ccdf_figure(results, labels)
     fig = new_figure()
     ax = fig.add_subplot()
     n_max = max(int(r["n_users"]) for r in results)
@@ -110,6 +133,20 @@ def ccdf_figure(results: Sequence[Mapping[str, Any]], labels: Sequence[str] | No
     ax.set_ylim(-0.02, 1.02)
     title = _title(results, "ccdf of distinct users")
     return _finish(fig, ax, "n (distinct users covered)", "Pr(U > n)", title, "lower left")
+
+
+def _share_ccdf_figure(results: Sequence[Mapping[str, Any]], labels: Sequence[str]) -> Any:
+    fig = new_figure()
+    ax = fig.add_subplot()
+    for r, lab, st in zip(results, labels, _styles(results), strict=True):
+        share = np.asarray(r["per_episode"]["distinct_users"], dtype=np.float64) / _users_of(r)
+        x = np.unique(np.concatenate([[0.0], share, [1.0]]))
+        ax.step(x, ccdf_at(share, x), where="post", label=lab, **st)
+    ax.set_xlim(0, 1)
+    ax.set_ylim(-0.02, 1.02)
+    title = _title(results, "ccdf of the covered share of each episode's users")
+    xlabel = "x (share of the episode's own N users covered)"
+    return _finish(fig, ax, xlabel, "Pr(U / N > x)", title, "lower left")
 
 
 def _finish(fig: Any, ax: Any, xlabel: str, ylabel: str, title: str, legend: str) -> Any:
@@ -130,7 +167,7 @@ def delay_cdf_figure(results: Sequence[Mapping[str, Any]], labels: Sequence[str]
     labels = list(labels or labels_for(results))
     fig = new_figure()
     ax = fig.add_subplot()
-    t_max = max(int(r.get("slots") or 0) for r in results) or None
+    t_max = max(int(size_range(r, "slots")[1] or 0) for r in results) or None
     for r, lab, st in zip(results, labels, _styles(results), strict=True):
         delays = _delays(r)
         support = cdf(delays)
@@ -163,8 +200,11 @@ def coverage_curve_figure(
     results: Sequence[Mapping[str, Any]], labels: Sequence[str] | None = None
 ):
     """Mean distinct users covered after each slot, with its 95 % band; files without
-    ``per_episode.coverage_curve`` are left out (named in the title)."""
+    ``per_episode.coverage_curve`` are left out (named in the title). With a family's file,
+    the mean covered share of each episode's users, up to the longest episode (module
+    docstring)."""
     labels = list(labels or labels_for(results))
+    share = _by_share(results)
     fig = new_figure()
     ax = fig.add_subplot()
     skipped = []
@@ -173,6 +213,8 @@ def coverage_curve_figure(
         if not curves:
             skipped.append(lab)
             continue
+        if share:
+            curves = _share_curves(curves, _users_of(r))
         try:
             mean, half = curve_mean_ci95(curves)
         except ValueError:
@@ -192,15 +234,30 @@ def coverage_curve_figure(
             alpha=0.18 if st["color"] != "black" else 0.1,
             linewidth=0,
         )
-    n_max = max(int(r["n_users"]) for r in results)
+    n_max = 1 if share else max(int(r["n_users"]) for r in results)
     ax.axhline(n_max, color="grey", linewidth=0.8, linestyle=":")
     ax.set_ylim(0, n_max * 1.04)
     ax.set_xlim(left=0)
-    title = _title(results, "coverage curve")
+    title = _title(results, "coverage curve" + (" of each episode's own N users" if share else ""))
     if skipped:
         title += f"\n(no coverage curve in: {', '.join(skipped)})"
+    if share:
+        ylabel = "covered share U_t / N (mean, 95 % band)"
+        xlabel = "slot t (an episode of fewer slots keeps its final share)"
+        return _finish(fig, ax, xlabel, ylabel, title, "upper left")
     ylabel = "distinct users covered (mean, 95 % band)"
     return _finish(fig, ax, "slot t", ylabel, title, "upper left")
+
+
+def _share_curves(curves: Sequence[Sequence[int]], n_users: np.ndarray) -> np.ndarray:
+    """Coverage curves as shares U_t / N, each held at its last value up to the longest."""
+    t_max = max(len(c) for c in curves)
+    out = np.zeros((len(curves), t_max), dtype=np.float64)
+    for i, (c, n) in enumerate(zip(curves, n_users, strict=True)):
+        if c:
+            out[i, : len(c)] = np.asarray(c, dtype=np.float64) / n
+            out[i, len(c) :] = c[-1] / n
+    return out
 
 
 def has_gap(r: Mapping[str, Any]) -> bool:
@@ -263,14 +320,15 @@ def summary_rows(results: Sequence[Mapping[str, Any]]) -> list[dict[str, Any]]:
     rows = []
     for r in results:
         per = r["per_episode"]
-        s = summarize(per, r["n_users"])
+        family = "family" in r  # sizes: the family's ranges, each episode its own
+        s = summarize(per, None if family else r["n_users"])
         row = {
             "file": str(r.get("_path", "")),
             "policy": r["policy"],
             "scenario": r["scenario"],
-            "n_uavs": r["n_uavs"],
+            "n_uavs": sizes_text(r, "n_uavs") if family else r["n_uavs"],
             "episodes": len(per["distinct_users"]),
-            "n_users": r["n_users"],
+            "n_users": sizes_text(r, "n_users") if family else r["n_users"],
             "users_mean": s["distinct_users_mean"],
             "users_ci95": s["distinct_users_ci95"],
             "p_all_users": s["p_all_users"],
@@ -280,6 +338,9 @@ def summary_rows(results: Sequence[Mapping[str, Any]]) -> list[dict[str, Any]]:
             "fairness_mean": s["fairness_mean"],
             "fairness_ci95": s["fairness_ci95"],
         }
+        if family:
+            row["covered_fraction_mean"] = s["covered_fraction_mean"]
+            row["covered_fraction_ci95"] = s["covered_fraction_ci95"]
         if has_gap(r):
             row["gap_ratio_mean"] = s["gap_ratio_mean"]
             row["gap_ratio_ci95"] = s["gap_ratio_ci95"]
@@ -291,6 +352,7 @@ def summary_markdown(results: Sequence[Mapping[str, Any]], title: str | None = "
     """A markdown table, one row per results file (means with 95 % CI half-widths)."""
     rows = summary_rows(results)
     gap = any("gap_ratio_mean" in row for row in rows)
+    share = any("covered_fraction_mean" in row for row in rows)
     head = [
         "policy",
         "scenario",
@@ -302,6 +364,8 @@ def summary_markdown(results: Sequence[Mapping[str, Any]], title: str | None = "
         "undefined delays",
         "fairness F_T",
     ]
+    if share:
+        head.insert(6, "covered U / N (95 % CI)")
     if gap:
         head.append("U / U_oracle (95 % CI)")
     head.append("file")
@@ -321,6 +385,9 @@ def summary_markdown(results: Sequence[Mapping[str, Any]], title: str | None = "
             str(row["delay_undefined"]),
             _pm(row["fairness_mean"], row["fairness_ci95"], 3),
         ]
+        if share:
+            m = row.get("covered_fraction_mean")
+            cells.insert(6, "—" if m is None else _pm(m, row["covered_fraction_ci95"], 3))
         if gap:
             cells.append(
                 _pm(row["gap_ratio_mean"], row["gap_ratio_ci95"], 3)
@@ -334,6 +401,12 @@ def summary_markdown(results: Sequence[Mapping[str, Any]], title: str | None = "
         "Means over episodes with the half-width of the 95 % Student-t interval; the delay is the "
         "average first-coverage slot D (docs/model.md), undefined when no user was covered."
     )
+    if share:
+        lines.append(
+            "A scenario family's row: N is the range its episodes draw from; Pr(U = N) is the "
+            "share of episodes that covered all of their own N users, and covered U / N the "
+            "mean share of each episode's users covered."
+        )
     return "\n".join(lines) + "\n"
 
 

@@ -5,7 +5,8 @@ One rule each (see ``docs/model.md``):
 - :func:`mean_ci95`: the mean and the half-width of its 95 % Student-t interval, the one way the
   package summarises a per-episode quantity (results files, tables, figures, the scaling study);
 - :func:`wilson_ci95`: the 95 % Wilson score interval of a proportion such as Pr(U = N);
-- :func:`ccdf`: Pr(U > n) of the distinct users covered;
+- :func:`ccdf`: Pr(U > n) of the distinct users covered; :func:`ccdf_at`: Pr(X > x) of any
+  per-episode value (the covered share U / N of a scenario family's episodes, each of its own N);
 - :func:`cdf`: the empirical cdf Pr(X < x) of a per-episode value (the delay D, the gap ratio),
   with undefined values counted, never dropped.
 
@@ -21,7 +22,7 @@ from typing import NamedTuple
 import numpy as np
 from numpy.typing import ArrayLike
 
-__all__ = ["Cdf", "ccdf", "cdf", "defined", "format_mean_ci", "mean_ci95", "wilson_ci95"]
+__all__ = ["Cdf", "ccdf", "ccdf_at", "cdf", "defined", "format_mean_ci", "mean_ci95", "wilson_ci95"]
 
 
 def format_mean_ci(m: float | None, h: float | None, digits: int = 2, missing: str = "n/a") -> str:
@@ -77,6 +78,13 @@ def ccdf(distinct: Sequence[int], n_users: int) -> np.ndarray:
     u = np.asarray(distinct)
     n = np.arange(n_users + 1)
     return (u[None, :] > n[:, None]).mean(axis=1) if u.size else np.full(n_users + 1, math.nan)
+
+
+def ccdf_at(values: Sequence[float], at: ArrayLike) -> np.ndarray:
+    """Pr(X > x) over episodes at each point x of ``at`` (NaN for no episodes)."""
+    v = np.asarray(values, dtype=np.float64)
+    x = np.asarray(at, dtype=np.float64)
+    return (v[None, :] > x[:, None]).mean(axis=1) if v.size else np.full(x.shape, math.nan)
 
 
 class Cdf(NamedTuple):

@@ -47,22 +47,25 @@ from __future__ import annotations
 import json
 import math
 import os
-from collections.abc import Collection, Iterator, Mapping
+from collections.abc import Collection, Mapping
 from pathlib import Path
 from typing import Any
 
 from .. import __version__
 from ..io import open_regular
 from ..scenario import bundled_families, bundled_scenarios, load_scenario
+from .episodes_file import episodes_path, iter_episodes, read_episodes, read_streamed_episodes
 from .metrics import mean_ci95
 from .results_checks import (
+    SIZE_FIELDS,
+    check_family_sizes,
     check_header,
     check_per_episode,
-    episodes_file_of,
-    line_limit,
+    size_range,
 )
 
 __all__ = [
+    "FAMILY_REQUIRED_FIELDS",
     "FORMAT_INLINE",
     "FORMAT_STREAMED",
     "INLINE_EPISODES",
@@ -74,6 +77,10 @@ __all__ = [
     "build_streamed_results",
     "check_results",
     "episodes_path",
+    "family_ranges",
+    "read_streamed_episodes",
+    "results_header",
+    "sizes_text",
     "iter_episodes",
     "load_results",
     "read_episodes",
@@ -97,6 +104,7 @@ SUMMARY_FIELDS: tuple[str, ...] = (
     "gap_ratio",
     "gap_ratio_lb",
     "oracle_optimal",
+    "n_users",
 )
 
 #: Fields a results file must have for the figures and tables (dotted paths into the JSON).
@@ -108,6 +116,12 @@ REQUIRED_FIELDS: tuple[str, ...] = (
     "per_episode.distinct_users",
     "per_episode.avg_delay",
     "per_episode.fairness",
+)
+#: The same for a scenario family's file: its ranges, and each episode's own sizes.
+FAMILY_REQUIRED_FIELDS: tuple[str, ...] = (
+    *(f for f in REQUIRED_FIELDS if f != "n_uavs"),
+    "family",
+    *(f"per_episode.{f}" for f in SIZE_FIELDS),
 )
 
 
@@ -143,17 +157,26 @@ def scenario_model(scenario: Any) -> dict[str, Any] | None:
     return out or None
 
 
-def summarize(per_episode: Mapping[str, list[Any]], n_users: int) -> dict[str, Any]:
+def summarize(per_episode: Mapping[str, Any], n_users: int | None = None) -> dict[str, Any]:
     """The summary block of a results file from its per-episode lists.
 
     Means and 95 % half-widths by :func:`~uavmulti.analysis.metrics.mean_ci95`; undefined delays
     (``null``/NaN) are left out of the delay's mean and counted in ``avg_delay_undefined``.
+    ``p_all_users`` is the share of episodes that covered all their users: against ``n_users``,
+    or, where ``per_episode`` has its own ``n_users`` per episode (a scenario family's file), each
+    episode against its own N; such a summary also has ``covered_fraction_mean`` and
+    ``covered_fraction_ci95``, of the covered share U / N of each episode's users.
     """
     du = per_episode["distinct_users"]
+    own = per_episode.get("n_users")
+    if own is None and n_users is None:
+        raise ValueError("summarize: n_users: needed where the episodes do not carry their own")
+    ns = own if own is not None else [n_users] * len(du)
     delays = per_episode["avg_delay"]  # mean_ci95 leaves out None and NaN alike
     m_u, ci_u = mean_ci95(du)
     m_d, ci_d = mean_ci95(delays)
     m_f, ci_f = mean_ci95(per_episode["fairness"])
+    all_users = sum(1 for u, n in zip(du, ns, strict=True) if u == n)
     out = {
         "distinct_users_mean": m_u,
         "distinct_users_ci95": ci_u,
@@ -162,8 +185,11 @@ def summarize(per_episode: Mapping[str, list[Any]], n_users: int) -> dict[str, A
         "avg_delay_undefined": sum(1 for d in delays if d is None or math.isnan(d)),
         "fairness_mean": m_f,
         "fairness_ci95": ci_f,
-        "p_all_users": sum(1 for u in du if u == n_users) / len(du) if du else math.nan,
+        "p_all_users": all_users / len(du) if len(du) else math.nan,
     }
+    if own is not None:
+        fractions = [u / n for u, n in zip(du, own, strict=True)]
+        out["covered_fraction_mean"], out["covered_fraction_ci95"] = mean_ci95(fractions)
     for key in ("gap_ratio", "gap_ratio_lb"):
         if key in per_episode:
             out[f"{key}_mean"], out[f"{key}_ci95"] = mean_ci95(per_episode[key])
@@ -173,43 +199,70 @@ def summarize(per_episode: Mapping[str, list[Any]], n_users: int) -> dict[str, A
     return out
 
 
-def build_results(
+def family_ranges(family: Any) -> dict[str, dict[str, int]]:
+    """The ``family`` block of a results file for a :class:`uavmulti.scenario.ScenarioFamily`:
+    the range ``{"min": .., "max": ..}`` its draws' ``n_uavs``, ``n_users`` and ``slots`` lie in."""
+    dists = {
+        "n_uavs": family.family.uavs,
+        "n_users": family.family.users,
+        "slots": family.family.slots,
+    }
+    return {k: {"min": d.low, "max": d.high} for k, d in dists.items()}
+
+
+def results_header(
+    fmt: int,
     *,
     scenario: str,
     policy: str,
     policy_info: Any,
-    n_uavs: int,
-    n_users: int,
-    slots: int,
-    seed: int,
-    per_episode: dict[str, list[Any]],
-    overrides: Mapping[str, Any] | None = None,
+    n_uavs: int | None = None,
+    n_users: int | None = None,
+    slots: int | None = None,
+    family: Mapping[str, Any] | None = None,
     model: Mapping[str, Any] | None = None,
 ) -> dict[str, Any]:
-    """The results dict of one evaluation, keys in file order (the same run gives the same bytes).
-
-    ``per_episode["avg_delay"]`` may hold NaN for an undefined delay: it becomes ``None``.
-    ``model``: the ``scenario_model`` block (:func:`scenario_model`; none when ``None``).
-    """
-    per = dict(per_episode)
-    per["avg_delay"] = [None if d is None or math.isnan(d) else d for d in per["avg_delay"]]
+    """The first fields of a results file, in file order: the format, the version, the run's
+    identity, its sizes (a scenario's ``n_uavs``, ``n_users``, ``slots``, or a family's
+    ``family`` block of ranges, :func:`family_ranges`) and ``scenario_model`` when there is one."""
     results: dict[str, Any] = {
-        "format": FORMAT_INLINE,
+        "format": fmt,
         "uavmulti_version": __version__,
         "scenario": scenario,
         "policy": policy,
         "policy_info": policy_info,
-        "n_uavs": n_uavs,
-        "n_users": n_users,
-        "slots": slots,
     }
+    if family is not None:
+        results["family"] = {k: dict(v) for k, v in family.items()}
+    else:
+        results |= {"n_uavs": n_uavs, "n_users": n_users, "slots": slots}
     if model:
         results["scenario_model"] = dict(model)
+    return results
+
+
+def build_results(
+    *,
+    seed: int,
+    per_episode: dict[str, list[Any]],
+    overrides: Mapping[str, Any] | None = None,
+    **header: Any,
+) -> dict[str, Any]:
+    """The results dict of one evaluation, keys in file order (the same run gives the same bytes):
+    :func:`results_header` of ``header``, then ``episodes``, ``seed``, ``per_episode``,
+    ``summary`` and ``overrides``.
+
+    ``per_episode["avg_delay"]`` may hold NaN for an undefined delay: it becomes ``None``.
+    A family's ``per_episode`` carries each episode's ``n_users``, ``slots`` and ``n_uavs``.
+    """
+    per = dict(per_episode)
+    per["avg_delay"] = [None if d is None or math.isnan(d) else d for d in per["avg_delay"]]
+    results = results_header(FORMAT_INLINE, **header)
     results |= {
         "episodes": len(per["distinct_users"]),
         "seed": seed,
         "per_episode": per,
-        "summary": summarize(per, n_users),
+        "summary": summarize(per, header.get("n_users")),
     }
     if overrides:
         results["overrides"] = dict(overrides)
@@ -218,115 +271,36 @@ def build_results(
 
 def build_streamed_results(
     *,
-    scenario: str,
-    policy: str,
-    policy_info: Any,
-    n_uavs: int,
-    n_users: int,
-    slots: int,
     seed: int,
     episodes_file: str,
     columns: Mapping[str, Any],
     overrides: Mapping[str, Any] | None = None,
-    model: Mapping[str, Any] | None = None,
+    **header: Any,
 ) -> dict[str, Any]:
     """The format-2 results dict: ``columns`` holds the :data:`SUMMARY_FIELDS` per episode
-    (any sequences; an undefined delay NaN or ``None``), ``episodes_file`` the JSON Lines name.
+    (any sequences; an undefined delay NaN or ``None``; a family's also ``n_users``),
+    ``episodes_file`` the JSON Lines name; ``header`` as for :func:`build_results`.
 
     ``summary`` is :func:`summarize` of these columns, so it equals the format-1 summary of the
-    same episodes bit for bit.
+    same episodes bit for bit. ``distinct_users_counts`` counts the episodes per U = 0..N (a
+    family's: up to its largest N).
     """
+    results = results_header(FORMAT_STREAMED, **header)
     du = columns["distinct_users"]
-    counts = [0] * (n_users + 1)
+    n_max = header["family"]["n_users"]["max"] if "family" in results else header["n_users"]
+    counts = [0] * (n_max + 1)
     for u in du:
         counts[u] += 1
-    results: dict[str, Any] = {
-        "format": FORMAT_STREAMED,
-        "uavmulti_version": __version__,
-        "scenario": scenario,
-        "policy": policy,
-        "policy_info": policy_info,
-        "n_uavs": n_uavs,
-        "n_users": n_users,
-        "slots": slots,
-    }
-    if model:
-        results["scenario_model"] = dict(model)
     results |= {
         "episodes": len(du),
         "seed": seed,
         "episodes_file": episodes_file,
         "distinct_users_counts": counts,
-        "summary": summarize(columns, n_users),
+        "summary": summarize(columns, header.get("n_users")),
     }
     if overrides:
         results["overrides"] = dict(overrides)
     return results
-
-
-def episodes_path(results_path: str | os.PathLike[str]) -> Path:
-    """The JSON Lines file beside a results file: ``r.json`` → ``r.episodes.jsonl``."""
-    p = Path(results_path)
-    stem = p.stem if p.suffix.lower() == ".json" else p.name
-    return p.with_name(f"{stem}.episodes.jsonl")
-
-
-def iter_episodes(
-    path: str | os.PathLike[str],
-    *,
-    max_lines: int | None = None,
-    max_line_bytes: int | None = None,
-) -> Iterator[dict[str, Any]]:
-    """The episode records of a JSON Lines file, one dict at a time (constant memory);
-    ``ValueError`` naming the file and the line for anything but one JSON object per line,
-    for a file that is not a regular file, for more than ``max_lines`` lines or a line of more
-    than ``max_line_bytes`` bytes."""
-    p = Path(path)
-    fh = open_regular(p, "episodes file")
-    with fh:
-        n = 0
-        while True:
-            raw = fh.readline(-1 if max_line_bytes is None else max_line_bytes + 1)
-            if not raw:
-                return
-            n += 1
-            if max_line_bytes is not None and len(raw) > max_line_bytes:
-                raise ValueError(
-                    f"{p}: line {n}: longer than the {max_line_bytes} bytes an episode line "
-                    "of this results file may take"
-                )
-            if max_lines is not None and n > max_lines:
-                raise ValueError(f"{p}: line {n}: more lines than the {max_lines} episodes")
-            try:
-                rec = json.loads(raw.decode("utf-8"))
-            except (ValueError, UnicodeDecodeError, RecursionError) as exc:
-                what = " ".join(str(exc).split())[:200] or exc.__class__.__name__
-                raise ValueError(f"{p}: line {n}: not a JSON episode record ({what})") from None
-            if not isinstance(rec, dict):
-                raise ValueError(f"{p}: line {n}: expected a JSON object")
-            yield rec
-
-
-def read_episodes(
-    path: str | os.PathLike[str],
-    skip: Collection[str] = ("trajectory", "altitudes"),
-    **bounds: int | None,
-) -> dict[str, list[Any]]:
-    """A JSON Lines file as per-episode lists (the format-1 ``per_episode`` block), leaving out
-    the fields in ``skip`` (by default the trajectories and altitudes, which no figure needs);
-    ``bounds``: :func:`iter_episodes`' ``max_lines`` and ``max_line_bytes``."""
-    per: dict[str, list[Any]] = {}
-    for i, rec in enumerate(iter_episodes(path, **bounds)):
-        for k, v in rec.items():
-            if k in skip:
-                continue
-            col = per.get(k)
-            if col is None:
-                if i:
-                    raise ValueError(f"{path}: line {i + 1}: field {k!r} missing from line 1")
-                col = per[k] = []
-            col.append(v)
-    return per
 
 
 def _is_number_or_null(v: Any) -> bool:
@@ -379,35 +353,28 @@ def read_results_json(p: Path) -> dict[str, Any]:
 
 
 def load_results(
-    path: str | os.PathLike[str], skip: Collection[str] = ("trajectory", "altitudes")
+    path: str | os.PathLike[str],
+    skip: Collection[str] = ("trajectory", "altitudes"),
+    keep: Collection[str] | None = None,
 ) -> dict[str, Any]:
     """Read and check a results file; ``ValueError`` naming the file and the field otherwise.
 
-    The result carries ``_path`` (the file name) besides the file's own fields, and ``n_users``
-    (from the file, else from the bundled scenario of that name). A format-2 file gets its
-    ``per_episode`` lists from its JSON Lines file (:func:`read_episodes`, leaving out ``skip``).
+    The result carries ``_path`` (the file name) besides the file's own fields, and, for a
+    scenario, ``n_users`` (from the file, else from the bundled scenario of that name). A
+    format-2 file gets its ``per_episode`` lists from its JSON Lines file
+    (:func:`read_streamed_episodes`, leaving out ``skip``; with ``keep`` only those fields).
     """
     p = Path(path)
     data = read_results_json(p)
     fmt = data.get("format", FORMAT_INLINE)
     if fmt == FORMAT_STREAMED and "per_episode" not in data:
-        check_header(data, str(p))  # the bounds of the lines come from the header
-        lines = episodes_file_of(p, data)
-        bounds = {"max_lines": data.get("episodes"), "max_line_bytes": line_limit(data)}
-        try:
-            data["per_episode"] = read_episodes(lines, skip=skip, **bounds)
-        except FileNotFoundError:
-            raise ValueError(f"{p}: episodes_file: no such file {str(lines)!r}") from None
-        got = len(data["per_episode"].get("distinct_users", []))
-        if data.get("episodes") != got:
-            raise ValueError(
-                f"{p}: episodes_file: {got} episode lines, the file says {data.get('episodes')!r}"
-            )
+        data["per_episode"] = read_streamed_episodes(p, data, skip=skip, keep=keep)
     return check_results(data, source=str(p))
 
 
 def check_results(data: Mapping[str, Any], source: str = "results") -> dict[str, Any]:
-    """Validate a results dict (as :func:`load_results` does) and return a copy with ``n_users``.
+    """Validate a results dict (as :func:`load_results` does) and return a copy with ``n_users``
+    (a scenario's; a family's file has its sizes per episode and its ranges in ``family``).
 
     A format-2 dict without ``per_episode`` (what ``evaluate`` returns for a streamed run) is
     refused with a pointer to :func:`load_results`, which reads its lines."""
@@ -416,7 +383,9 @@ def check_results(data: Mapping[str, Any], source: str = "results") -> dict[str,
             f"{source}: per_episode: not in a format-2 results dict; "
             f"read the file with load_results (its lines are in {data['episodes_file']!r})"
         )
-    for f in REQUIRED_FIELDS:
+    family = "family" in data
+    required = FAMILY_REQUIRED_FIELDS if family else REQUIRED_FIELDS
+    for f in required:
         try:
             _get(data, f)
         except KeyError:
@@ -447,6 +416,10 @@ def check_results(data: Mapping[str, Any], source: str = "results") -> dict[str,
         raise ValueError(f"{source}: scenario_model: expected an object, got {model!r}")
     out = dict(data)
     out["_path"] = source
+    if family:
+        check_family_sizes(per, data, source)
+        check_per_episode(per, per["n_users"], per["slots"], source)
+        return out
     name = data["scenario"]
     if "n_users" not in out:
         # only a bundled name: a results file never makes its reader open a file it names
@@ -457,9 +430,18 @@ def check_results(data: Mapping[str, Any], source: str = "results") -> dict[str,
         out["n_users"] = load_scenario(name).users.count
     if not isinstance(out["n_users"], int) or out["n_users"] < 1:
         raise ValueError(f"{source}: n_users: expected a positive integer, got {out['n_users']!r}")
-    n_max, t_max = out["n_users"], data.get("slots")
-    if name in bundled_families():  # the header holds one draw's sizes; bound by the largest
-        family = load_scenario(name).family
-        n_max, t_max = max(n_max, family.users.high), max(t_max or 0, family.slots.high)
-    check_per_episode(per, n_max, t_max, source)
+    if name in bundled_families():
+        raise ValueError(
+            f"{source}: scenario: {name!r} is a scenario family, and this file holds one draw's "
+            "sizes in its header, not each episode's (written by an older uavmulti); "
+            "evaluate it again"
+        )
+    check_per_episode(per, out["n_users"], data.get("slots"), source)
     return out
+
+
+def sizes_text(results: Mapping[str, Any], field: str) -> str:
+    """A size of a checked results dict as text: a scenario's one value (``"75"``), a family's
+    range over its draws (``"50–150"``, or one value where the family fixes it)."""
+    lo, hi = size_range(results, field)
+    return str(lo) if lo == hi else f"{lo}–{hi}"

@@ -7,7 +7,10 @@ drawn or tabulated:
 
 - the fields the readers use have their types: ``scenario`` and ``policy`` strings, ``n_uavs``,
   ``n_users``, ``slots``, ``episodes`` and ``seed`` integers, ``overrides`` and ``summary``
-  objects;
+  objects; a scenario family's file has instead of the three sizes its ``family`` block, for
+  each of ``n_uavs``, ``n_users`` and ``slots`` ``{"min": .., "max": ..}`` (positive integers,
+  min ≤ max), and per episode the ``n_users``, ``slots`` and ``n_uavs`` of that episode's draw,
+  integers within those ranges (:func:`check_family_sizes`);
 - ``n_users``, ``slots`` and ``n_uavs`` are at most what a scenario can have under the memory
   budget of one episode (:mod:`uavmulti.scenario.limits`): every scenario pays at least
   150 + 16 bytes per user (the *users* part and the per-user part of the *episode record*)
@@ -16,6 +19,7 @@ drawn or tabulated:
 - the per-episode values lie in their ranges: ``distinct_users`` integers from 0 to N,
   ``avg_delay`` finite numbers from 0 to T (or ``null``), ``fairness`` from 0 to 1,
   ``coverage_curve`` lists of integers from 0 to N, ``gap_ratio`` finite and non-negative;
+  in a family's file N and T are each episode's own (and its coverage curve has T entries);
 - a format-2 file's ``episodes_file`` is a plain file name in the results file's own folder
   (no folder part, no ``..``, no absolute path; a symbolic link only to a file in that same
   folder), a regular file (not a device, a FIFO or a folder), of at most ``episodes`` lines
@@ -35,12 +39,19 @@ from typing import Any
 from ..scenario.limits import memory_budget
 
 __all__ = [
+    "SIZE_FIELDS",
+    "check_family_sizes",
     "check_header",
     "check_per_episode",
     "episodes_file_of",
     "line_limit",
     "size_limits",
+    "size_range",
 ]
+
+#: The sizes a plain scenario's header records, a family's per episode (its ``family`` block:
+#: their ranges).
+SIZE_FIELDS: tuple[str, ...] = ("n_uavs", "n_users", "slots")
 
 # bytes every scenario needs per user, and per slot (plus per UAV and slot), in the estimate
 # of uavmulti.scenario.limits ("users" 150·N, "episode record" 16·N + (T+1)·(160 + 64·K))
@@ -89,14 +100,16 @@ def check_header(data: Mapping[str, Any], source: str) -> None:
     for field in ("overrides", "summary"):
         if field in data and not isinstance(data[field], Mapping):
             raise bad(field, "an object")
+    if "family" in data:
+        _check_family_block(data, source)
     max_users, slot_bytes = size_limits()
-    n = data.get("n_users")
+    n = size_range(data, "n_users")[1]
     if _int(n) and n > max_users:
         raise ValueError(
             f"{source}: n_users: {n} users, more than any scenario can have under the memory "
             f"budget of one episode ({max_users}; UAVMULTI_MEMORY_BUDGET_MB raises it)"
         )
-    t, k = data.get("slots"), data.get("n_uavs")
+    t, k = size_range(data, "slots")[1], size_range(data, "n_uavs")[1]
     if _int(t) and _int(k) and (t + 1) * (_BYTES_PER_SLOT + _BYTES_PER_UAV_SLOT * k) > slot_bytes:
         raise ValueError(
             f"{source}: slots, n_uavs: {t} slots of {k} UAV(s), more than any scenario can "
@@ -107,9 +120,66 @@ def check_header(data: Mapping[str, Any], source: str) -> None:
         ok = isinstance(counts, list) and len(counts) == n + 1
         ok = ok and all(_int(c) and c >= 0 for c in counts)
         if not ok or ("episodes" in data and sum(counts) != data["episodes"]):
+            upto = "N" if "family" not in data else "the family's largest N"
             raise ValueError(
-                f"{source}: distinct_users_counts: expected {n + 1} counts (n = 0..N) of "
+                f"{source}: distinct_users_counts: expected {n + 1} counts (n = 0..{upto}) of "
                 "episodes, summing to episodes"
+            )
+
+
+def size_range(data: Mapping[str, Any], field: str) -> tuple[Any, Any]:
+    """``(min, max)`` of a size (:data:`SIZE_FIELDS`) over a results file's episodes: a
+    family's range from its ``family`` block, else the header's one value twice (``None``
+    where the file has none). Call it after :func:`check_header`."""
+    family = data.get("family")
+    if isinstance(family, Mapping):
+        r = family[field]
+        return r["min"], r["max"]
+    v = data.get(field)
+    return v, v
+
+
+def _check_family_block(data: Mapping[str, Any], source: str) -> None:
+    family = data["family"]
+    expected = (
+        'an object of n_uavs, n_users and slots, each {"min": m, "max": M} with positive '
+        "integers m ≤ M"
+    )
+    ok = isinstance(family, Mapping) and set(family) == set(SIZE_FIELDS)
+    ok = ok and all(
+        isinstance(r, Mapping)
+        and set(r) == {"min", "max"}
+        and _int(r["min"])
+        and _int(r["max"])
+        and 1 <= r["min"] <= r["max"]
+        for r in family.values()
+    )
+    if not ok:
+        raise ValueError(f"{source}: family: expected {expected}, got {_show(family)}")
+    for field in SIZE_FIELDS:
+        if field in data:
+            raise ValueError(
+                f"{source}: {field}: a scenario family's file records it per episode (and its "
+                "range in family), not in the header"
+            )
+
+
+def check_family_sizes(per: Mapping[str, Any], data: Mapping[str, Any], source: str) -> None:
+    """A family file's per-episode sizes: a list of one integer per episode each, within the
+    ``family`` block's range (the header already checked)."""
+    n = len(per["distinct_users"])
+    for field in SIZE_FIELDS:
+        lo, hi = size_range(data, field)
+        col = per.get(field)
+        if not isinstance(col, list) or len(col) != n:
+            raise ValueError(
+                f"{source}: per_episode.{field}: expected a list of {n} values like "
+                "distinct_users (each episode's own draw)"
+            )
+        if not all(_int(v) and lo <= v <= hi for v in col):
+            raise ValueError(
+                f"{source}: per_episode.{field}: expected integers from {lo} to {hi} "
+                "(the family's range)"
             )
 
 
@@ -122,15 +192,44 @@ def _finite(v: Any, low: float, high: float) -> bool:
     )
 
 
-def check_per_episode(per: Mapping[str, Any], n_users: int, slots: Any, source: str) -> None:
+def check_per_episode(
+    per: Mapping[str, Any], n_users: int | list[int], slots: Any, source: str
+) -> None:
     """The values of the per-episode lists the figures and tables read (lengths are checked
-    by the caller)."""
-    t_max = slots if _int(slots) else math.inf
+    by the caller). ``n_users`` and ``slots``: N and T of every episode, or (a family's file)
+    lists of each episode's own, checked with :func:`check_family_sizes` before."""
     where = f"{source}: per_episode"
-    if not all(_int(u) and 0 <= u <= n_users for u in per["distinct_users"]):
-        raise ValueError(f"{where}.distinct_users: expected integers from 0 to N = {n_users}")
-    if not all(d is None or _finite(d, 0.0, t_max) for d in per["avg_delay"]):
-        raise ValueError(f"{where}.avg_delay: expected numbers from 0 to T = {t_max} (or null)")
+    du = per["distinct_users"]
+    family = isinstance(n_users, list)
+    ns = n_users if family else [n_users] * len(du)
+    ts = slots if family else [slots if _int(slots) else math.inf] * len(du)
+
+    def upto(what: str, value: Any, i: int | None) -> str:
+        if not family:
+            return f"{what} = {value}"
+        return f"the episode's own {what} (episode {i + 1}: {what} = {value[i]})"
+
+    bad = next(
+        (i for i, (u, n) in enumerate(zip(du, ns, strict=True)) if not (_int(u) and 0 <= u <= n)),
+        None,
+    )
+    if bad is not None:
+        raise ValueError(
+            f"{where}.distinct_users: expected integers from 0 to {upto('N', n_users, bad)}"
+        )
+    bad = next(
+        (
+            i
+            for i, (d, t) in enumerate(zip(per["avg_delay"], ts, strict=True))
+            if not (d is None or _finite(d, 0.0, t))
+        ),
+        None,
+    )
+    if bad is not None:
+        t_max = slots if family or _int(slots) else math.inf
+        raise ValueError(
+            f"{where}.avg_delay: expected numbers from 0 to {upto('T', t_max, bad)} (or null)"
+        )
     if not all(_finite(f, 0.0, 1.0 + _FAIRNESS_SLACK) for f in per["fairness"]):
         raise ValueError(f"{where}.fairness: expected numbers from 0 to 1")
     for key in ("gap_ratio", "gap_ratio_lb"):
@@ -138,17 +237,18 @@ def check_per_episode(per: Mapping[str, Any], n_users: int, slots: Any, source: 
             raise ValueError(f"{where}.{key}: expected numbers of at least 0 (or null)")
     curves = per.get("coverage_curve")
     if curves is not None:
-        for c in curves:
-            if not isinstance(c, list) or not all(_int(u) and 0 <= u <= n_users for u in c):
-                raise ValueError(
-                    f"{where}.coverage_curve: expected per episode a list of integers from 0 "
-                    f"to N = {n_users}"
+        for i, (c, n) in enumerate(zip(curves, ns, strict=True)):
+            ok = isinstance(c, list) and all(_int(u) and 0 <= u <= n for u in c)
+            if not ok or (family and len(c) != slots[i]):
+                each = "a list of integers from 0 to " + (
+                    f"N = {n_users}" if not family else "its own N, one per slot of its T"
                 )
+                raise ValueError(f"{where}.coverage_curve: expected per episode {each}")
 
 
 def line_limit(data: Mapping[str, Any]) -> int:
     """The most bytes one episode line of ``data``'s episodes file may take."""
-    t, k = data.get("slots"), data.get("n_uavs")
+    t, k = size_range(data, "slots")[1], size_range(data, "n_uavs")[1]
     t = t if _int(t) else 1
     k = k if _int(k) else 1
     return _LINE_BYTES + _LINE_BYTES_PER_SLOT_UAV * (t + 1) * (k + 1)

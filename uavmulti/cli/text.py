@@ -5,6 +5,7 @@ from __future__ import annotations
 from typing import Any
 
 from ..analysis.metrics import format_mean_ci
+from ..analysis.results import sizes_text
 from ..console import plural
 
 __all__ = ["describe_scenario", "results_table"]
@@ -89,15 +90,26 @@ def results_table(results: dict[str, Any]) -> str:
         if e == 1
         else f"seeds {results['seed']}..{results['seed'] + e - 1}"
     )
+    family = "family" in results  # each episode its own draw: the sizes are ranges
+    team = (
+        f"{sizes_text(results, 'n_uavs')} UAVs per episode"
+        if family
+        else plural(results["n_uavs"], "UAV")
+    )
+    of = (
+        f"{sizes_text(results, 'n_users')} (each episode's own N)" if family else results["n_users"]
+    )
     lines = [
-        f"{results['policy']} on {results['scenario']}: {plural(results['n_uavs'], 'UAV')}, "
-        f"{plural(e, 'episode')} ({seeds})",
-        f"  distinct users   {_fmt(s['distinct_users_mean'], s['distinct_users_ci95'])}  of {results['n_users']} (95 % CI)",
+        f"{results['policy']} on {results['scenario']}: {team}, {plural(e, 'episode')} ({seeds})",
+        f"  distinct users   {_fmt(s['distinct_users_mean'], s['distinct_users_ci95'])}  of {of} (95 % CI)",
         f"  Pr(U = N)        {s['p_all_users']:.3f}",
         f"  mean delay       {_fmt(s['avg_delay_mean'], s.get('avg_delay_ci95'))} slots"
         f"  ({s.get('avg_delay_undefined', 0)} undefined)",
         f"  fairness F_T     {_fmt(s.get('fairness_mean'), s.get('fairness_ci95'), 3)}",
     ]
+    if "covered_fraction_mean" in s:
+        frac = _fmt(s["covered_fraction_mean"], s["covered_fraction_ci95"], 3)
+        lines.insert(3, f"  covered U / N    {frac} (95 % CI)")
     if "gap_ratio_mean" in s:
         lines.append(f"  U / U_oracle     {_fmt(s['gap_ratio_mean'], s.get('gap_ratio_ci95'), 3)}")
     return "\n".join(lines)
