@@ -12,7 +12,7 @@ import pytest
 from uavmulti.analysis import figures as plots
 from uavmulti.analysis.evaluation import evaluate
 from uavmulti.analysis.metrics import ccdf, cdf, mean_ci95
-from uavmulti.analysis.results import check_results
+from uavmulti.analysis.results import check_results, load_results
 
 
 @pytest.fixture(scope="module")
@@ -239,3 +239,21 @@ def test_plot_results_of_a_family_file_and_a_plain_one(runs, tmp_path):
     assert "| 1–2 |" in row and "of 40–100 |" in row and "| 0.500 | 0.750 ± " in row
     plain = next(line for line in md.splitlines() if "`greedy.json`" in line)
     assert f"of {runs[0]['n_users']} |" in plain and "| — |" in plain
+
+
+def test_plot_of_a_real_family_evaluation_with_varying_slots(tmp_path):
+    """families/mixed draws T from 20 to 67: the coverage curve runs to the longest episode
+    (once an error: curves of unequal length), the ccdf is of the covered share."""
+    out = tmp_path / "f.json"
+    evaluate("families/mixed", "random", episodes=4, seed=1, out=out, inline_episodes=2)
+    plots.plot_results([out], tmp_path / "figs")
+    fam = load_results(out)
+    slots = fam["per_episode"]["slots"]
+    assert len(set(slots)) > 1
+    line = plots.coverage_curve_figure([fam], ["f"]).axes[0].get_lines()[0]
+    assert len(line.get_xdata()) == max(slots) + 1
+    final = np.mean(
+        np.asarray(fam["per_episode"]["distinct_users"]) / fam["per_episode"]["n_users"]
+    )
+    assert line.get_ydata()[-1] == pytest.approx(final)
+    assert fam["summary"]["covered_fraction_mean"] == pytest.approx(final)

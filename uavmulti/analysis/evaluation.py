@@ -15,7 +15,9 @@ JSON (format 1, unchanged); longer runs keep in memory only the scalars the summ
 does not grow with the trajectories and curves, and write a format-2 JSON. Without ``out``
 everything stays in memory and the returned dict carries ``per_episode``. With altitude levels
 each episode also records its ``altitudes`` (metres, per slot and UAV), and a scenario with the
-radio or motion options gets its ``scenario_model`` block (:mod:`.results`).
+radio or motion options gets its ``scenario_model`` block (:mod:`.results`). On a scenario
+family each episode also records its draw (:meth:`CoverageParallelEnv.episode_info`: N, T and K
+among them) and the header the family's ranges instead of one draw's sizes.
 """
 
 from __future__ import annotations

@@ -17,6 +17,12 @@ channel, ``capacity`` when a UAV's capacity is limited, ``mobility`` for users o
 with altitude levels the per-episode ``altitudes`` (after ``trajectory``): per slot (start
 first) each UAV's altitude in metres.
 
+A scenario family's file (each episode draws its own scenario) has instead of ``n_uavs``,
+``n_users`` and ``slots`` the ``family`` block of their ranges (:func:`family_ranges`), and per
+episode, after ``seed``, the draw's ``scenario``, ``n_clusters``, ``n_users``, ``slots`` and
+``n_uavs``; its summary counts Pr(U = N) against each episode's own N and adds the covered
+share U / N (:func:`summarize`), and the checks bound each episode by its own sizes.
+
 Two layouts, told apart by ``format``:
 
 - **format 1** (runs of at most :data:`INLINE_EPISODES` episodes, and every file written before
@@ -33,11 +39,13 @@ Two layouts, told apart by ``format``:
 Both files are written atomically (temporary name, then rename): a killed evaluation leaves
 neither a half JSON nor a half JSON Lines file under the final names.
 
-- :func:`build_results` / :func:`build_streamed_results` assemble the dict that
-  :func:`uavmulti.analysis.evaluation.evaluate` writes (format 1 / format 2);
+- :func:`results_header` builds the fields every results file starts with;
+  :func:`build_results` / :func:`build_streamed_results` assemble the dict that
+  :func:`uavmulti.analysis.evaluation.evaluate` writes (format 1 / format 2) around it;
 - :func:`summarize` computes its ``summary`` block (the one summary of per-episode lists used by
   the results file, the tables and the scaling study);
-- :func:`iter_episodes` / :func:`read_episodes` read a JSON Lines file line by line / as lists;
+- :func:`iter_episodes` / :func:`read_episodes` read a JSON Lines file line by line / as lists,
+  :func:`read_streamed_episodes` a format-2 file's (:mod:`.episodes_file`);
 - :func:`load_results` / :func:`check_results` read and validate a file or dict for the figures,
   with a one-line error naming the file and the field.
 """
