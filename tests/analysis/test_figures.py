@@ -8,6 +8,7 @@ import math
 
 import numpy as np
 import pytest
+from family_fixture import FAMILY, family_per
 
 from uavmulti.analysis import figures as plots
 from uavmulti.analysis.evaluation import evaluate
@@ -187,22 +188,11 @@ def test_gap_cdf_uses_the_same_convention(runs):
 
 
 def _family_results():
-    """A hand-made family file: N = 40 (all covered, T = 5) and N = 100 (50 covered, T = 9)."""
+    """The hand-made family file of :mod:`family_fixture`, checked."""
     from uavmulti.analysis.results import build_results
 
-    per = {
-        "seed": [0, 1],
-        "n_users": [40, 100],
-        "slots": [5, 9],
-        "n_uavs": [1, 2],
-        "distinct_users": [40, 50],
-        "avg_delay": [3.0, 5.0],
-        "fairness": [1.0, 0.5],
-        "coverage_curve": [[10, 20, 30, 40, 40], [5, 10, 20, 30, 40, 45, 50, 50, 50]],
-    }
-    family = {k: {"min": min(per[k]), "max": max(per[k])} for k in ("n_uavs", "n_users", "slots")}
-    r = build_results(scenario="fam", policy="greedy", policy_info={}, family=family, seed=0,
-                      per_episode=per)  # fmt: skip
+    r = build_results(scenario="fam", policy="greedy", policy_info={}, family=FAMILY, seed=0,
+                      per_episode=family_per())  # fmt: skip
     return check_results(json.loads(json.dumps(r)), "fam.json")
 
 

@@ -7,6 +7,7 @@ import json
 import math
 
 import pytest
+from family_fixture import FAMILY, family_per
 
 from uavmulti.analysis.evaluation import evaluate
 from uavmulti.analysis.metrics import mean_ci95
@@ -151,30 +152,8 @@ def test_summarize_a_family_each_episode_against_its_own_n():
         summarize(plain)
 
 
-FAMILY = {
-    "n_uavs": {"min": 1, "max": 2},
-    "n_users": {"min": 40, "max": 100},
-    "slots": {"min": 5, "max": 9},
-}
-
-
-def _family_per():
-    return {
-        "seed": [0, 1],
-        "scenario": ["fam#0", "fam#1"],
-        "n_clusters": [1, 2],
-        "n_users": [40, 100],
-        "slots": [5, 9],
-        "n_uavs": [1, 2],
-        "distinct_users": [40, 50],
-        "avg_delay": [3.0, 5.0],
-        "fairness": [1.0, 0.5],
-        "coverage_curve": [[10, 20, 30, 40, 40], [5, 10, 20, 30, 40, 45, 50, 50, 50]],
-    }
-
-
 def test_a_family_results_file_by_hand_is_built_and_read():
-    per = _family_per()
+    per = family_per()
     r = build_results(scenario="fam", policy="p", policy_info={}, family=FAMILY, seed=0,
                       per_episode=per)  # fmt: skip
     assert list(r) == [
@@ -193,7 +172,7 @@ def test_a_family_results_file_by_hand_is_built_and_read():
 
 
 def test_a_streamed_family_file_counts_users_up_to_the_familys_largest_n():
-    per = _family_per()
+    per = family_per()
     r = build_streamed_results(scenario="fam", policy="p", policy_info={}, family=FAMILY, seed=0,
                                episodes_file="f.episodes.jsonl", columns=per)  # fmt: skip
     assert r["distinct_users_counts"] == [0] * 40 + [1] + [0] * 9 + [1] + [0] * 50
