@@ -182,3 +182,15 @@ def test_a_streamed_family_file_counts_users_up_to_the_familys_largest_n():
             scenario="fam", policy="p", policy_info={}, family=FAMILY, seed=0, per_episode=per
         )["summary"]
     )
+
+
+def test_the_evaluate_table_of_a_family_gives_ranges_and_its_own_n():
+    """What ``evaluate`` prints (uavmulti.cli.text) reads the sizes through sizes_text."""
+    from uavmulti.cli.text import results_table
+
+    r = build_results(scenario="fam", policy="p", policy_info={}, family=FAMILY, seed=0,
+                      per_episode=family_per())  # fmt: skip
+    text = results_table(r)
+    assert "p on fam: 1–2 UAVs per episode, 2 episodes (seeds 0..1)" in text
+    assert "of 40–100 (each episode's own N)" in text
+    assert "Pr(U = N)        0.500" in text and "covered U / N    0.750 ± " in text

@@ -91,8 +91,9 @@ def results_table(results: dict[str, Any]) -> str:
         else f"seeds {results['seed']}..{results['seed'] + e - 1}"
     )
     family = "family" in results  # each episode its own draw: the sizes are ranges
+    k = sizes_text(results, "n_uavs") if family else ""
     team = (
-        f"{sizes_text(results, 'n_uavs')} UAVs per episode"
+        f"{k} UAV{'' if k == '1' else 's'} per episode"
         if family
         else plural(results["n_uavs"], "UAV")
     )
