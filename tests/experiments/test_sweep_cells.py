@@ -72,3 +72,33 @@ def test_gpu_request_only_for_cells_that_ask(tmp_path: Path) -> None:
         "  - {policy: dqn, label: any, train: {episodes: 3}, options: {device: auto}}\n",
     )
     assert [wants_gpu(c) for c in expand(sweep)] == [None, None, "cuda", "auto"]
+
+
+def test_a_family_cell_counts_every_episode_against_its_own_users(tmp_path: Path) -> None:
+    # a family draws N per episode: Pr(U = N) and the table's row must use each episode's own N
+    from uavmulti.analysis.evaluation import evaluate
+    from uavmulti.experiments.celldata import load_cell_data
+    from uavmulti.experiments.store import cell_dir
+    from uavmulti.experiments.table import cell_row
+
+    sweep = _sweep(
+        tmp_path,
+        "name: f\nscenarios: [families/mixed]\nn_uavs: [2]\nseeds: [0]\npolicies: [lookahead]\n"
+        "evaluate: {episodes: 6, seed: 40}\n",
+    )
+    (cell,) = expand(sweep)
+    folder = cell_dir(tmp_path / "out", cell.id)
+    folder.mkdir(parents=True)
+    res = evaluate(
+        "families/mixed", "lookahead", episodes=6, seed=40, n_uavs=2, out=folder / "results.json"
+    )
+    (folder / "cell.json").write_text("{}", encoding="utf-8")
+    per = res["per_episode"]
+    by_hand = sum(u == n for u, n in zip(per["distinct_users"], per["n_users"], strict=True)) / 6
+    assert len(set(per["n_users"])) > 1  # the episodes really drew different N
+    data = load_cell_data(tmp_path / "out", cell)
+    assert data.p_all == by_hand
+    assert data.n_users == max(per["n_users"])
+    row = cell_row(tmp_path / "out", cell)
+    assert row["p_all_users"] == by_hand
+    assert row["n_uavs"] == 2

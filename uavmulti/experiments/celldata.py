@@ -22,13 +22,7 @@ from typing import Any
 
 import numpy as np
 
-from ..analysis.results import (
-    FORMAT_INLINE,
-    FORMAT_STREAMED,
-    check_results,
-    iter_episodes,
-    read_results_json,
-)
+from ..analysis.results import load_results
 from .cells import Cell
 from .store import cell_dir
 
@@ -44,6 +38,8 @@ class CellData:
 
     cell: Cell
     n_users: int
+    """The scenario's users N; for a cell of a scenario family, the most users of its episodes
+    (the extent of a users axis): each episode's own N is in :attr:`episode_n_users`."""
     slots: int | None
     distinct_users: np.ndarray
     """Distinct users covered per evaluation episode (int64)."""
@@ -51,6 +47,15 @@ class CellData:
     """Average first-coverage delay per evaluation episode (float64; NaN: undefined)."""
     curve: np.ndarray | None
     """Distinct users per training episode, in episode order (None: not trained)."""
+    episode_n_users: np.ndarray | None = None
+    """A family cell's users N per episode (each episode draws its own scenario); None for a
+    scenario, whose every episode has :attr:`n_users`."""
+
+    @property
+    def covered_all(self) -> np.ndarray:
+        """Per episode: whether it covered every one of its own users."""
+        n = self.n_users if self.episode_n_users is None else self.episode_n_users
+        return self.distinct_users == n
 
     @property
     def users_mean(self) -> float:
@@ -58,8 +63,8 @@ class CellData:
 
     @property
     def p_all(self) -> float:
-        """Pr(U = N) over the cell's episodes."""
-        return float((self.distinct_users == self.n_users).mean())
+        """Pr(U = N) over the cell's episodes (each against its own N)."""
+        return float(self.covered_all.mean())
 
     @property
     def delay_mean(self) -> float:
@@ -95,35 +100,15 @@ def read_learning_curve(path: Path) -> np.ndarray:
     return np.asarray(users, dtype=np.float64)[order]
 
 
-#: The per-episode fields kept from a format-2 cell's lines (what :func:`check_results` needs).
+#: The per-episode fields kept from a format-2 cell's lines (what the checks need; a family's
+#: sizes per episode are kept too).
 _KEEP = ("distinct_users", "avg_delay", "fairness")
 
 
 def read_cell_results(path: Path) -> dict[str, Any]:
     """A cell's results file, checked, with ``per_episode`` (module docstring): format 1 as it
     is, format 2 with only distinct users, delays and fairness read from its lines."""
-    data = read_results_json(path)
-    fmt = data.get("format", FORMAT_INLINE)
-    if fmt == FORMAT_STREAMED and "per_episode" not in data:
-        name = data.get("episodes_file")
-        if not isinstance(name, str) or not name:
-            raise ValueError(f"{path}: missing field 'episodes_file'")
-        lines = path.parent / name
-        if not lines.is_file():
-            raise ValueError(f"{path}: episodes_file: no such file {str(lines)!r}")
-        cols: dict[str, list[Any]] = {k: [] for k in _KEEP}
-        for n, rec in enumerate(iter_episodes(lines), start=1):
-            for k in _KEEP:
-                if k not in rec:
-                    raise ValueError(f"{lines}: line {n}: missing field {k!r}")
-                cols[k].append(rec[k])
-        if data.get("episodes") != len(cols["distinct_users"]):
-            raise ValueError(
-                f"{path}: episodes_file: {len(cols['distinct_users'])} episode lines, "
-                f"the file says {data.get('episodes')!r}"
-            )
-        data["per_episode"] = cols
-    return check_results(data, source=str(path))
+    return load_results(path, keep=_KEEP)
 
 
 def load_cell_data(out: Path, cell: Cell) -> CellData:
@@ -134,10 +119,13 @@ def load_cell_data(out: Path, cell: Cell) -> CellData:
     delays = [math.nan if d is None else float(d) for d in per["avg_delay"]]
     curve_path = folder / CURVE_FILE
     curve = read_learning_curve(curve_path) if curve_path.is_file() else None
-    slots = res.get("slots")
+    family = "family" in res
+    slots = None if family else res.get("slots")
+    episode_n = np.asarray(per["n_users"], dtype=np.int64) if family else None
     return CellData(
         cell=cell,
-        n_users=int(res["n_users"]),
+        n_users=int(episode_n.max()) if episode_n is not None else int(res["n_users"]),
+        episode_n_users=episode_n,
         slots=int(slots) if isinstance(slots, int) else None,
         distinct_users=np.asarray(per["distinct_users"], dtype=np.int64),
         avg_delay=np.asarray(delays, dtype=np.float64),

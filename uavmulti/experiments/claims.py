@@ -234,7 +234,7 @@ def never_all(scn: str, lab: str) -> tuple[tuple[Need, ...], Callable]:
         cells = list(data.get((scn, lab), {}).values())
         if not cells:
             return None
-        hits = sum(int((d.distinct_users == d.n_users).sum()) for d in cells)
+        hits = sum(int(d.covered_all.sum()) for d in cells)
         total = sum(int(d.distinct_users.size) for d in cells)
         note = f"{hits} of {total} episodes"
         return Estimate(float(hits), math.nan, math.nan, len(cells), exact=True, note=note)

@@ -93,13 +93,15 @@ def cell_row(out: Path, cell: Cell) -> dict[str, Any]:
 
 def _row(cell: Cell, res: dict[str, Any], rec: dict[str, Any]) -> dict[str, Any]:
     s = res["summary"]
-    n_users = res["n_users"]
+    # a family's cell: its largest N (each episode has its own; Pr(U = N) counts each against it)
+    family = res.get("family")
+    n_users = family["n_users"]["max"] if family else res["n_users"]
     episodes = res["episodes"]
     lo, hi = wilson_ci95(round(s["p_all_users"] * episodes), episodes)  # from the summary alone
     return {
         "cell": cell.id,
         "scenario": cell.scenario_name,
-        "n_uavs": res["n_uavs"],
+        "n_uavs": cell.n_uavs if family else res["n_uavs"],
         "n_users": n_users,
         "policy": cell.label,
         "seed": cell.seed,
