@@ -7,12 +7,14 @@
 from __future__ import annotations
 
 from .base import POLICIES, Policy, make_policy, policy_names, register_policy
+from .coordinated import CoordinatedPolicy
 from .greedy import GreedyPolicy, GreedySeqPolicy
 from .lookahead import LookaheadPolicy
 from .random import RandomPolicy
 
 __all__ = [
     "POLICIES",
+    "CoordinatedPolicy",
     "GreedyPolicy",
     "GreedySeqPolicy",
     "LookaheadPolicy",
