@@ -58,7 +58,8 @@ def test_bundled_families_load_and_are_not_listed_as_scenarios() -> None:
     assert not set(names) & set(bundled_scenarios())
     for name in names:
         fam = _family(name)
-        assert fam.name == name and fam.area.cells_per_side == 10 and fam.area.side == 1000
+        lattice = (60, 6000) if name == "families/city" else (10, 1000)  # city: the largest
+        assert fam.name == name and (fam.area.cells_per_side, fam.area.side) == lattice
         line = fam.summary()
         assert "\n" not in line and line.startswith(f"{name}: a scenario family:")
 
@@ -84,9 +85,13 @@ def test_every_bundled_scenario_lies_inside_mixed() -> None:
     fam = _family()
     for name in bundled_scenarios():
         scn = load_scenario(name)
-        if name.startswith("radio/"):  # the channel, capacity or mobility models: no family's
+        if name.startswith("radio/") or name == "city/a2g_3km_k12":  # the channel, capacity,
+            # or mobility models: no family's
             why = fam.contains(scn)
             assert why is not None and why.startswith(("coverage.", "uavs.", "users.mobility"))
+            continue
+        if name.startswith("city/"):  # kilometres of 100 m cells (families/city holds them)
+            assert fam.contains(scn).startswith("area."), name  # type: ignore[union-attr]
             continue
         assert fam.contains(scn) is None, name
 
@@ -123,7 +128,7 @@ def test_every_draw_lies_in_the_family_ranges(seed: int, name: str) -> None:
     assert f.uavs.low <= scn.uavs.count <= f.uavs.high
     assert f.slots.low <= scn.uavs.slots <= f.slots.high
     assert math.isclose(math.fsum(c.weight for c in scn.users.clusters), 1.0, abs_tol=1e-9)
-    (x0, x1), (y0, y1) = fam.mean_box
+    (x0, x1), (y0, y1) = fam.mean_box_in(scn.area.side)
     for c in scn.users.clusters:
         assert c.weight >= 0
         assert x0 <= c.mean[0] <= x1 and y0 <= c.mean[1] <= y1
@@ -131,10 +136,14 @@ def test_every_draw_lies_in_the_family_ranges(seed: int, name: str) -> None:
         assert sx == sy and f.clusters.std.low <= sx <= f.clusters.std.high
         if c.velocity is not None:
             assert math.hypot(*c.velocity) <= f.mobility.speed.high * (1 + 1e-12)
-    assert scn.area == fam.area and scn.reward == fam.reward
+    cells = f.cells_per_side  # a drawn lattice keeps the family's cell side
+    assert cells is None or cells.low <= scn.area.cells_per_side <= cells.high
+    assert scn.area == fam.area_of(scn.area.cells_per_side) and scn.reward == fam.reward
+    assert scn.area.cell == fam.area.cell
     assert scn.observation == fam.observation
     if isinstance(scn.uavs.start, list):  # corners: UAV i at corner (c + i) mod 4
-        corners = [(0.0, 0.0), (1000.0, 0.0), (1000.0, 1000.0), (0.0, 1000.0)]
+        L = scn.area.side
+        corners = [(0.0, 0.0), (L, 0.0), (L, L), (0.0, L)]
         c0 = corners.index(tuple(scn.uavs.start[0]))
         assert [tuple(p) for p in scn.uavs.start] == [
             corners[(c0 + i) % 4] for i in range(scn.uavs.count)

@@ -118,11 +118,11 @@ import numpy as np
 from gymnasium import spaces
 from pettingzoo import ParallelEnv
 
-from ..lattice import node_id
 from ..scenario import Scenario, ScenarioFamily, family_rng, load_scenario
 from ..sim.state import WorldState
 from ..sim.step import WorldRules
 from .altitudes import altitude_fractions, radio_setup, setup_text
+from .drawn_lattice import adopt_lattice, point_of_node
 from .observations import ObservationMode, make_observation_mode
 from .rendering import EpisodeView, render_frame, world_view
 
@@ -176,15 +176,13 @@ class CoverageParallelEnv(ParallelEnv):
         self.observation_spaces = {a: self._obs_space for a in self.possible_agents}
         self.action_spaces = {a: self._act_space for a in self.possible_agents}
         # state(): K positions, covered fraction, remaining energy, a visited flag per hover point
-        pts = lat.points()
-        self._point_of_node = np.full(lat.n_nodes, -1, dtype=np.int64)
-        self._point_of_node[node_id(pts[:, 0], pts[:, 1], lat.n)] = np.arange(len(pts))
-        self._point_of_node.setflags(write=False)
-        self._n_points = len(pts)
+        self._template = (lat, point_of_node(lat))  # a family's largest lattice, its points
+        self._point_of_node = self._template[1]
+        self._n_points = lat.n_points
         # with altitude levels: one normalised altitude per UAV after the visited flags
         n_alt = self.n_uavs if self._n_levels > 1 else 0
         self.state_space = spaces.Box(
-            0.0, 1.0, shape=(2 * self.n_uavs + 2 + len(pts) + n_alt,), dtype=np.float32
+            0.0, 1.0, shape=(2 * self.n_uavs + 2 + self._n_points + n_alt,), dtype=np.float32
         )
         self._alt_norm = altitude_fractions(scn)
         #: the extra ``info`` keys: (altitudes in metres or None, whether ``served`` is reported)
@@ -227,6 +225,10 @@ class CoverageParallelEnv(ParallelEnv):
                 f"{setup_text(self._radio)} (spaces are fixed at construction)"
             )
         self._use_rules(scn, rules)
+        if rules.lattice != self.lattice:  # a family that draws its lattice
+            self.lattice = lat = rules.lattice
+            k, space = len(self.possible_agents), self._obs_space
+            self._point_of_node, self.obs_mode = adopt_lattice(*self._template, scn, k, lat, space)
 
     def episode_info(self) -> dict[str, Any]:
         """The drawn scenario's key figures for a family's episode (``scenario``, ``n_clusters``,

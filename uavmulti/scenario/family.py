@@ -173,6 +173,7 @@ class FamilySpec(_Model):
     start: StartDist = StartDist(center=1.0)
     coverage_radius: PositiveNum | None = None
     out_of_area: Literal["resample", "clip", "keep"] = "resample"
+    cells_per_side: IntDist | None = None
 
 
 # the field names of a drawn scenario -> the family's, for messages about the largest draw
@@ -202,8 +203,19 @@ class ScenarioFamily(_Model):
 
     @model_validator(mode="after")
     def _cross_checks(self) -> ScenarioFamily:
-        side = self.area.side
-        for axis, (lo, hi) in zip("xy", self.mean_box, strict=True):
+        cells = self.family.cells_per_side
+        if cells is not None and cells.high > self.area.cells_per_side:
+            raise FieldRuleError(
+                f"family.cells_per_side: at most area.cells_per_side "
+                f"({self.area.cells_per_side}, the largest area), got {cells.describe()}"
+            )
+        if cells is not None and self.observation.mode in ("map", "demand"):
+            raise FieldRuleError(
+                f"observation.mode: {self.observation.mode!r} has a shape that depends on the "
+                f"lattice, which this family draws (family.cells_per_side): use paper or team"
+            )
+        side = self.smallest_side
+        for axis, (lo, hi) in zip("xy", self.mean_box_in(side), strict=True):
             if not (0.0 <= lo and hi <= side):
                 raise FieldRuleError(
                     f"family.clusters.mean: the {axis} range [{lo:g}, {hi:g}] must lie in "
@@ -226,9 +238,29 @@ class ScenarioFamily(_Model):
     # ------------------------------------------------------------------ derived
     @property
     def mean_box(self) -> tuple[tuple[float, float], tuple[float, float]]:
-        """``((x_low, x_high), (y_low, y_high))`` of the cluster means."""
-        side = self.area.side
+        """``((x_low, x_high), (y_low, y_high))`` of the cluster means (in the largest area)."""
+        return self.mean_box_in(self.area_of(self.largest_cells).side)
+
+    def mean_box_in(self, side: float) -> tuple[tuple[float, float], tuple[float, float]]:
+        """The box of the cluster means in a drawn area of side ``side``."""
         return self.family.clusters.mean or ((0.0, side), (0.0, side))
+
+    @property
+    def largest_cells(self) -> int:
+        """Cells a side of the largest area the family draws."""
+        cells = self.family.cells_per_side
+        return self.area.cells_per_side if cells is None else cells.high
+
+    @property
+    def smallest_side(self) -> float:
+        cells = self.family.cells_per_side
+        return self.area.side if cells is None else self.area_of(cells.low).side
+
+    def area_of(self, cells: int) -> Area:
+        """The area of a draw with ``cells`` cells a side (the family's cell side kept)."""
+        if cells == self.area.cells_per_side:
+            return self.area
+        return Area(side=cells * self.area.cell, cells_per_side=cells)
 
     @property
     def coverage_radius(self) -> float:
@@ -244,7 +276,7 @@ class ScenarioFamily(_Model):
         return {
             "name": name,
             "description": f"drawn from the scenario family {self.name}",
-            "area": self.area,
+            "area": parts.get("area", self.area),
             "uavs": {
                 "count": parts["k"],
                 "start": parts["start"],
@@ -267,7 +299,8 @@ class ScenarioFamily(_Model):
         when one fails a scenario check (memory, numbers, mass inside the area)."""
         f = self.family
         (x0, x1), (y0, y1) = self.mean_box
-        side, sigma = self.area.side, f.clusters.std.high
+        area = self.area_of(self.largest_cells)
+        side, sigma = area.side, f.clusters.std.high
 
         def nearest(lo: float, hi: float) -> float:  # the end nearest the area's boundary
             return lo if min(lo, side - lo) <= min(hi, side - hi) else hi
@@ -290,6 +323,7 @@ class ScenarioFamily(_Model):
                     slots=f.slots.high,
                     start="center",
                     clusters=[cl],
+                    area=area,
                 )
                 try:
                     out.append(Scenario.model_validate(data))
@@ -316,13 +350,15 @@ class ScenarioFamily(_Model):
         if name is None:
             name = f"{self.name}#{seed}" if not isinstance(seed, np.random.Generator) else self.name
         f, c = self.family, self.family.clusters
+        # the lattice first, only where the family draws it (the other draws keep their order)
+        area = self.area if f.cells_per_side is None else self.area_of(f.cells_per_side.sample(rng))
         k = c.count.sample(rng)
         if c.weights == "equal":
             w = np.full(k, 1.0 / k)
         else:
             w = rng.dirichlet(np.full(k, c.concentration))
             w = w / w.sum()
-        (x0, x1), (y0, y1) = self.mean_box
+        (x0, x1), (y0, y1) = self.mean_box_in(area.side)
         mx = np.clip(x0 + (x1 - x0) * rng.random(k), x0, x1)
         my = np.clip(y0 + (y1 - y0) * rng.random(k), y0, y1)
         sig = c.std.sample(rng, k)
@@ -345,10 +381,12 @@ class ScenarioFamily(_Model):
             clusters.append(cl)
         start: Any = kind
         if kind == "corners":
-            L = self.area.side
+            L = area.side
             corners = ((0.0, 0.0), (L, 0.0), (L, L), (0.0, L))
             start = [corners[(corner + i) % 4] for i in range(n_uavs)]
-        data = self._data(name, k=n_uavs, n=n, slots=slots, start=start, clusters=clusters)
+        data = self._data(
+            name, k=n_uavs, n=n, slots=slots, start=start, clusters=clusters, area=area
+        )
         origin = source_of(self) or self.name
         return build_scenario(data, source=f"{origin}: draw {name!r}", origin=origin)
 
@@ -387,13 +425,20 @@ class ScenarioFamily(_Model):
         else:
             motion = "stationary clusters"
         a = self.area
+        lattice = f"{a.side:g} m × {a.side:g} m in {a.cells_per_side}×{a.cells_per_side} cells"
+        if f.cells_per_side is not None:
+            lo, hi = f.cells_per_side.low, f.cells_per_side.high
+            lattice = (
+                f"{f.cells_per_side.describe()} cells a side of {a.cell:g} m "
+                f"({self.area_of(lo).side:g}–{self.area_of(hi).side:g} m)"
+            )
         return (
             f"{self.name}: a scenario family: {c.count.describe()} clusters ({weights} weights), "
             f"means in [{x0:g}, {x1:g}] × [{y0:g}, {y1:g}] m, σ {c.std.describe('m')}, {motion}, "
             f"{f.users.describe()} users, {f.uavs.describe()} UAV{'s' if f.uavs.high > 1 else ''}, "
             f"{f.slots.describe()} slots, "
-            f"{f.start.describe()}, R = {self.coverage_radius:g} m, {a.side:g} m × {a.side:g} m "
-            f"in {a.cells_per_side}×{a.cells_per_side} cells, observation {self.observation.mode}"
+            f"{f.start.describe()}, R = {self.coverage_radius:g} m, {lattice}, "
+            f"observation {self.observation.mode}"
         )
 
 

@@ -40,6 +40,12 @@ def _fixed_parts(fam: Any, scn: Any) -> str | None:
     if why is not None:
         return why
     a, b = scn.area, fam.area
+    cells = fam.family.cells_per_side
+    if cells is not None:  # a drawn lattice: the family's cell side, a drawn count of cells
+        why = cells.why_not(a.cells_per_side)
+        if why is not None:
+            return f"area.cells_per_side: {why} (family.cells_per_side)"
+        b = fam.area_of(a.cells_per_side)
     if a.cells_per_side != b.cells_per_side:
         return (
             f"area.cells_per_side: {a.cells_per_side} cells a side, the family's lattice has "
@@ -87,8 +93,8 @@ def _velocity(scn: Any, cl: Any) -> tuple[float, float]:
 def _clusters(fam: Any, scn: Any) -> str | None:
     c, m = fam.family.clusters, fam.family.mobility
     k = len(scn.users.clusters)
-    (x0, x1), (y0, y1) = fam.mean_box
-    side = fam.area.side
+    side = scn.area.side
+    (x0, x1), (y0, y1) = fam.mean_box_in(side)
     for i, cl in enumerate(scn.users.clusters):
         where = f"users.clusters[{i}]"
         if c.weights == "equal" and not _close(cl.weight, 1.0 / k):
@@ -135,7 +141,7 @@ def _start(fam: Any, scn: Any) -> str | None:
     p_center, p_corners, p_random = fam.family.start.probabilities
     if p_random > 0:  # every start is a possible outcome of random starts
         return None
-    st, k, side = scn.uavs.start, scn.uavs.count, fam.area.side
+    st, k, side = scn.uavs.start, scn.uavs.count, scn.area.side
     gives = fam.family.start.describe().removeprefix("start ")
     if isinstance(st, str):
         if st == "center" and p_center > 0:
