@@ -19,7 +19,11 @@ from uavmulti import bundled_scenarios
 from uavmulti.envs.coverage import CoverageParallelEnv
 from uavmulti.sim.coverage import coverage
 
-SCENARIOS = bundled_scenarios()
+#: the city worlds (kilometres, thousands of users, up to 120 slots) take seconds each
+SCENARIOS = [
+    pytest.param(n, marks=pytest.mark.slow) if n.startswith("city/") else n
+    for n in bundled_scenarios()
+]
 
 
 # ----------------------------------------------------------------------------- API conformance

@@ -266,7 +266,9 @@ def test_refused_in_one_line_naming_file_and_field(tmp_path, capsys, case):
     assert err.strip() == f"uavmulti: error: {msg}"
 
 
-PAPER_WORLD = [n for n in bundled_scenarios() if not n.startswith("radio/")]
+#: the bundled scenarios without the channel, capacity or radio mobility models
+RADIO = [n for n in bundled_scenarios() if n.startswith("radio/")] + ["city/a2g_3km_k12"]
+PAPER_WORLD = [n for n in bundled_scenarios() if n not in RADIO]
 
 
 def test_only_radio_scenarios_use_the_radio_fields():
@@ -278,7 +280,7 @@ def test_only_radio_scenarios_use_the_radio_fields():
             or scn.capacity is not None
             or (scn.users.mobility is not None and scn.users.mobility.model != "drift")
         )
-        assert radio == name.startswith("radio/"), name
+        assert radio == (name in RADIO), name
 
 
 @pytest.mark.parametrize("name", PAPER_WORLD)

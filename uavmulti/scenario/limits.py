@@ -53,7 +53,7 @@ The constants were measured with ``tracemalloc``; ``tests/scenario/test_limits.p
 fifteen kinds of scenario (the radio and motion models among them) that the estimate is at
 least the measured peak of building the env and playing one greedy episode (it is 1 to 8 times
 that peak; more where a bound is loose, e.g. "mobile" clusters of speed 0). The bundled
-scenarios need under 1 % of the budget.
+1 km scenarios need under 1 % of the budget, the ``city/`` worlds under 40 %.
 
 Time follows the same sizes, so the memory budget bounds it too. Measured here (one core): a
 greedy step costs about 55 µs per UAV (10⁵ slots: 6 s an episode), and building the coverage

@@ -29,3 +29,5 @@ coverage:
   environment: urban
   frequency_hz: 2.0e9
   max_path_loss_db: 83
+observation:
+  mode: team

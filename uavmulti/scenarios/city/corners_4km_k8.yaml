@@ -27,3 +27,5 @@ users:
     - {weight: 0.0242, mean: [780, 3310], std: 80}
     - {weight: 0.0212, mean: [3370, 820], std: 59}
     - {weight: 0.1603, mean: [450, 410], std: 195}
+observation:
+  mode: team

@@ -35,3 +35,5 @@ users:
     - {weight: 0.0220, mean: [3120, 1640], std: 118}
     - {weight: 0.0409, mean: [3310, 720], std: 43}
     - {weight: 0.0025, mean: [500, 2760], std: 37}
+observation:
+  mode: team

@@ -51,3 +51,5 @@ users:
     - {weight: 0.0035, mean: [4010, 5830], std: 41}
     - {weight: 0.0378, mean: [2260, 4290], std: 25}
     - {weight: 0.0188, mean: [3120, 4900], std: 28}
+observation:
+  mode: team

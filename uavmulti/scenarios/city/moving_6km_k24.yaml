@@ -41,3 +41,5 @@ users:
     - {weight: 0.0396, mean: [4890, 5220], std: 40}
     - {weight: 0.0047, mean: [1450, 2420], std: 32}
     - {weight: 0.0139, mean: [550, 5630], std: 21}
+observation:
+  mode: team
