@@ -47,6 +47,8 @@ __all__ = [
     "world_view",
 ]
 
+#: Beyond this many cells a side, the finer marks of a city-scale map.
+DENSE_CELLS = 20
 #: One colour per UAV (cycled); green and red are kept for users and hover points.
 UAV_COLOURS: tuple[str, ...] = (
     "tab:blue",
@@ -210,9 +212,16 @@ def draw_episode(
     ax.set_ylim(y0, y1)
     ax.set_aspect("equal")
     cell = L / view.cells
+    # a city-scale lattice: thousands of hover points and dozens of UAVs; finer marks keep the
+    # map legible (the grid shows the lattice, so the hover-point crosses are left out)
+    dense = view.cells > DENSE_CELLS
     ticks = [i * cell for i in range(view.cells + 1)]
     grid = [[(x, 0.0), (x, L)] for x in ticks] + [[(0.0, y), (L, y)] for y in ticks]
-    ax.add_collection(LineCollection(grid, colors="0.88", linewidths=0.5, zorder=0))
+    ax.add_collection(
+        LineCollection(
+            grid, colors="0.93" if dense else "0.88", linewidths=0.3 if dense else 0.5, zorder=0
+        )
+    )
     ax.add_patch(Rectangle((0, 0), L, L, fill=False, edgecolor="black", linewidth=1.0, zorder=1))
 
     # coverage circles at the hover points visited in slots 1..t, per UAV
@@ -238,15 +247,15 @@ def draw_episode(
             )
 
     ax.scatter(
-        view.points_m[:, 0],
-        view.points_m[:, 1],
+        view.points_m[: 0 if dense else None, 0],
+        view.points_m[: 0 if dense else None, 1],
         marker="x",
         s=9,
         c=HOVER,
         linewidths=0.6,
         alpha=0.55,
         zorder=3,
-        label="hover points",
+        label=None if dense else "hover points",
     )
 
     if show_start and view.users_start is not None and view.n_users:
@@ -265,7 +274,7 @@ def draw_episode(
         ax.scatter(
             view.users_xy[~cov, 0],
             view.users_xy[~cov, 1],
-            s=12,
+            s=3 if dense else 12,
             c=UNCOVERED,
             linewidths=0,
             zorder=4,
@@ -274,7 +283,7 @@ def draw_episode(
         ax.scatter(
             view.users_xy[cov, 0],
             view.users_xy[cov, 1],
-            s=14,
+            s=3 if dense else 14,
             c=COVERED,
             linewidths=0,
             zorder=4,
@@ -290,10 +299,10 @@ def draw_episode(
             path[:, 1],
             "-",
             color=colour,
-            linewidth=1.6,
-            alpha=0.9,
+            linewidth=0.8 if dense else 1.6,
+            alpha=0.75 if dense else 0.9,
             zorder=5,
-            marker="o",
+            marker="" if dense else "o",
             markersize=2.5,
         )
         ax.plot(
@@ -301,7 +310,7 @@ def draw_episode(
             path[0, 1],
             "s",
             color=colour,
-            markersize=8,
+            markersize=5 if dense else 8,
             markeredgecolor="black",
             zorder=6,
             label=(
@@ -315,7 +324,7 @@ def draw_episode(
             path[-1, 1],
             "^",
             color=colour,
-            markersize=9,
+            markersize=6 if dense else 9,
             markeredgecolor="black",
             zorder=6,
         )

@@ -42,4 +42,4 @@ users:
     - {weight: 0.0047, mean: [1450, 2420], std: 32}
     - {weight: 0.0139, mean: [550, 5630], std: 21}
 observation:
-  mode: team
+  mode: paper

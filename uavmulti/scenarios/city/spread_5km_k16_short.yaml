@@ -36,4 +36,4 @@ users:
     - {weight: 0.0042, mean: [4250, 2830], std: 75}
     - {weight: 0.0117, mean: [1520, 3360], std: 54}
 observation:
-  mode: team
+  mode: paper
