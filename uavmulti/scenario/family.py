@@ -84,7 +84,14 @@ from typing import Annotated, Any, Literal
 
 import numpy as np
 from annotated_types import Ge, Le
-from pydantic import BeforeValidator, Field, StrictStr, ValidationError, model_validator
+from pydantic import (
+    BeforeValidator,
+    Field,
+    StrictStr,
+    ValidationError,
+    model_serializer,
+    model_validator,
+)
 
 from .distributions import IntDist, Prob, RealDist, StartDist
 from .errors import FieldRuleError, ScenarioError, validation_message
@@ -174,6 +181,15 @@ class FamilySpec(_Model):
     coverage_radius: PositiveNum | None = None
     out_of_area: Literal["resample", "clip", "keep"] = "resample"
     cells_per_side: IntDist | None = None
+
+    @model_serializer(mode="wrap")
+    def _dump(self, handler: Any) -> Any:
+        """Without ``cells_per_side`` when it is not drawn: a family's record (a model's
+        metadata) stays what it was before the field existed."""
+        out = handler(self)
+        if isinstance(out, dict) and out.get("cells_per_side", 0) is None:
+            del out["cells_per_side"]
+        return out
 
 
 # the field names of a drawn scenario -> the family's, for messages about the largest draw
