@@ -20,6 +20,11 @@ TIMEOUT_S = 240
 
 #: script -> (tiny arguments, text every successful run prints). ``{tmp}``: a fresh folder.
 CASES: dict[str, tuple[list[str], list[str]]] = {
+    "city.py": (
+        ["--episodes", "1", "--worlds", "city/a2g_3km_k12", "--policies", "greedy-seq,coordinated"]
+        + ["--out", "{tmp}/city.md"],
+        ["| city/a2g_3km_k12 | 12 | 800 | coordinated |", "coordinated: worst × greedy-seq"],
+    ),
     "env_throughput.py": (
         ["--repeats", "1", "--steps", "200", "--mpe-steps", "50", "--greedy-episodes", "2"],
         ["mpe2 simple_spread_v4", "greedy, N=1", "N=4 >= 10x MPE2"],
