@@ -2,7 +2,10 @@
 PYTHON ?= python3.11
 VENV ?= .venv
 # The CPU build of torch, the version the suite is tested with (pyproject.toml has the floor).
+# Where PyPI's torch is the CUDA build (Linux, about 6 GB with its libraries), take it from
+# PyTorch's CPU wheel index: `make setup TORCH_INDEX=https://download.pytorch.org/whl/cpu`.
 TORCH_SPEC ?= torch==2.13.0
+TORCH_INDEX ?=
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 
@@ -13,8 +16,8 @@ setup: $(STAMP)
 $(STAMP): pyproject.toml
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install -q --upgrade pip
-	$(PY) -m pip install -q "$(TORCH_SPEC)"
-	$(PY) -m pip install -q -e ".[dev]"
+	$(PY) -m pip install -q "$(TORCH_SPEC)" $(if $(TORCH_INDEX),--index-url "$(TORCH_INDEX)")
+	$(PY) -m pip install -q -e ".[dev,ray]"
 	touch $(STAMP)
 
 # The main job: train DQN on the default scenario beside the greedy and random baselines,

@@ -1,11 +1,15 @@
 """Evaluation: run a policy for E episodes and write the results file (:mod:`.results`).
 
 Episode i resets with seed ``seed + i`` (env and policy alike), so every policy meets the same
-user draws, and the same scenario, policy, model and seed give the same file, bit for bit.
+user draws, and the same scenario, policy, model and seed give the same file, bit for bit, on
+one machine and library build. Integer results (users, delays in slots, trajectories) agree
+across machines too; float results of a neural network may differ in their last bits between
+CPUs (torch picks its kernels by instruction set).
 
 With ``out``, each episode's record is written as it ends to the JSON Lines file beside the
 results file (:func:`uavmulti.analysis.results.episodes_path`), under a temporary name renamed
-at the end. Runs of at most ``inline_episodes`` episodes also keep the per-episode lists in the
+at the end; a run locks its temporaries while it writes them and first removes those of the
+same two targets that a killed run left (:func:`uavmulti.io.remove_stale_temporaries`). Runs of at most ``inline_episodes`` episodes also keep the per-episode lists in the
 JSON (format 1, unchanged); longer runs keep in memory only the scalars the summary needs
 (:data:`~uavmulti.analysis.results.SUMMARY_FIELDS`, 8 bytes each per episode), so their memory
 does not grow with the trajectories and curves, and write a format-2 JSON. Without ``out``
@@ -24,8 +28,9 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from ..console import progress_bar
 from ..envs.coverage import CoverageParallelEnv
-from ..io import atomic_path, to_jsonable
+from ..io import atomic_path, remove_stale_temporaries, to_jsonable
 from ..policies import Policy, make_policy
 from ..scenario import Scenario, load_scenario
 from ..sim.metrics import avg_delay, first_cover_counts
@@ -124,7 +129,7 @@ class _SummaryColumns:
 def _write_results(out: str | Path, results: dict[str, Any]) -> None:
     """:func:`uavmulti.io.write_json`'s bytes, atomically, but encoded straight into the file:
     an indented ``json.dumps`` first builds the whole text from millions of small pieces."""
-    with atomic_path(out) as tmp, open(tmp, "w", encoding="utf-8") as fh:
+    with atomic_path(out, lock=True) as tmp, open(tmp, "w", encoding="utf-8") as fh:
         json.dump(to_jsonable(results), fh, indent=1, allow_nan=False)
         fh.write("\n")
 
@@ -178,6 +183,9 @@ def evaluate(
     Up to ``inline_episodes`` episodes the JSON (and the returned dict) also carries
     ``per_episode`` (format 1); beyond, neither does (format 2: read the lines with
     :func:`uavmulti.analysis.results.load_results` or ``iter_episodes``).
+
+    ``progress``: report the episodes done on stderr, a bar on a terminal and plain lines in a
+    pipe or a log (:func:`uavmulti.console.progress_bar`).
     """
     if episodes < 1:
         raise ValueError(f"episodes: expected a positive number, got {episodes}")
@@ -188,17 +196,18 @@ def evaluate(
     keys = (*_KEYS, "altitudes") if env.rules.n_levels > 1 else _KEYS
     per: dict[str, list[Any]] = {k: [] for k in ("seed", *keys)}
     columns = _SummaryColumns()
-    it = range(episodes)
-    if progress:
-        from tqdm.auto import tqdm
-
-        it = tqdm(it, desc=f"{pol.name} on {scn.name}", unit="ep", leave=False)
     with contextlib.ExitStack() as stack:
+        bar = None
+        if progress:  # closed before anything else is printed, even after an error
+            bar = progress_bar(episodes, f"{pol.name} on {scn.name}", "episode", leave=False)
+            stack.callback(bar.close)
         lines = None
         if out is not None:
-            tmp = stack.enter_context(atomic_path(episodes_path(out)))
+            for target in (Path(out), episodes_path(out)):  # what a killed run into out left
+                remove_stale_temporaries(target)
+            tmp = stack.enter_context(atomic_path(episodes_path(out), lock=True))
             lines = stack.enter_context(open(tmp, "w", encoding="utf-8"))
-        for i in it:
+        for i in range(episodes):
             res = run_episode(env, pol, seed + i)
             if gap:
                 res.extra.update(_gap_fields(env, seed + i, res.distinct_users, oracle_time_limit))
@@ -214,6 +223,8 @@ def evaluate(
                 columns.add(res)
             if on_episode is not None:
                 on_episode(i, res)
+            if bar is not None:
+                bar.update(1)
     # the JSON Lines file is complete under its final name; now the results file
     ident = dict(
         scenario=scn.name,

@@ -25,7 +25,8 @@ relative to the sweep file's folder first.
 :func:`load_sweep` reads the file with :mod:`uavmulti.scenario.yamlfile` and raises
 :class:`SweepError` (a ValueError) with one line naming the file and the field: an unknown
 field or policy, empty or repeated seeds, a scenario that does not exist, a bad episode count,
-a training option a DQN cannot take.
+a training option a DQN cannot take. :func:`.check.check_sweep` then checks the cells the
+file gives (ids, training configurations, models, the size of the evaluation) before any runs.
 """
 
 from __future__ import annotations
@@ -45,7 +46,17 @@ from ..scenario import load_scenario
 from ..scenario.errors import validation_message
 from ..scenario.yamlfile import read_yaml_file
 
-__all__ = ["SWEEP_SET", "PolicySpec", "ScenarioSpec", "Sweep", "SweepError", "load_sweep", "slug"]
+__all__ = [
+    "MAX_NAME",
+    "SWEEP_SET",
+    "PolicySpec",
+    "ScenarioSpec",
+    "Sweep",
+    "SweepError",
+    "id_part",
+    "load_sweep",
+    "slug",
+]
 
 #: TrainConfig fields a sweep sets itself in every cell (not allowed under ``train``).
 SWEEP_SET = frozenset(
@@ -141,6 +152,22 @@ class Sweep:
 def slug(text: str) -> str:
     """A file-name-safe form of ``text``: ``/`` becomes ``-``, anything else odd ``_``."""
     return re.sub(r"[^A-Za-z0-9_.-]", "_", text.replace("/", "-"))
+
+
+#: The longest file name (bytes) a cell id or a figure may have (most file systems' limit).
+MAX_NAME = 255
+
+
+def id_part(text: str) -> str:
+    """``text`` as one part of a cell id or a figure name, which joins its parts with ``__``:
+    :func:`slug`, and where that holds ``__`` or begins or ends with ``_`` (it could run into
+    the separator), every ``_`` written ``+`` (a character no slug has). A slug without such
+    underscores is kept as it is, so the parts of a name can always be told apart and two
+    different slugs never give one name."""
+    s = slug(text)
+    if "__" in s or s.startswith("_") or s.endswith("_"):
+        return s.replace("_", "+")
+    return s
 
 
 def _repeated(values: list[Any]) -> Any:

@@ -42,6 +42,7 @@ from typing import Any
 from stable_baselines3.common.logger import Logger
 from stable_baselines3.common.utils import set_random_seed
 
+from ..console import plural
 from ..envs.coverage import CoverageParallelEnv
 from ..envs.observations import identical_observations
 from ..io import write_json
@@ -55,12 +56,11 @@ from .config import (
     scenario_overrides,
     training_budget,
     training_overrides,
-    validate_config,
-    varying_team,
 )
 from .device import resolve_device, torch_threads
 from .dqn import UavDQN, new_dqn
 from .networks import policy_kwargs_for
+from .precheck import check_config
 from .pretraining import demonstrations_of_a_resumed_run, learn_from_demonstrations
 from .training_reward import training_reward
 from .vec_env import make_vec_env
@@ -236,13 +236,7 @@ def run_training(cfg: TrainConfig) -> TrainOutcome:
     Bad input (configuration, scenario, a resume folder that does not match its ``state.json``
     or whose settings differ) raises a one-line ValueError.
     """
-    cfg = validate_config(cfg)
-    if (team := varying_team(cfg)) is not None:
-        raise ValueError(
-            f"n_uavs: the family {cfg.scenario!r} draws {team[0]}–{team[1]} UAVs per episode and "
-            "a run trains one team size: set n_uavs (CLI --n-uavs)"
-        )
-    resolve_device(cfg.device)  # `cuda` without a GPU fails here, before any work
+    cfg = check_config(cfg)  # every check before any work: one-line ValueErrors
     if cfg.timesteps is None:
         # no more copies than episodes; the budget rounds up to whole rounds of the copies
         cfg = replace(cfg, n_envs=min(cfg.n_envs, cfg.episodes))
@@ -263,8 +257,8 @@ def _run(cfg: TrainConfig) -> TrainOutcome:
         if done is not None:
             checkpoints.check_resume_config(done["config"], cfg, run)
             print(
-                f"resume: {run} already finished ({done.get('episodes_done')} episodes, "
-                f"{done['timesteps']} transitions); nothing to do",
+                f"resume: {run} already finished ({plural(done.get('episodes_done') or 0, 'episode')}, "
+                f"{plural(done['timesteps'], 'transition')}); nothing to do",
                 file=sys.stderr,
             )
             return TrainOutcome(run, "already_finished", cfg, title=title)
@@ -279,7 +273,6 @@ def _run(cfg: TrainConfig) -> TrainOutcome:
     warning = identical_observation_warning(cfg)
     if warning:
         print(warning, file=sys.stderr)
-    run.mkdir(parents=True, exist_ok=True)
     meta = model_metadata(cfg, env0, train_device=resolve_device(cfg.device))
     tb = None
     if cfg.tensorboard:
@@ -299,13 +292,14 @@ def _run(cfg: TrainConfig) -> TrainOutcome:
     if state:
         print(
             f"resume: continuing {run} from episode {state['episodes_done']} "
-            f"({model.num_timesteps} transitions)",
+            f"({plural(int(model.num_timesteps), 'transition')})",
             file=sys.stderr,
         )
     if resumed_demos is not None:
         model.use_demonstrations(resumed_demos, cfg.demo_batch, cfg.demo_margin, cfg.demo_weight)
     elif not state:
         demo_info = learn_from_demonstrations(cfg, model, env0.n_uavs)
+    run.mkdir(parents=True, exist_ok=True)  # everything checked and built: the folder is used now
     cb = RunCallback(
         cfg,
         state,

@@ -449,10 +449,9 @@ class ScenarioFamily(_Model):
                 f"({self.area_of(lo).side:g}–{self.area_of(hi).side:g} m)"
             )
         return (
-            f"{self.name}: a scenario family: {c.count.describe()} clusters ({weights} weights), "
+            f"{self.name}: a scenario family: {c.count.counted('cluster')} ({weights} weights), "
             f"means in [{x0:g}, {x1:g}] × [{y0:g}, {y1:g}] m, σ {c.std.describe('m')}, {motion}, "
-            f"{f.users.describe()} users, {f.uavs.describe()} UAV{'s' if f.uavs.high > 1 else ''}, "
-            f"{f.slots.describe()} slots, "
+            f"{f.users.counted('user')}, {f.uavs.counted('UAV')}, {f.slots.counted('slot')}, "
             f"{f.start.describe()}, R = {self.coverage_radius:g} m, {lattice}, "
             f"observation {self.observation.mode}"
         )
