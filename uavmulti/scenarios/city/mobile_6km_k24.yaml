@@ -1,4 +1,4 @@
-name: city/moving_6km_k24
+name: city/mobile_6km_k24
 description: >-
   6 km × 6 km, 2,500 users in 30 clusters (σ 20–300 m, log-uniform; Dirichlet(1) weights), about a third of the clusters moving 1–5 m/slot, 24 UAVs from random hover points, 90 slots
 area:
