@@ -142,13 +142,13 @@ def apply_moves(
 class MoveTable:
     """:func:`apply_moves` tabulated for every grid node of a lattice of size n (see :func:`move_table`).
 
-    ``node_h[p]``: the half-cell coordinates of node p; ``target[p][a]``: the node that action a
+    ``node_halfcell[p]``: the half-cell coordinates of node p; ``target[p][a]``: the node that action a
     leads to from p; ``refused[p][a]``: whether a would have left the area (then ``target[p][a]
     == p``). Tuples of Python ints: a step is two lookups per UAV.
     """
 
     n: int
-    node_h: tuple[tuple[int, int], ...]
+    node_halfcell: tuple[tuple[int, int], ...]
     target: tuple[tuple[int, ...], ...]
     refused: tuple[tuple[bool, ...], ...]
 
@@ -157,10 +157,10 @@ class MoveTable:
 def move_table(n: int) -> MoveTable:
     """The move rule for every node of the (n+1)² half-cell grid, built once per lattice size."""
     n1 = n + 1
-    node_h = tuple((x, y) for x in range(n1) for y in range(n1))
+    node_halfcell = tuple((x, y) for x in range(n1) for y in range(n1))
     target, refused = [], []
-    for x, y in node_h:
+    for x, y in node_halfcell:
         new, out = apply_moves([(x, y)] * N_ACTIONS, range(N_ACTIONS), n)
         target.append(tuple(node_id(a, b, n) for a, b in new))
         refused.append(tuple(out))
-    return MoveTable(n, node_h, tuple(target), tuple(refused))
+    return MoveTable(n, node_halfcell, tuple(target), tuple(refused))

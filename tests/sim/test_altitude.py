@@ -30,7 +30,7 @@ def test_features_off_keep_the_nine_action_world(sections):
     """The disk, or the channel at one altitude with the mean loss: 9 actions, one level, one
     static coverage, no track, no draws; the state reads as before."""
     rules = WorldRules.from_scenario(radio_scenario(**sections))
-    assert rules.plain and (rules.n_actions, rules.n_levels, rules.capacity) == (9, 1, None)
+    assert (rules.n_actions, rules.n_levels, rules.capacity) == (9, 1, None)
     assert rules.radii == (rules.radius,) and rules.los_radii is None and not rules.moving
     world = rules.reset(np.random.default_rng(0))
     assert world.coverages == (world.coverage,) and world.coverage.static

@@ -74,9 +74,9 @@ def test_capacity_serves_each_user_once_even_with_room():
     rules, world = two_uavs(10)
     r = rules.step(world, [0, 0])
     assert world.last_cov == [bits(0, 1, 2, 3, 4), 0] and r.new_users == [5.0, 0.0]
-    plain = WorldRules.from_scenario(radio_scenario(uavs={"count": 2}))
-    world = hand_world(plain, CROWD, [CENTRE, CENTRE])
-    assert plain.step(world, [0, 0]).new_users == [2.5, 2.5]
+    uncapped = WorldRules.from_scenario(radio_scenario(uavs={"count": 2}))
+    world = hand_world(uncapped, CROWD, [CENTRE, CENTRE])
+    assert uncapped.step(world, [0, 0]).new_users == [2.5, 2.5]
 
 
 @pytest.mark.parametrize("mode", ["individual", "team"])

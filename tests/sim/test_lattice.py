@@ -120,8 +120,8 @@ def test_node_id_is_the_grid_order(cells):
 def test_move_table_is_apply_moves_tabulated(cells):
     n = 2 * cells
     mt = move_table(n)
-    assert mt.n == n and len(mt.node_h) == len(mt.target) == len(mt.refused) == (n + 1) ** 2
-    for p, h in enumerate(mt.node_h):
+    assert mt.n == n and len(mt.node_halfcell) == len(mt.target) == len(mt.refused) == (n + 1) ** 2
+    for p, h in enumerate(mt.node_halfcell):
         assert node_id(*h, n) == p
         new, out = apply_moves([h] * N_ACTIONS, range(N_ACTIONS), n)
         assert list(mt.target[p]) == [node_id(x, y, n) for x, y in new]

@@ -1,4 +1,4 @@
-"""The world's rules without PettingZoo (uavmulti.sim.step): reset, step and the look-ahead."""
+"""The world's rules without PettingZoo (uavmulti.sim.step, uavmulti.sim.slot): reset, step and the look-ahead."""
 
 from __future__ import annotations
 
@@ -43,7 +43,7 @@ def test_rules_from_scenario_and_seeded_reset():
     scn = load_scenario("multi/k8_four_uavs")
     rules = WorldRules.from_scenario(scn)
     assert (rules.n_uavs, rules.slots, rules.n_users) == (4, 20, scn.users.count)
-    assert rules.start_h == ((5, 5), (15, 5), (5, 15), (15, 15))
+    assert rules.start_halfcell == ((5, 5), (15, 5), (5, 15), (15, 15))
     a = rules.reset(np.random.default_rng(7))
     b = rules.reset(np.random.default_rng(7))
     assert np.array_equal(a.xy0, b.xy0) and a.pos == b.pos and a.t == 0

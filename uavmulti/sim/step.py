@@ -10,23 +10,14 @@ planner can drive the same rules on a copy of the env's world::
     world = copy.deepcopy(env.world)          # the coverage tables are shared, not copied
     rewards = rules.step(world, [3, 1])       # one slot for K = 2 UAVs: SlotRewards
 
-A slot: 1. every UAV moves (:func:`uavmulti.lattice.apply_moves`'s rule, tabulated), or climbs
-or descends one altitude level (actions :data:`CLIMB` and :data:`DESCEND`, with altitude levels;
-refused at the top and the bottom like a move out of the area: the UAV stays, the penalty
-applies; the ground node is kept, so it is no new hover point); 2. the users move to slot t;
-3. each UAV covers the users within its level's radius (per user with a line-of-sight draw);
-with a capacity each UAV serves at most C of them (:func:`uavmulti.sim.capacity.serve`), and the
-served sets are the coverage from here on; the reward terms follow
-(:func:`uavmulti.sim.rewards.slot_rewards`); 4. the state records the slot.
-
-Without altitude levels and without a capacity (every scenario of the paper) :meth:`step` and
-:meth:`action_rewards` take the nine-action path, unchanged.
+The slot itself, :meth:`WorldRules.step` in its five phases (move, cover, serve, score,
+record) and the look-ahead :meth:`WorldRules.action_rewards`, is :class:`~uavmulti.sim.slot.SlotRule`,
+which :class:`WorldRules` inherits.
 """
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Any, NamedTuple
 
 import numpy as np
@@ -35,16 +26,9 @@ from ..channel import Channel, los_distance, path_loss_db
 from ..lattice import N_ACTIONS, Lattice, MoveTable, move_table, node_id
 from ..scenario import Scenario
 from .coverage import EpisodeCoverage, coverage_tables
-from .levels import CLIMB, DESCEND, action_names, action_rewards_levels, move, step_levels
 from .mobility import draw_track
-from .rewards import (
-    RewardCoefficients,
-    SlotRewards,
-    Tally,
-    candidate_totals,
-    overlap_flags,
-    slot_rewards,
-)
+from .rewards import RewardCoefficients, Tally
+from .slot import CLIMB, DESCEND, SlotRule, action_names
 from .state import WorldState
 from .users import Mixture, jitter_offsets, mixture_of, sample_users
 
@@ -65,8 +49,9 @@ def start_points(
     return None
 
 
-class _Radio(NamedTuple):
-    """A scenario's radio and motion settings, as the rules keep them (:func:`_radio`)."""
+class _RadioAndMobility(NamedTuple):
+    """A scenario's radio settings and its users' track mobility, as the rules keep them
+    (:func:`_radio_and_mobility`)."""
 
     n_actions: int
     radii: tuple[float, ...]
@@ -78,11 +63,11 @@ class _Radio(NamedTuple):
     track_mobility: Any
 
 
-def _radio(scenario: Scenario) -> _Radio:
+def _radio_and_mobility(scenario: Scenario) -> _RadioAndMobility:
     """The derived radio values of a scenario (the scenario layer computes them) and the
     mobility section when users follow tracks (a model other than drift)."""
     mob = scenario.users.mobility
-    return _Radio(
+    return _RadioAndMobility(
         n_actions=scenario.n_actions,
         radii=tuple(float(r) for r in scenario.radii),
         altitudes=scenario.altitude_levels,
@@ -95,8 +80,9 @@ def _radio(scenario: Scenario) -> _Radio:
 
 
 @dataclass(frozen=True, eq=False)
-class WorldRules:
-    """Everything fixed for a run of one scenario; :meth:`reset`, :meth:`step`, :meth:`action_rewards`."""
+class WorldRules(SlotRule):
+    """Everything fixed for a run of one scenario; :meth:`reset` here, :meth:`step` and
+    :meth:`action_rewards` from :class:`~uavmulti.sim.slot.SlotRule` (the rule of one slot)."""
 
     lattice: Lattice
     radius: float  # the coverage radius at the start level (the disk's R)
@@ -106,8 +92,10 @@ class WorldRules:
     mixture: Mixture
     moving: bool  # whether users move (cluster drift, a random walk or tracks), computed once
     coef: RewardCoefficients
-    start_h: tuple[tuple[int, int], ...] | None  # K start points, or None for a random start
-    points_h: tuple[tuple[int, int], ...]  # every hover point (random starts draw from these)
+    start_halfcell: tuple[tuple[int, int], ...] | None  # K start points, or None for a random start
+    points_halfcell: tuple[
+        tuple[int, int], ...
+    ]  # every hover point (random starts draw from these)
     moves: MoveTable
     n_actions: int = N_ACTIONS  # 9, or 11 with altitude levels (CLIMB, DESCEND)
     radii: tuple[float, ...] = ()  # ground radius per altitude level (mean path loss); (radius,)
@@ -118,15 +106,14 @@ class WorldRules:
     channel: Channel | None = None  # the air-to-ground channel (None: disk)
     los_radii: tuple[tuple[float, float], ...] | None = None  # ``los: random``: (R_LoS, R_NLoS)
     track_mobility: Any = None  # ``users.mobility`` of a track model (random waypoint, ...)
-    #: one level and no capacity: the nine-action path of :meth:`step` and :meth:`action_rewards`
-    plain: bool = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
         if not self.radii:
             object.__setattr__(self, "radii", (self.radius,))
         if len(self.radii) != self.n_levels:
             raise ValueError(f"radii: {len(self.radii)} values for {self.n_levels} levels")
-        object.__setattr__(self, "plain", self.n_levels == 1 and self.capacity is None)
+        if self.n_actions != (N_ACTIONS if self.n_levels == 1 else N_ACTIONS + 2):
+            raise ValueError(f"n_actions: {self.n_actions} for {self.n_levels} levels")
 
     @classmethod
     def from_scenario(cls, scenario: Scenario, shared: WorldRules | None = None) -> WorldRules:
@@ -135,13 +122,13 @@ class WorldRules:
         and move table are reused instead of built again."""
         if shared is None:
             lattice = Lattice(scenario.area.side, scenario.area.cells_per_side)
-            points_h = tuple((int(x), int(y)) for x, y in lattice.points())
+            points_halfcell = tuple((int(x), int(y)) for x, y in lattice.points())
             moves = move_table(lattice.n)
         else:
-            lattice, points_h, moves = shared.lattice, shared.points_h, shared.moves
+            lattice, points_halfcell, moves = shared.lattice, shared.points_halfcell, shared.moves
         k = scenario.uavs.count
         mix = mixture_of(scenario)
-        radio = _radio(scenario)
+        radio = _radio_and_mobility(scenario)
         return cls(
             lattice=lattice,
             radius=scenario.coverage_radius,
@@ -151,8 +138,8 @@ class WorldRules:
             mixture=mix,
             moving=mix.moving or radio.track_mobility is not None,
             coef=RewardCoefficients.from_config(scenario.reward),
-            start_h=start_points(scenario, lattice, k),
-            points_h=points_h,
+            start_halfcell=start_points(scenario, lattice, k),
+            points_halfcell=points_halfcell,
             moves=moves,
             n_actions=radio.n_actions,
             radii=radio.radii,
@@ -184,10 +171,12 @@ class WorldRules:
         k, n_users, T = self.n_uavs, self.n_users, self.slots
         mix = self.mixture
         xy0, comp = sample_users(rng, n_users, mix)
-        if self.start_h is None:  # random start: a uniform hover point per UAV
-            pos = [self.points_h[i] for i in rng.integers(0, len(self.points_h), size=k)]
+        if self.start_halfcell is None:  # random start: a uniform hover point per UAV
+            pos = [
+                self.points_halfcell[i] for i in rng.integers(0, len(self.points_halfcell), size=k)
+            ]
         else:
-            pos = list(self.start_h)
+            pos = list(self.start_halfcell)
         drift = mix.moving
         velocity = mix.velocities[comp] if drift else None
         jitter = jitter_offsets(rng, n_users, T, mix.jitter_std) if drift else None
@@ -266,111 +255,4 @@ class WorldRules:
                 lat, r, T, xy0, velocity, jitter, track=track, radii=self.user_radii(los_u, lv)
             )
             for lv, r in enumerate(self.radii)
-        )
-
-    # ------------------------------------------------------------------ one slot
-    def step(self, world: WorldState, actions: Sequence[int]) -> SlotRewards:
-        """Play one slot: K valid actions (ints in action order) -> the slot's reward terms.
-
-        ``world`` is advanced in place. An out-of-area action leaves its UAV where it is (the
-        move table's refusal flag sets the penalty term); so does a climb at the top level or a
-        descent at the bottom one.
-        """
-        if world.t >= world.slots:
-            raise RuntimeError("the episode is over: reset first")
-        if not self.plain:
-            return step_levels(self, world, actions)
-        mv = self.moves
-        target, refused, node_h = mv.target, mv.refused, mv.node_h
-        visited = world.visited
-        if len(actions) == 1:  # one UAV: the same lists, built without a loop
-            p, a = world.nodes[0], actions[0]
-            q = target[p][a]
-            nodes, out, pos, new_point = [q], [refused[p][a]], [node_h[q]], [q not in visited]
-        else:
-            nodes, out, pos, new_point = [], [], [], []
-            for p, a in zip(world.nodes, actions, strict=True):
-                q = target[p][a]
-                nodes.append(q)
-                out.append(refused[p][a])
-                pos.append(node_h[q])
-                new_point.append(q not in visited)
-        t = world.t + 1
-        cover = world.coverage
-        table = cover.table
-        cov = [table[q] for q in nodes] if table is not None else cover.nodes(nodes, t)
-        coef = self.coef
-        overlap = overlap_flags(nodes) if self.n_uavs > 1 and coef.overlap_penalty else None
-        r = slot_rewards(cov, new_point, out, overlap, world.tally, coef)
-        world.tally = tally = r.tally  # type: ignore[assignment]
-        visited.update(nodes)
-        world.newly.append(r.newly)
-        world.curve.append(tally.covered.bit_count())  # type: ignore[union-attr]
-        world.t, world.pos, world.nodes, world.last_cov = t, pos, nodes, cov
-        world.last_revisit = (
-            [not new_point[0]] if len(new_point) == 1 else [not v for v in new_point]
-        )
-        world.trajectory.append(pos)
-        world.levels_trajectory.append(world.level)  # unchanged: never edited in place
-        return r
-
-    def move(self, node: int, level: int, action: int) -> tuple[int, int, bool]:
-        """(ground node, level, refused) after ``action`` from ``node`` at ``level``
-        (:func:`uavmulti.sim.levels.move`)."""
-        return move(self, node, level, action)
-
-    # ------------------------------------------------------------------ look-ahead
-    def action_rewards(
-        self, world: WorldState, k: int, committed: Mapping[int, int] | None = None
-    ) -> list[float]:
-        """The reward UAV ``k`` would get for each of its ``n_actions`` actions in the coming slot.
-
-        Computed by :func:`uavmulti.sim.rewards.candidate_totals`, which is :meth:`step`'s
-        :func:`uavmulti.sim.rewards.slot_rewards` term by term (the same floats), on the state at
-        the start of the slot with the users where they will be in that slot (altitude levels and
-        the capacity rule applied as :meth:`step` applies them). ``committed`` maps other UAV
-        indices to the actions they will take (``greedy-seq``); UAVs not in it are left out
-        (``greedy``: each UAV scores its actions alone).
-        """
-        if not self.plain:
-            return action_rewards_levels(self, world, k, committed)
-        mv = self.moves
-        t = world.t + 1
-        visited = world.visited
-        cover = world.coverage
-        node = world.nodes[k]
-        c_nodes = mv.target[node]
-        c_out = mv.refused[node]
-        others = sorted(j for j in committed if j != k) if committed else []
-        if not others:  # greedy, or the first UAV of greedy-seq
-            table = cover.table
-            cov = [table[q] for q in c_nodes] if table is not None else cover.nodes(c_nodes, t)
-            return candidate_totals(
-                (),
-                (),
-                (),
-                (),
-                cov,
-                [q not in visited for q in c_nodes],
-                c_out,
-                c_nodes,
-                world.tally,
-                self.coef,
-            )
-        assert committed is not None
-        o_nodes = [mv.target[world.nodes[j]][committed[j]] for j in others]
-        o_out = [mv.refused[world.nodes[j]][committed[j]] for j in others]
-        cov = cover.nodes([*o_nodes, *c_nodes], t)
-        m = len(others)
-        return candidate_totals(
-            cov[:m],
-            [p not in visited for p in o_nodes],
-            o_out,
-            o_nodes,
-            cov[m:],
-            [p not in visited for p in c_nodes],
-            c_out,
-            c_nodes,
-            world.tally,
-            self.coef,
         )

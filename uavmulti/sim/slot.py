@@ -1,0 +1,285 @@
+"""The rule of one slot: :meth:`SlotRule.step` in five named phases, and the look-ahead
+:meth:`SlotRule.action_rewards` that scores a UAV's actions with the same rule.
+
+:class:`~uavmulti.sim.step.WorldRules` inherits :class:`SlotRule`; the phases read only the
+fields declared here. A slot, for K valid actions:
+
+1. **move** (:meth:`SlotRule._move`): every UAV moves on the lattice (the move rule of
+   :mod:`uavmulti.lattice`, tabulated in the move table), or, with altitude levels, climbs or
+   descends one level (actions :data:`CLIMB` 9 and :data:`DESCEND` 10). A climb or a descent
+   keeps the ground node, so it is no new hover point (V_t is that of a stay) and two UAVs
+   overlap when they share a ground node, at any levels. A move out of the area, a climb at the
+   top level and a descent at the bottom one are refused: the UAV stays, the penalty P applies.
+2. **cover** (:meth:`SlotRule._cover`): the users each UAV covers in slot t (they are where
+   the episode's draw puts them in slot t), with its level's coverage ``world.coverages[level]``
+   (one per line-of-sight draw too, with ``los: random``).
+3. **serve** (:meth:`SlotRule._serve`): with a capacity, each UAV serves at most C of the users
+   it covers (:func:`uavmulti.sim.capacity.serve`, in UAV index order); the served sets are the
+   coverage from here on.
+4. **score** (:meth:`SlotRule._score`): the reward terms
+   (:func:`uavmulti.sim.rewards.slot_rewards`).
+5. **record** (:meth:`SlotRule._record`): the state records the slot.
+
+Without altitude levels and without a capacity (every scenario of the paper) each phase takes
+its first, shortest branch: the move table alone, one coverage, nothing to serve.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+
+import numpy as np
+
+from ..lattice import ACTION_NAMES, N_ACTIONS, Lattice, MoveTable
+from .capacity import serve
+from .rewards import (
+    RewardCoefficients,
+    SlotRewards,
+    Tally,
+    candidate_totals,
+    overlap_flags,
+    slot_rewards,
+)
+from .state import WorldState
+
+__all__ = ["CLIMB", "DESCEND", "SlotRule", "action_names"]
+
+#: The altitude actions, after the nine moves (only with altitude levels).
+CLIMB, DESCEND = N_ACTIONS, N_ACTIONS + 1
+
+
+def action_names(n_actions: int) -> tuple[str, ...]:
+    """Action index -> name: the nine moves, then ``climb`` and ``descend`` with 11 actions."""
+    return ACTION_NAMES + ("climb", "descend") if n_actions > N_ACTIONS else ACTION_NAMES
+
+
+class SlotRule:
+    """:meth:`step` and :meth:`action_rewards` on the fields below (set by ``WorldRules``)."""
+
+    lattice: Lattice
+    moves: MoveTable
+    coef: RewardCoefficients
+    n_uavs: int
+    n_actions: int  # 9, or 11 with altitude levels
+    n_levels: int
+    capacity: int | None  # users one UAV serves in a slot at most (None: no limit)
+
+    # ------------------------------------------------------------------ one slot
+    def step(self, world: WorldState, actions: Sequence[int]) -> SlotRewards:
+        """Play one slot: K valid actions (ints in action order) -> the slot's reward terms.
+
+        ``world`` is advanced in place (the phases of the module docstring).
+        """
+        if world.t >= world.slots:
+            raise RuntimeError("the episode is over: reset first")
+        t = world.t + 1
+        nodes, levels, out, new_point = self._move(world, actions)
+        cov = self._cover(world, nodes, levels, t)
+        if self.capacity is not None:
+            cov = self._serve(world, cov, nodes, t)
+        r = self._score(world.tally, cov, new_point, out, nodes)
+        self._record(world, r, nodes, levels, cov, new_point)
+        return r
+
+    def move(self, node: int, level: int, action: int) -> tuple[int, int, bool]:
+        """(ground node, level, refused) after ``action`` from ``node`` at ``level``: a move of
+        the lattice, or a climb / descent (refused beyond the top or the bottom level)."""
+        if action < N_ACTIONS:
+            mv = self.moves
+            return mv.target[node][action], level, mv.refused[node][action]
+        if action >= self.n_actions:
+            raise ValueError(f"action {action}: expected 0..{self.n_actions - 1}")
+        to = level + 1 if action == CLIMB else level - 1
+        if 0 <= to < self.n_levels:
+            return node, to, False
+        return node, level, True
+
+    def _move(
+        self, world: WorldState, actions: Sequence[int]
+    ) -> tuple[list[int], list[int], list[bool], list[bool]]:
+        """Phase 1: each UAV's ground node, level, refusal flag and whether its hover point is
+        new (hovered by no UAV in an earlier slot). With one level the levels are
+        ``world.level`` itself (the state never edits that list)."""
+        visited = world.visited
+        if self.n_levels == 1:  # the nine moves: the move table alone
+            mv = self.moves
+            target, refused = mv.target, mv.refused
+            if len(actions) == 1:  # one UAV: the same lists, built without a loop
+                p, a = world.nodes[0], actions[0]
+                q = target[p][a]
+                return [q], world.level, [refused[p][a]], [q not in visited]
+            nodes, out, new_point = [], [], []
+            for p, a in zip(world.nodes, actions, strict=True):
+                q = target[p][a]
+                nodes.append(q)
+                out.append(refused[p][a])
+                new_point.append(q not in visited)
+            return nodes, world.level, out, new_point
+        nodes, levels, out, new_point = [], [], [], []
+        for p, lv, a in zip(world.nodes, world.level, actions, strict=True):
+            q, lv2, ref = self.move(p, lv, a)
+            nodes.append(q)
+            levels.append(lv2)
+            out.append(ref)
+            new_point.append(q not in visited)
+        return nodes, levels, out, new_point
+
+    def _cover(
+        self, world: WorldState, nodes: Sequence[int], levels: Sequence[int], t: int
+    ) -> list[int]:
+        """Phase 2: the users each UAV (ground node, level) covers in slot t (a fresh list; one
+        coverage query per level)."""
+        if self.n_levels == 1:
+            cover = world.coverage
+            table = cover.table
+            if table is None:
+                return cover.nodes(nodes, t)
+            return [table[nodes[0]]] if len(nodes) == 1 else [table[q] for q in nodes]
+        covs = world.coverages
+        by_level: dict[int, list[int]] = {}
+        for i, lv in enumerate(levels):
+            by_level.setdefault(lv, []).append(i)
+        if len(by_level) == 1:
+            return covs[levels[0]].nodes(nodes, t)
+        out = [0] * len(nodes)
+        for lv, idx in by_level.items():
+            for i, bits in zip(idx, covs[lv].nodes([nodes[i] for i in idx], t), strict=True):
+                out[i] = bits
+        return out
+
+    def _serve(self, world: WorldState, cov: list[int], nodes: Sequence[int], t: int) -> list[int]:
+        """Phase 3: the capacity rule (:func:`~uavmulti.sim.capacity.serve`) on the coverage
+        sets ``cov`` of UAVs at ``nodes`` (index order) in slot t; ``cov`` itself without a
+        capacity (:meth:`step` skips the call then). Where every UAV's candidates fit, each serves them all (serve's own first
+        case), without building the position arrays."""
+        cap = self.capacity
+        if cap is None:
+            return cov
+        taken, out = 0, []
+        for c in cov:
+            c &= ~taken
+            if c.bit_count() > cap:
+                node_halfcell = self.moves.node_halfcell
+                uav_halfcell = np.array([node_halfcell[q] for q in nodes], dtype=np.float64)
+                uav_xy = uav_halfcell.reshape(-1, 2) * self.lattice.half
+                return serve(cov, world.tally.covered, cap, world.users_at(t), uav_xy)
+            taken |= c
+            out.append(c)
+        return out
+
+    def _score(
+        self,
+        tally: Tally,
+        cov: Sequence[int],
+        new_point: Sequence[bool],
+        out: Sequence[bool],
+        nodes: Sequence[int],
+    ) -> SlotRewards:
+        """Phase 4: the slot's reward terms (:func:`~uavmulti.sim.rewards.slot_rewards`)."""
+        coef = self.coef
+        overlap = overlap_flags(nodes) if len(nodes) > 1 and coef.overlap_penalty else None
+        return slot_rewards(cov, new_point, out, overlap, tally, coef)
+
+    def _record(
+        self,
+        world: WorldState,
+        r: SlotRewards,
+        nodes: list[int],
+        levels: list[int],
+        cov: list[int],
+        new_point: list[bool],
+    ) -> None:
+        """Phase 5: the state records the slot (the one place that writes a finished slot)."""
+        world.tally = tally = r.tally  # type: ignore[assignment]
+        world.visited.update(nodes)
+        world.newly.append(r.newly)
+        world.curve.append(tally.covered.bit_count())  # type: ignore[union-attr]
+        node_halfcell = self.moves.node_halfcell
+        if len(nodes) == 1:  # one UAV: the same lists, built without a loop
+            pos, world.last_revisit = [node_halfcell[nodes[0]]], [not new_point[0]]
+        else:
+            pos = list(map(node_halfcell.__getitem__, nodes))
+            world.last_revisit = [not v for v in new_point]
+        world.t, world.pos, world.nodes, world.last_cov = world.t + 1, pos, nodes, cov
+        world.trajectory.append(pos)
+        world.level = levels
+        world.levels_trajectory.append(levels)  # a new list, or the unchanged one with one level
+
+    # ------------------------------------------------------------------ look-ahead
+    def action_rewards(
+        self, world: WorldState, k: int, committed: Mapping[int, int] | None = None
+    ) -> list[float]:
+        """The reward UAV ``k`` would get for each of its ``n_actions`` actions in the coming slot.
+
+        Computed by :func:`uavmulti.sim.rewards.candidate_totals`, which is :meth:`step`'s
+        :func:`uavmulti.sim.rewards.slot_rewards` term by term (the same floats), on the state at
+        the start of the slot with the users where they will be in that slot (the move, cover and
+        serve phases of :meth:`step`). ``committed`` maps other UAV indices to the actions they
+        will take (``greedy-seq``); UAVs not in it are left out (``greedy``: each UAV scores its
+        actions alone).
+        """
+        t = world.t + 1
+        visited, tally, coef = world.visited, world.tally, self.coef
+        c_nodes, c_out, c_cov = self._candidates(world, k, t)
+        c_new = [q not in visited for q in c_nodes]
+        others = sorted(j for j in committed if j != k) if committed else []
+        if not others and self.capacity is None:  # greedy, or the first UAV of greedy-seq
+            return candidate_totals((), (), (), (), c_cov, c_new, c_out, c_nodes, tally, coef)
+        assert committed is not None or not others
+        o = [self.move(world.nodes[j], world.level[j], committed[j]) for j in others]  # type: ignore[index]
+        o_nodes = [q for q, _, _ in o]
+        o_cov = self._cover(world, o_nodes, [lv for _, lv, _ in o], t)
+        o_new = [q not in visited for q in o_nodes]
+        o_out = [ref for _, _, ref in o]
+        if self.capacity is None:
+            return candidate_totals(
+                o_cov, o_new, o_out, o_nodes, c_cov, c_new, c_out, c_nodes, tally, coef
+            )
+        if all(j < k for j in others):  # k serves last: the others' served sets are fixed
+            o_served = self._serve(world, o_cov, o_nodes, t)
+            taken = 0
+            for c in o_served:
+                taken |= c
+            c_served = [
+                self._serve(world, [c & ~taken], [q], t)[0]
+                for c, q in zip(c_cov, c_nodes, strict=True)
+            ]
+            return candidate_totals(
+                o_served, o_new, o_out, o_nodes, c_served, c_new, c_out, c_nodes, tally, coef
+            )
+        # a committed UAV serves after k: k's choice changes what it serves; a slot per action
+        at = sum(j < k for j in others)
+        totals = []
+        for c, q, npt, ref in zip(c_cov, c_nodes, c_new, c_out, strict=True):
+            nodes = [*o_nodes[:at], q, *o_nodes[at:]]
+            srv = self._serve(world, [*o_cov[:at], c, *o_cov[at:]], nodes, t)
+            new_point = [*o_new[:at], npt, *o_new[at:]]
+            out = [*o_out[:at], ref, *o_out[at:]]
+            totals.append(self._score(tally, srv, new_point, out, nodes).total[at])
+        return totals
+
+    def _candidates(
+        self, world: WorldState, k: int, t: int
+    ) -> tuple[Sequence[int], Sequence[bool], list[int]]:
+        """UAV k's ``n_actions`` candidates in slot t: ground nodes, refusal flags, coverage
+        (:meth:`move` for every action; the nine moves in one coverage query)."""
+        mv = self.moves
+        node = world.nodes[k]
+        nodes, out = mv.target[node], mv.refused[node]
+        if self.n_levels == 1:
+            cover = world.coverage
+            table = cover.table
+            cov = [table[q] for q in nodes] if table is not None else cover.nodes(nodes, t)
+            return nodes, out, cov
+        covs, lv = world.coverages, world.level[k]
+        cov = covs[lv].nodes(nodes, t)
+        nodes, out = list(nodes), list(out)
+        for to in (lv + 1, lv - 1):  # CLIMB, DESCEND
+            nodes.append(node)
+            if 0 <= to < self.n_levels:
+                out.append(False)
+                cov.append(covs[to].nodes((node,), t)[0])
+            else:  # refused: stays, covers what a stay covers
+                out.append(True)
+                cov.append(cov[0])
+        return nodes, out, cov
