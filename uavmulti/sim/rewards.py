@@ -165,10 +165,15 @@ def credit_new_users(cov: Sequence[int], newly: int, mode: str) -> list[float]:
         return [float(newly.bit_count())] * k
     if k == 1:
         return [float((cov[0] & newly).bit_count())]
-    hits = [c & newly for c in cov]
-    counts = [h.bit_count() for h in hits]
-    if sum(counts) == newly.bit_count():  # no new user shared: each UAV keeps its own (the
-        return [float(c) for c in counts]  # general split below gives 0.0 + c / 1, the same)
+    hits, own, total = [], [], 0  # one loop (a comprehension per list costs more, K small)
+    for c in cov:
+        h = c & newly
+        n = h.bit_count()
+        hits.append(h)
+        own.append(float(n))
+        total += n
+    if total == newly.bit_count():  # no new user shared: each UAV keeps its own (the
+        return own  # general split below gives 0.0 + c / 1, the same)
     planes: tuple[int, ...] = ()
     for h in hits:
         planes = _increment(planes, h)
@@ -249,10 +254,15 @@ def slot_rewards(
     new_users = credit_new_users(cov, newly, coef.mode)
     jain, after = tally.after(now)
     f = jain if coef.fairness else 0.0
-    v = [g if x else 0.0 for x in new_point]
-    p = [pen if x else 0.0 for x in out_of_area]
-    o = [ovp if x else 0.0 for x in overlap] if overlap is not None else [0.0] * k
-    total = [new_users[i] + v[i] + f + p[i] + o[i] for i in range(k)]
+    v, p, o, total = [], [], [], []  # one loop (a comprehension per list costs more, K small)
+    for nu, npt, out, ov in zip(
+        new_users, new_point, out_of_area, overlap or (False,) * k, strict=True
+    ):
+        vi, pi, oi = g if npt else 0.0, pen if out else 0.0, ovp if ov else 0.0
+        v.append(vi)
+        p.append(pi)
+        o.append(oi)
+        total.append(nu + vi + f + pi + oi)
     return SlotRewards(total, new_users, v, [f] * k, p, o, now, newly, jain, after)
 
 
