@@ -1,6 +1,6 @@
 """The training path's env side: PettingZoo parallel env -> SuperSuit -> an SB3 VecEnv.
 
-``uavmulti.parallel_env`` (K UAVs) is wrapped in :class:`EpisodeStats` (episode metrics in the
+``uavmulti.parallel_env`` (K UAVs) is wrapped in :class:`EpisodeStatsWrapper` (episode metrics in the
 last step's info, a per-copy seed, and the training reward's scale), then SuperSuit's ``pettingzoo_env_to_vec_env_v1`` makes
 each UAV one entry of a vector env and ``concat_vec_envs_v1(..., base_class="stable_baselines3")``
 stacks C copies: the SB3 VecEnv has K·C entries and one network serves all UAVs (parameter
@@ -10,9 +10,9 @@ Seeding: ``concat_vec_envs_v1`` copies the env with cloudpickle and SB3 resets w
 so each copy gets its own seed (base seed + copy index) through :func:`seed_copies`, used by the
 copy's first reset; later resets continue the copy's generator.
 
-Each copy remembers how its last reset started (:attr:`EpisodeStats.last_reset`: the seed, or
+Each copy remembers how its last reset started (:attr:`EpisodeStatsWrapper.last_reset`: the seed, or
 the state of the env's generator just before the reset drew the episode) and the actions it
-took since (:attr:`EpisodeStats.actions`). :func:`reset_records` and :func:`replay_resets` use
+took since (:attr:`EpisodeStatsWrapper.actions`). :func:`reset_records` and :func:`replay_resets` use
 them to resume a run exactly: restored, the copies' next reset draws the same episodes again and
 replays each copy's actions, so a copy stopped in the middle of an episode (copies whose T
 differs, as on a scenario family, do not end their episodes together) continues from the same
@@ -35,7 +35,7 @@ from ..scenario import Scenario
 from ..sim.metrics import avg_delay, first_cover_counts
 
 __all__ = [
-    "EpisodeStats",
+    "EpisodeStatsWrapper",
     "make_vec_env",
     "seed_copies",
     "copies_of",
@@ -48,7 +48,7 @@ __all__ = [
 EPISODE_KEY = "uavmulti_episode"
 
 
-class EpisodeStats(ParallelEnv):
+class EpisodeStatsWrapper(ParallelEnv):
     """A thin parallel-env wrapper: at the last slot it adds ``info[EPISODE_KEY]`` =
     ``{"distinct_users", "avg_delay", "fairness"}`` to the first UAV's info (read from the
     env's state before SuperSuit resets it), its first reset uses ``first_seed``, and every
@@ -133,8 +133,8 @@ class EpisodeStats(ParallelEnv):
         raise NotImplementedError
 
 
-def copies_of(venv: Any) -> list[EpisodeStats]:
-    """The :class:`EpisodeStats` copies inside a vector env made by :func:`make_vec_env`."""
+def copies_of(venv: Any) -> list[EpisodeStatsWrapper]:
+    """The :class:`EpisodeStatsWrapper` copies inside a vector env made by :func:`make_vec_env`."""
     inner = venv
     while not hasattr(inner, "vec_envs"):
         inner = inner.venv
@@ -201,7 +201,7 @@ def _mixed_teams(
 
     def one(team: int) -> Any:
         env = CoverageParallelEnv(scenario, n_uavs=team, **overrides)
-        return ss.pettingzoo_env_to_vec_env_v1(EpisodeStats(env, reward_scale=reward_scale))
+        return ss.pettingzoo_env_to_vec_env_v1(EpisodeStatsWrapper(env, reward_scale=reward_scale))
 
     vecs = [one(int(k)) for k in teams]
     spaces_ = {(repr(v.observation_space), repr(v.action_space)) for v in vecs}
@@ -239,7 +239,7 @@ def make_vec_env(
         raise ValueError(f"n_envs: expected a positive number, got {n_envs}")
     if teams is None:
         env = CoverageParallelEnv(scenario, n_uavs=n_uavs, **(overrides or {}))
-        base = EpisodeStats(env, reward_scale=reward_scale)
+        base = EpisodeStatsWrapper(env, reward_scale=reward_scale)
         vec = ss.pettingzoo_env_to_vec_env_v1(base)
         venv = ss.concat_vec_envs_v1(vec, n_envs, num_cpus=0, base_class="stable_baselines3")
     else:
