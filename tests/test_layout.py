@@ -8,6 +8,7 @@ circle. Two graphs are checked: modules, and the layers (subpackages and top-lev
 from __future__ import annotations
 
 import ast
+import re
 from pathlib import Path
 
 import pytest
@@ -31,13 +32,13 @@ LAYERS = (
 MAX_LINES = 500
 
 
-def _module_name(path: Path) -> str:
-    parts = ["uavmulti", *path.relative_to(ROOT).with_suffix("").parts]
+def _module_name(path: Path, root: Path = ROOT) -> str:
+    parts = ["uavmulti", *path.relative_to(root).with_suffix("").parts]
     return ".".join(parts[:-1] if parts[-1] == "__init__" else parts)
 
 
-def _modules() -> dict[str, Path]:
-    return {_module_name(p): p for p in sorted(ROOT.rglob("*.py"))}
+def _modules(root: Path = ROOT) -> dict[str, Path]:
+    return {_module_name(p, root): p for p in sorted(root.rglob("*.py"))}
 
 
 def _imports(name: str, path: Path, known: set[str]) -> set[str]:
@@ -77,8 +78,9 @@ def _imports(name: str, path: Path, known: set[str]) -> set[str]:
     return out
 
 
-def _graph() -> dict[str, set[str]]:
-    mods = _modules()
+def _graph(root: Path = ROOT) -> dict[str, set[str]]:
+    """Module -> the uavmulti modules it imports, for the package at ``root``."""
+    mods = _modules(root)
     known = set(mods)
     return {name: _imports(name, path, known) for name, path in mods.items()}
 
@@ -118,16 +120,18 @@ def test_the_graph_is_read():
     )
 
 
-def test_no_module_import_cycle():
+def import_cycle(root: Path = ROOT) -> list[str] | None:
+    """A cycle of imports among the modules of the package at ``root``, or None."""
     # the package root re-exports the public API; its own edges are not part of the flow
-    g = {k: {m for m in v if m != "uavmulti"} for k, v in _graph().items() if k != "uavmulti"}
-    assert _find_cycle(g) is None, " -> ".join(_find_cycle(g) or [])
+    g = {k: {m for m in v if m != "uavmulti"} for k, v in _graph(root).items() if k != "uavmulti"}
+    return _find_cycle(g)
 
 
-def test_layers_import_only_lower_layers():
+def imports_against_the_flow(root: Path = ROOT) -> list[str]:
+    """``module -> dependency`` for every import of a higher layer in the package at ``root``."""
     rank = {name: i for i, group in enumerate(LAYERS) for name in group}
     bad = []
-    for mod, deps in _graph().items():
+    for mod, deps in _graph(root).items():
         src = _layer(mod)
         if src in ("", "__main__"):
             continue
@@ -138,10 +142,54 @@ def test_layers_import_only_lower_layers():
                 continue
             if rank[dst] > rank[src]:
                 bad.append(f"{mod} -> {dep}")
-    assert not bad, "imports against the flow:\n" + "\n".join(sorted(bad))
+    return sorted(bad)
+
+
+def test_no_module_import_cycle():
+    cycle = import_cycle()
+    assert cycle is None, " -> ".join(cycle or [])
+
+
+def test_layers_import_only_lower_layers():
+    bad = imports_against_the_flow()
+    assert not bad, "imports against the flow:\n" + "\n".join(bad)
 
 
 @pytest.mark.parametrize("name", sorted(_modules()))
 def test_module_is_small(name):
     lines = _modules()[name].read_text(encoding="utf-8").count("\n")
     assert lines <= MAX_LINES, f"{name}: {lines} lines (limit {MAX_LINES})"
+
+
+# ------------------------------------------------------------------ the map in docs/extending.md
+EXTENDING = ROOT.parent / "docs" / "extending.md"
+
+
+def _layout_table() -> set[str]:
+    """The modules the layout table of docs/extending.md names, as paths under the repository:
+    a row's first cell is a module (``uavmulti/io.py``) or a package (``uavmulti/sim/``), whose
+    modules are the ``name.py`` written in backticks in the row's second cell."""
+    named: set[str] = set()
+    for line in EXTENDING.read_text(encoding="utf-8").splitlines():
+        cells = [c.strip() for c in line.split("|")]
+        if len(cells) < 4 or not re.fullmatch(r"`uavmulti/[\w/.]*`", cells[1]):
+            continue
+        first = cells[1].strip("`")
+        if first.endswith(".py"):
+            named.add(first)
+        else:
+            named.update(first + m for m in re.findall(r"`(\w+\.py)`", cells[2]))
+    return named
+
+
+def test_every_module_is_in_the_layout_table():
+    named = _layout_table()
+    assert "uavmulti/sim/step.py" in named and "uavmulti/io.py" in named  # the table is read
+    modules = {
+        p.relative_to(ROOT.parent).as_posix() for p in ROOT.rglob("*.py") if p.name != "__init__.py"
+    }
+    missing, stale = sorted(modules - named), sorted(named - modules)
+    assert not missing, "docs/extending.md's layout table does not name: " + ", ".join(missing)
+    assert not stale, "docs/extending.md's layout table names modules that do not exist: " + (
+        ", ".join(stale)
+    )
