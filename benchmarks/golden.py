@@ -13,9 +13,10 @@ Run from the repository root::
 ``oracle`` with ``--oracle-episodes`` (a case that runs longer than ``--oracle-limit`` seconds is
 left out and listed as skipped), and a few runs with options: ``--gap``, ``--set`` scenario and
 policy overrides, ``--n-uavs``, a capacity added to altitude levels. Each case writes
-``DIR/<case>.json``; ``DIR/manifest.json`` lists every case with its command line and whether it
+``DIR/<case>.json`` (and its streamed episodes, ``DIR/<case>.episodes.jsonl``); ``DIR/manifest.json`` lists every case with its command line and whether it
 was written or skipped. ``--like OLD`` runs exactly the cases ``OLD/manifest.json`` wrote (no
-time limit), so that two runs hold the same files. ``--compare A B`` compares the two folders
+time limit), so that two runs hold the same files; ``--only TEXT`` keeps the cases whose name
+contains TEXT. ``--compare A B`` compares the two folders
 file by file, byte for byte, prints every difference (a missing file, the first differing JSON
 path) and exits 1 when there is any, 0 when there is none.
 """
@@ -139,8 +140,9 @@ def run_case(
     t0 = time.perf_counter()
     try:
         proc = subprocess.run(cmd, env=_env(tree), capture_output=True, text=True, timeout=limit)
-    except subprocess.TimeoutExpired:
-        target.unlink(missing_ok=True)
+    except subprocess.TimeoutExpired:  # what the stopped case had written goes too
+        for left in [target, out_dir / f"{name}.episodes.jsonl", *out_dir.glob(f".{name}.*")]:
+            left.unlink(missing_ok=True)
         return {"scenario": scn, "args": argv, "status": f"skipped (over {limit:g} s)"}
     secs = time.perf_counter() - t0
     if proc.returncode != 0:
@@ -166,6 +168,7 @@ def generate(args: argparse.Namespace) -> int:
         ]
     else:
         todo = [(n, s, a, args.oracle_limit if lim else None) for n, s, a, lim in cases(tree, args)]
+    todo = [case for case in todo if args.only in case[0]]
     manifest: dict[str, Any] = {}
     failed = 0
     for i, (name, scn, argv, limit) in enumerate(todo, 1):
@@ -197,8 +200,9 @@ def _first_difference(a: Any, b: Any, path: str = "") -> str:
 
 
 def compare(a_dir: Path, b_dir: Path) -> int:
-    names = sorted({p.name for p in a_dir.glob("*.json")} | {p.name for p in b_dir.glob("*.json")})
-    names.remove("manifest.json") if "manifest.json" in names else None
+    names = sorted(
+        ({p.name for p in a_dir.iterdir()} | {p.name for p in b_dir.iterdir()}) - {"manifest.json"}
+    )
     diffs = 0
     for name in names:
         a, b = a_dir / name, b_dir / name
@@ -211,8 +215,9 @@ def compare(a_dir: Path, b_dir: Path) -> int:
             diffs += 1
             try:
                 where = _first_difference(json.loads(ab), json.loads(bb))
-            except ValueError:
-                where = "not JSON"
+            except ValueError:  # the streamed episodes: one JSON document per line
+                lines = zip(ab.splitlines(), bb.splitlines(), strict=False)
+                where = next((f"line {i}" for i, (x, y) in enumerate(lines, 1) if x != y), "end")
             print(f"DIFF {name}: {where}")
     print(f"{len(names)} files compared, {diffs} differ")
     return 1 if diffs else 0
@@ -233,6 +238,7 @@ def main(argv: list[str] | None = None) -> int:
     )
     ap.add_argument("--lookahead-episodes", type=int, default=5)
     ap.add_argument("--oracle-episodes", type=int, default=2)
+    ap.add_argument("--only", default="", help="run the cases whose name contains this text")
     ap.add_argument(
         "--oracle-limit", type=float, default=20.0, help="seconds before an oracle case is skipped"
     )

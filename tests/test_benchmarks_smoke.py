@@ -50,6 +50,15 @@ CASES: dict[str, tuple[list[str], list[str]]] = {
         ["--episodes", "1", "--scenarios", "paper/large_var_k4", "--horizons", "1"],
         ["| paper/large_var_k4 |", "lookahead h=1", "users / greedy"],
     ),
+    "golden.py": (
+        ["--out", "{tmp}", "--only", "greedy_paper_large_var_k4", "--episodes", "1"],
+        ["greedy_paper_large_var_k4: written", "2 written, 0 failed"],
+    ),
+    "ab_speed.py": (
+        ["--base", ".", "--repeats", "1", "--steps", "50", "--greedy-episodes", "1"]
+        + ["--only", "large_var_k4"],
+        ["paper/large_var_k4 random N=1", "paper/large_var_k4 greedy N=1", "x base: worst"],
+    ),
     "radio_speed.py": (
         ["--repeats", "1", "--steps", "100", "--greedy-episodes", "1", "--ns", "1"],
         ["| disk ", "| gauss-markov ", "random, N=1", "greedy, N=1", "x disk: worst"],
