@@ -59,7 +59,6 @@ class SlotRule:
     lattice: Lattice
     moves: MoveTable
     coef: RewardCoefficients
-    n_uavs: int
     n_actions: int  # 9, or 11 with altitude levels
     n_levels: int
     capacity: int | None  # users one UAV serves in a slot at most (None: no limit)

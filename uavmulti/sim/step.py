@@ -11,8 +11,8 @@ planner can drive the same rules on a copy of the env's world::
     rewards = rules.step(world, [3, 1])       # one slot for K = 2 UAVs: SlotRewards
 
 The slot itself, :meth:`WorldRules.step` in its five phases (move, cover, serve, score,
-record) and the look-ahead :meth:`WorldRules.action_rewards`, is :class:`~uavmulti.sim.slot.SlotRule`,
-which :class:`WorldRules` inherits.
+record), and the look-ahead :meth:`WorldRules.action_rewards` are those of
+:class:`~uavmulti.sim.slot.SlotRule`, which :class:`WorldRules` inherits.
 """
 
 from __future__ import annotations
@@ -92,10 +92,10 @@ class WorldRules(SlotRule):
     mixture: Mixture
     moving: bool  # whether users move (cluster drift, a random walk or tracks), computed once
     coef: RewardCoefficients
-    start_halfcell: tuple[tuple[int, int], ...] | None  # K start points, or None for a random start
-    points_halfcell: tuple[
-        tuple[int, int], ...
-    ]  # every hover point (random starts draw from these)
+    #: the K start hover points in half-cell coordinates, or None for a random start
+    start_halfcell: tuple[tuple[int, int], ...] | None
+    #: every hover point in half-cell coordinates (random starts draw from these)
+    points_halfcell: tuple[tuple[int, int], ...]
     moves: MoveTable
     n_actions: int = N_ACTIONS  # 9, or 11 with altitude levels (CLIMB, DESCEND)
     radii: tuple[float, ...] = ()  # ground radius per altitude level (mean path loss); (radius,)
@@ -172,9 +172,8 @@ class WorldRules(SlotRule):
         mix = self.mixture
         xy0, comp = sample_users(rng, n_users, mix)
         if self.start_halfcell is None:  # random start: a uniform hover point per UAV
-            pos = [
-                self.points_halfcell[i] for i in rng.integers(0, len(self.points_halfcell), size=k)
-            ]
+            points = self.points_halfcell
+            pos = [points[i] for i in rng.integers(0, len(points), size=k)]
         else:
             pos = list(self.start_halfcell)
         drift = mix.moving
