@@ -13,7 +13,7 @@ from uavmulti.cli import app as cli
 def test_a_generalist_report_has_the_table_across_scenarios(tmp_path, monkeypatch):
     # two scenarios stand for the bundled ones, to keep the test short
     monkeypatch.setattr(
-        uavmulti.scenario, "bundled_scenarios", lambda: ["paper/large_var_k4", "multi/k4_two_uavs"]
+        uavmulti.scenario, "bundled_scenarios", lambda: ["paper/large_var_k4", "multi/k4_two_uavs", "city/a2g_3km_k12"]
     )
     run = tmp_path / "gen"
     argv = ["train", "families/mixed", "--preset", "generalist", "--n-uavs", "1"]
@@ -24,6 +24,7 @@ def test_a_generalist_report_has_the_table_across_scenarios(tmp_path, monkeypatc
     assert "## Every bundled scenario" in report
     for name in ("paper/large_var_k4", "multi/k4_two_uavs"):
         assert f"| {name} | dqn (informed) |" in report
+    assert "city/" not in report  # outside the family the model was trained on: left out
     assert "lookahead h=2" in report and "greedy-seq" in report
     assert (run / "across" / "across.csv").is_file() and (
         run / "across" / "across_users.png"

@@ -219,26 +219,36 @@ def train_and_report(cfg: TrainConfig, bundled_table: bool | None = None) -> Tra
 
 
 def _report_across(run: Path, cfg: TrainConfig) -> None:
-    """The report gets one table over every bundled scenario: the model beside
+    """The report gets one table over every bundled scenario the model is accepted on (inside
+    the family it was trained on): the model beside
     greedy, greedy-seq, the look-ahead planner (h = 2) and the oracle (on at most 20 of the
     episodes), written to ``run/across/`` and appended to ``report.md``."""
     from ..analysis.across import generalist_specs
     from ..analysis.across_files import across_markdown, run_across
     from ..io import atomic_write_text
-    from ..scenario import bundled_scenarios
+    from ..policies.dqn import trained_family
+    from ..rl.loader import read_metadata
+    from ..scenario import bundled_scenarios, load_scenario
 
+    # the scenarios the model is accepted on: inside its family (a model of one scenario: all)
+    family = trained_family(read_metadata(run / "model.zip"), run / "model.zip")
+    names = [
+        n
+        for n in bundled_scenarios()
+        if family is None or family.contains(load_scenario(n)) is None
+    ]
     table = run_across(
-        bundled_scenarios(),
+        names,
         generalist_specs(run / "model.zip"),
         run / "across",
-        title="Every bundled scenario",
+        title="Every bundled scenario inside its family",
         episodes=cfg.eval_episodes,
         seed=cfg.eval_seed,
         oracle_episodes=min(20, cfg.eval_episodes),
     )
     report = run / "report.md"
     text = report.read_text(encoding="utf-8") if report.is_file() else ""
-    body = across_markdown(table, "Every bundled scenario", level=2)
+    body = across_markdown(table, "Every bundled scenario inside its family", level=2)
     atomic_write_text(report, text.rstrip() + "\n\n" + body.rstrip() + "\n")
 
 
