@@ -250,3 +250,17 @@ def test_results_file_has_the_bytes_of_write_json(runs, tmp_path):
     for name, res in (("inline", inline), ("streamed", streamed)):
         write_json(tmp_path / f"{name}.json", res)
         assert (tmp_path / f"{name}.json").read_bytes() == (d / f"{name}.json").read_bytes()
+
+
+@pytest.mark.parametrize(("episodes", "fmt"), [(2, FORMAT_INLINE), (3, FORMAT_STREAMED)])
+def test_inline_episodes_is_the_last_run_kept_inline(tmp_path, episodes, fmt):
+    """ "Up to ``inline_episodes`` episodes": a run of exactly that many is format 1 with its
+    per-episode lists; one more is format 2, the episodes only in the lines file."""
+    out = tmp_path / "r.json"
+    kw = dict(seed=4, overrides={"slots": 4})
+    res = evaluate(SCN, "greedy", episodes=episodes, out=out, inline_episodes=2, **kw)
+    on_disk = json.loads(out.read_text(encoding="utf-8"))
+    assert res["format"] == on_disk["format"] == fmt
+    assert ("per_episode" in on_disk) == (fmt == FORMAT_INLINE)
+    assert len(list(iter_episodes(episodes_path(out)))) == episodes
+    assert on_disk["episodes"] == load_results(out)["episodes"] == episodes

@@ -184,3 +184,36 @@ def test_dqn_trained_on_another_observation_is_evaluated_on_it(tmp_path: Path) -
         ).read_text()
     )
     assert res["overrides"] == {"obs": "demand"}
+
+
+SMALL = """\
+name: small
+scenarios: [paper/large_var_k4]
+seeds: [0, 1, 2]
+policies: [greedy]
+evaluate: {episodes: 1, seed: 1000}
+"""
+
+
+def test_resume_computes_exactly_the_unfinished_cells(tmp_path: Path) -> None:
+    """The fast guard of resume: of three cells, the one removed and the one left half-written
+    are computed again, the finished one is skipped, and the sweep ends complete."""
+    sweep = _sweep(tmp_path, SMALL)
+    out = tmp_path / "run"
+    cells = expand(sweep)
+    first = run_sweep(sweep, out, workers=1, log=None)
+    assert first.complete and sorted(first.computed) == sorted(c.id for c in cells)
+    results = {c.id: (out / CELLS / c.id / "results.json").read_bytes() for c in cells}
+    shutil.rmtree(out / CELLS / cells[1].id)  # lost
+    shutil.move(out / CELLS / cells[2].id, out / CELLS / f".tmp-{cells[2].id}-dead")  # half
+    lines: list[str] = []
+    second = run_sweep(sweep, out, workers=1, log=lines.append)
+    assert second.skipped == [cells[0].id]
+    assert sorted(second.computed) == sorted([cells[1].id, cells[2].id])
+    assert second.complete and not second.failed
+    assert not list((out / CELLS).glob(".tmp-*"))
+    for c in cells:  # recomputed the same, bit for bit
+        assert (out / CELLS / c.id / "results.json").read_bytes() == results[c.id]
+    assert lines[0] == "removed the unfinished cells of an interrupted run"
+    assert any(line.startswith("1 of 3 cells already finished") for line in lines)
+    assert len(read_table(out / "table.csv")) == 3

@@ -316,3 +316,37 @@ def test_a_loose_bound_is_reported_not_optimal(monkeypatch) -> None:
     sol = solve_episode(env)
     assert sol.upper_bound == env.n_users + 5 > sol.distinct_users
     assert not sol.optimal
+
+
+def test_the_bound_check_at_its_edge() -> None:
+    """users == bound is allowed (that is an optimal plan); one user above it raises."""
+    from uavmulti.oracle.solve import _check_bound
+
+    _check_bound(7, 7, "trivial")
+    _check_bound(0, 0, "trivial")
+    _check_bound(6, 7, "milp")
+    with pytest.raises(AssertionError, match="covers 8 users, above the milp upper bound 7"):
+        _check_bound(8, 7, "milp")
+    with pytest.raises(AssertionError, match="covers 1 users, above the trivial upper bound 0"):
+        _check_bound(1, 0, "trivial")
+
+
+def test_a_bound_one_below_the_plan_raises(monkeypatch) -> None:
+    """A MILP bound exactly one below the plan the searches find: raised, naming both."""
+    import uavmulti.oracle.solve as solve_mod
+
+    env = _two_uav_env()
+    monkeypatch.setattr(solve_mod, "trivial_bound", lambda inst: inst.n_users + 5)
+    monkeypatch.setattr(
+        solve_mod, "milp_solve", lambda inst, *a: (inst.n_users + 5, None, False, 0)
+    )
+    found = solve_episode(env).distinct_users
+    assert found >= 1
+    monkeypatch.setattr(solve_mod, "milp_solve", lambda inst, *a: (found - 1, None, True, 0))
+    msg = f"covers {found} users, above the milp upper bound {found - 1}"
+    with pytest.raises(AssertionError, match=msg):
+        solve_episode(env)
+    # and a bound equal to the plan is an optimal plan, no error
+    monkeypatch.setattr(solve_mod, "milp_solve", lambda inst, *a: (found, None, True, 0))
+    sol = solve_episode(env)
+    assert sol.upper_bound == sol.distinct_users == found and sol.optimal
