@@ -38,6 +38,7 @@ CASES: dict[str, tuple[list[str], list[str]]] = {
         ["| paper/large_var_k4 | greedy |", "lookahead h=2", "## Targets"],
     ),
     "eval_memory.py": (["--episodes", "2", "4"], ["peak RSS ratio"]),
+    "mutate.py": (["--dry-run"], ["uavmulti/experiments/stats.py", "mutation/report.md"]),
     "obs_speed.py": (
         ["--steps", "200", "--repeats", "1"],
         ["× paper time", "| paper/large_var_k4", "| demand ", "demand step <= 3x paper step"],
