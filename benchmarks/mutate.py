@@ -5,6 +5,7 @@ the ``mutation`` extra)::
 
     .venv/bin/python benchmarks/mutate.py --sample 150 --seed 0       # a deterministic sample
     .venv/bin/python benchmarks/mutate.py --modules uavmulti/experiments/stats.py
+    .venv/bin/python benchmarks/mutate.py --sample 150 --seed 0 --survivors   # after new tests
     .venv/bin/python benchmarks/mutate.py --report-only               # rewrite the report
     .venv/bin/python benchmarks/mutate.py --dry-run                   # what it would run
 
@@ -14,8 +15,9 @@ evaluation, the sweep statistics, claims and runner; the fast tests of those lay
 copies the package into ``mutants/`` (ignored by git), runs the selected tests once to learn
 which tests call which function, and then runs, per mutant, only the tests that call the mutated
 function (``-x``: the first failure kills it). Results are kept in ``mutants/``: a later run
-tests only mutants not yet tested and those of functions that changed since (``--rerun``:
-retest the chosen ones anyway).
+tests only mutants not yet tested and those of functions that changed since (``--survivors``:
+also retest the chosen mutants that survived, after adding tests; ``--rerun``: retest all the
+chosen ones).
 
 The sample: every mutant of the chosen modules, sorted by name, then ``--sample N`` of them
 drawn with ``random.Random(--seed)``; the same sources, N and seed give the same mutants.
@@ -201,6 +203,11 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--modules", nargs="+", help="only these modules (paths, glob patterns)")
     ap.add_argument("--jobs", type=int, default=2, help="mutants tested at once (default 2)")
     ap.add_argument("--rerun", action="store_true", help="retest chosen mutants already tested")
+    ap.add_argument(
+        "--survivors",
+        action="store_true",
+        help="retest the chosen mutants that survived (new tests)",
+    )
     ap.add_argument("--report-only", action="store_true", help="rewrite the report, run nothing")
     ap.add_argument("--dry-run", action="store_true", help="say what would run, run nothing")
     args = ap.parse_args(argv)
@@ -220,7 +227,8 @@ def main(argv: list[str] | None = None) -> int:
     chosen = choose(list(codes), args.modules, args.sample, args.seed)
     if not args.report_only:
         covered = _covered()
-        todo = [n for n in chosen if _mangled(n) in covered and (args.rerun or codes[n] is None)]
+        retest = (lambda c: c is None or c in SURVIVED) if args.survivors else (lambda c: c is None)
+        todo = [n for n in chosen if _mangled(n) in covered and (args.rerun or retest(codes[n]))]
         print(f"{len(chosen)} mutants chosen, {len(todo)} to test")
         if todo:
             cmd = _mutmut("run", "--max-children", str(args.jobs), *todo)

@@ -124,3 +124,31 @@ def test_evaluate_rejects_bad_arguments():
         evaluate("paper/large_var_k4", "greedy", episodes=0)
     with pytest.raises(ValueError, match="unknown policy"):
         evaluate("paper/large_var_k4", "nope", episodes=1)
+
+
+@pytest.mark.parametrize(
+    ("best", "bound", "achieved", "ratio", "ratio_lb"),
+    [
+        (4, 5, 2, 0.5, 0.4),
+        (1, 1, 0, 0.0, 0.0),  # the oracle covers one user, the policy none
+        (1, 2, 1, 1.0, 0.5),
+        (0, 0, 0, 1.0, 1.0),  # nobody can be covered: both ratios are 1 by definition
+    ],
+)
+def test_gap_fields_by_hand(monkeypatch, best, bound, achieved, ratio, ratio_lb):
+    import types
+
+    import uavmulti.oracle.solve as solve_mod
+    from uavmulti.analysis.evaluation import _gap_fields
+
+    sol = types.SimpleNamespace(distinct_users=best, upper_bound=bound, optimal=best == bound)
+    monkeypatch.setattr(solve_mod, "solve_episode", lambda env, **kw: sol)
+    got = _gap_fields(CoverageParallelEnv(point_scenario()), 0, achieved, None)
+    assert got == {
+        "oracle_distinct_users": best,
+        "oracle_upper_bound": bound,
+        "oracle_optimal": best == bound,
+        "gap": best - achieved,
+        "gap_ratio": ratio,
+        "gap_ratio_lb": ratio_lb,
+    }

@@ -264,3 +264,31 @@ def test_inline_episodes_is_the_last_run_kept_inline(tmp_path, episodes, fmt):
     assert ("per_episode" in on_disk) == (fmt == FORMAT_INLINE)
     assert len(list(iter_episodes(episodes_path(out)))) == episodes
     assert on_disk["episodes"] == load_results(out)["episodes"] == episodes
+
+
+def test_streamed_summary_counts_the_episodes_that_cover_everyone(tmp_path):
+    """Pr(U = N) of a format-2 file equals the in-memory one on a world where greedy covers all
+    users (every user on one point next to the start)."""
+    from conftest import point_scenario
+
+    scn = point_scenario(uavs={"slots": 6})
+    mem = evaluate(scn, "greedy", episodes=3, seed=0)
+    streamed = evaluate(
+        scn, "greedy", episodes=3, seed=0, out=tmp_path / "s.json", inline_episodes=0
+    )
+    assert streamed["format"] == FORMAT_STREAMED
+    assert mem["summary"]["p_all_users"] == 1.0
+    assert streamed["summary"] == mem["summary"]
+    assert load_results(tmp_path / "s.json")["summary"] == mem["summary"]
+
+
+def test_a_format_2_file_that_carries_its_episodes_is_read_as_it_is(tmp_path):
+    """A format-2 dict with its ``per_episode`` lists already in it (a loaded file written back)
+    needs no lines file."""
+    evaluate(SCN, "greedy", out=tmp_path / "s.json", inline_episodes=0, **KW)
+    data = load_results(tmp_path / "s.json", skip=())
+    del data["_path"], data["episodes_file"]
+    write_json(tmp_path / "copy.json", data)
+    back = load_results(tmp_path / "copy.json", skip=())
+    assert back["format"] == FORMAT_STREAMED
+    assert back["per_episode"]["distinct_users"] == data["per_episode"]["distinct_users"]

@@ -350,3 +350,26 @@ def test_a_bound_one_below_the_plan_raises(monkeypatch) -> None:
     monkeypatch.setattr(solve_mod, "milp_solve", lambda inst, *a: (found, None, True, 0))
     sol = solve_episode(env)
     assert sol.upper_bound == sol.distinct_users == found and sol.optimal
+
+
+def test_coordinate_descent_makes_another_pass_after_an_improvement(monkeypatch) -> None:
+    """ "While that improves the plan": a pass that improved is followed by another (K beams
+    each), up to ``rounds``; a pass that did not ends the descent."""
+    import uavmulti.oracle.beam as beam_mod
+
+    env = _two_uav_env()
+    inst = build_instance(env)
+    calls: list[int] = []
+
+    def counting(*a, **kw):
+        calls.append(1)
+        return beam_search(*a, **kw)
+
+    monkeypatch.setattr(beam_mod, "beam_search", counting)
+    still = [[0] * inst.n_uavs for _ in range(inst.slots)]  # every UAV stays where it starts
+    plan = beam_mod.coordinate_descent(inst, still, rounds=2)
+    assert plan_value(inst, plan)[0] > plan_value(inst, still)[0]
+    assert len(calls) == 2 * inst.n_uavs  # improved in the first pass, so a second one
+    calls.clear()
+    again = beam_mod.coordinate_descent(inst, plan, rounds=1)
+    assert len(calls) == inst.n_uavs and plan_value(inst, again) >= plan_value(inst, plan)
