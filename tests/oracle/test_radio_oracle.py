@@ -393,3 +393,27 @@ def test_rollout_is_the_lookahead_policy_on_the_instance(k, capacity, mobility, 
                 played.append([acts[a] for a in env.agents])
                 env.step(acts)
             assert played == plan
+
+
+def test_capacity_methods_name_the_plan_that_won_and_the_bound(monkeypatch) -> None:
+    """``method`` is "plan/bound": the uncapacitated search's plan where nothing beat it, else
+    the beam, rollout or descent that did; the bound "capacity" is the reachability bound,
+    itself at most K·T·C."""
+    import uavmulti.oracle.solve as solve_mod
+
+    monkeypatch.setattr(solve_mod, "EXACT_STATES", 1)
+    plans = {"uncapacitated", "beam", "beam+cd"} | {
+        f"rollout{h}{cd}" for h in solve_mod.ROLLOUT_HORIZONS for cd in ("", "+cd")
+    }
+    env = CoverageParallelEnv(radio(1, 4, 1, None, "mean"))
+    seen = set()
+    for seed in range(4):
+        env.reset(seed=seed)
+        sol = solve_episode(env)
+        plan, bound = sol.method.split("/")
+        assert plan in plans, sol.method
+        assert bound in ("capacity", "uncapacitated-sequence-bb", "uncapacitated-milp")
+        if bound == "capacity":
+            assert sol.upper_bound == trivial_bound(build_instance(env)) <= 1 * 4 * 1
+        seen.add(plan)
+    assert "uncapacitated" in seen and "beam" in seen
