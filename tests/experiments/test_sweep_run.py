@@ -217,3 +217,35 @@ def test_resume_computes_exactly_the_unfinished_cells(tmp_path: Path) -> None:
     assert lines[0] == "removed the unfinished cells of an interrupted run"
     assert any(line.startswith("1 of 3 cells already finished") for line in lines)
     assert len(read_table(out / "table.csv")) == 3
+
+
+def test_run_sweep_stops_its_backend_after_a_failure_on_one_worker_by_default(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """One local worker unless told otherwise, and the backend's outcomes are closed (its
+    workers stopped) when writing a cell fails halfway; nothing is left half-written."""
+    import uavmulti.experiments.runner as runner_mod
+
+    sweep = _sweep(tmp_path, SMALL)
+    seen: dict[str, object] = {}
+
+    class Outcomes:
+        def __init__(self, cells, backend, workers, address, workdir):
+            seen.update(backend=backend, workers=workers)
+            self.items = iter([(c, {"x": b"1"}, None) for c in cells])
+
+        def __iter__(self):
+            return self.items
+
+        def close(self) -> None:
+            seen["closed"] = True
+
+    def broken_write(out, cell_id, files):
+        raise OSError("disk full")
+
+    monkeypatch.setattr(runner_mod, "run_cells", Outcomes)
+    monkeypatch.setattr(runner_mod, "write_cell", broken_write)
+    with pytest.raises(OSError, match="disk full"):
+        run_sweep(sweep, tmp_path / "run", log=None)
+    assert seen == {"backend": "local", "workers": 1, "closed": True}
+    assert not list((tmp_path / "run" / CELLS).glob(".tmp-*"))
