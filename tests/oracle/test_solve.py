@@ -373,3 +373,24 @@ def test_coordinate_descent_makes_another_pass_after_an_improvement(monkeypatch)
     calls.clear()
     again = beam_mod.coordinate_descent(inst, plan, rounds=1)
     assert len(calls) == inst.n_uavs and plan_value(inst, again) >= plan_value(inst, plan)
+
+
+def test_sequence_evaluation_with_moving_users_is_the_plan_the_env_plays() -> None:
+    """The slot-by-slot evaluation of a visit sequence (moving users) keeps every point it
+    reaches in time, skips repeats, and scores what the sequence's plan scores."""
+    from uavmulti.oracle.sequences import _SeqEval
+
+    env = CoverageParallelEnv(tiny(n_users=8, slots=6, mobile=True, start="random"))
+    checked = 0
+    for seed in range(3):
+        env.reset(seed=seed)
+        inst = build_instance(env)
+        ev = _SeqEval(inst)
+        assert ev.exact_slots
+        pts = [p for p in range(inst.n_points) if p != inst.start[0]][:: max(1, inst.n_points // 5)]
+        for seq in ([pts[0]], pts[:2], [pts[0], pts[0], pts[1]]):
+            users, total, _end, kept, _cov = ev(seq)
+            assert kept == list(dict.fromkeys(seq))[: len(kept)] and kept  # in order, no repeat
+            assert (users, total) == plan_value(inst, sequence_plan(inst, kept))
+            checked += 1
+    assert checked == 9
