@@ -166,25 +166,38 @@ def write_report(chosen: list[str], args: argparse.Namespace) -> tuple[int, int]
         tot.update(c)
         lines.append(f"| {mod} | " + " | ".join(str(c[k]) for k in cols) + f" | {_score(c)} |")
     lines.append("| **all** | " + " | ".join(str(tot[k]) for k in cols) + f" | {_score(tot)} |")
+    reviewed = [n for n in chosen if n in verdicts and n not in survivors]
     lines += ["", "## Surviving mutants", ""]
     if not survivors:
         lines.append("None.")
     for n in survivors:
-        v = verdicts.get(n, {})
-        lines += [
-            f"### `{n}`",
-            "",
-            f"Verdict: **{v.get('verdict', 'to review')}**"
-            + (f": {v['reason']}" if "reason" in v else ""),
-            "",
-            "```diff",
-            _diff(n),
-            "```",
-            "",
-        ]
+        lines += _entry(n, verdicts.get(n, {}), "survives")
+    lines += [
+        "",
+        "## Survivors of earlier runs, killed since",
+        "",
+        "Each survived a run; the test named was added for it and kills it (status from the "
+        "latest run).",
+        "",
+    ]
+    if not reviewed:
+        lines.append("None.")
+    for n in reviewed:
+        status = "killed" if codes.get(n) in KILLED else f"exit code {codes.get(n)}"
+        lines += _entry(n, verdicts[n], status)
     REPORT.parent.mkdir(parents=True, exist_ok=True)
     REPORT.write_text("\n".join(lines).rstrip() + "\n", encoding="utf-8")
     return tot["killed"], _denominator(tot)
+
+
+def _entry(name: str, v: dict[str, str], status: str) -> list[str]:
+    verdict = v.get("verdict", "to review")
+    text = f"Now: {status}. Verdict: **{verdict}**"
+    if "test" in v:
+        text += f" (`{v['test']}`)"
+    if "reason" in v:
+        text += f": {v['reason']}"
+    return [f"### `{name}`", "", text, "", "```diff", _diff(name), "```", ""]
 
 
 def _denominator(c: Counter) -> int:
