@@ -394,3 +394,31 @@ def test_sequence_evaluation_with_moving_users_is_the_plan_the_env_plays() -> No
             assert (users, total) == plan_value(inst, sequence_plan(inst, kept))
             checked += 1
     assert checked == 9
+
+
+def test_a_plan_the_local_search_found_is_named_and_the_search_gets_the_clock(monkeypatch) -> None:
+    """With the beams stubbed to let every UAV stay, the local search improves the plan: the
+    method says "beam+local", and the local search was given the solve's clock."""
+    import uavmulti.oracle.solve as solve_mod
+    from uavmulti.oracle.clock import Clock
+
+    clocks = []
+    real = solve_mod.improve_plan
+
+    def local(inst, plan, evals, **kw):
+        clocks.append(kw.get("clock"))
+        return real(inst, plan, evals, **kw)
+
+    monkeypatch.setattr(solve_mod, "improve_plan", local)
+    monkeypatch.setattr(
+        solve_mod, "beam_search", lambda inst, **kw: [[0] * inst.n_uavs] * inst.slots
+    )
+    monkeypatch.setattr(solve_mod, "coordinate_descent", lambda inst, plan, **kw: plan)
+    monkeypatch.setattr(solve_mod, "trivial_bound", lambda inst: inst.n_users + 5)
+    monkeypatch.setattr(
+        solve_mod, "milp_solve", lambda inst, *a: (inst.n_users + 5, None, False, 0)
+    )
+    env = _two_uav_env()
+    sol = solve_episode(env, time_limit=1000.0)
+    assert sol.method == "beam+local/trivial" and sol.distinct_users > 0
+    assert clocks and all(isinstance(c, Clock) and c.left() is not None for c in clocks)
