@@ -422,3 +422,23 @@ def test_a_plan_the_local_search_found_is_named_and_the_search_gets_the_clock(mo
     sol = solve_episode(env, time_limit=1000.0)
     assert sol.method == "beam+local/trivial" and sol.distinct_users > 0
     assert clocks and all(isinstance(c, Clock) and c.left() is not None for c in clocks)
+
+
+@pytest.mark.parametrize(
+    ("kw", "message"),
+    [
+        (
+            {"time_limit": 0},
+            "oracle time_limit: expected a positive number of seconds or None, got 0",
+        ),
+        ({"time_limit": math.nan}, "oracle time_limit: expected a positive number of seconds"),
+        (
+            {"delay_time_limit": -1.0},
+            "oracle delay_time_limit: expected a number of seconds ≥ 0 or None, got -1.0",
+        ),
+    ],
+)
+def test_bad_time_limits_are_refused_by_name(kw, message) -> None:
+    with pytest.raises(ValueError, match="^" + message.replace("(", r"\(")):
+        solve_episode(_two_uav_env(), **kw)
+    solve_episode(_two_uav_env(), delay_time_limit=0.0)  # 0 is allowed for the delay
