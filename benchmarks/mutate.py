@@ -51,6 +51,8 @@ MUTANTS = ROOT / "mutants"
 KILLED = {1, 3, 36, -24, 24, 152, 255}  # a test failed, pytest errored, or the mutant timed out
 SURVIVED = {0}
 NO_TESTS = {5, 33}
+#: The verdict of a survivor that a test added since kills (seeded by hand; a rerun confirms).
+NEW_TEST = "killed by a new test"
 
 
 def _only_mutate() -> list[str]:
@@ -142,30 +144,33 @@ def write_report(chosen: list[str], args: argparse.Namespace) -> tuple[int, int]
             c["killed"] += 1
         elif code in SURVIVED:
             v = verdicts.get(n, {}).get("verdict")
-            c["equivalent" if v == "equivalent" else "survived"] += 1
+            c[{"equivalent": "equivalent", NEW_TEST: "new test"}.get(v, "survived")] += 1
             survivors.append(n)
         else:
             c["other"] += 1
-    cols = ("killed", "survived", "equivalent", "no tests", "untested", "other")
+    cols = ("killed", "new test", "survived", "equivalent", "no tests", "untested", "other")
     lines = [
         "# Mutation testing",
         "",
         f"Made by `benchmarks/mutate.py {' '.join(args.argv)}` (mutmut; configuration in "
-        "`setup.cfg`). Score: killed / (tested − equivalent); `no tests`: no selected test "
-        "calls the function (counted as not killed); `untested`: not run yet.",
+        "`setup.cfg`). `killed`: a test failed (or timed out) in the run; `new test`: survived "
+        "the run, and a test added since kills it (the mutant written in by hand, the test run; "
+        "`--survivors` reruns them); `no tests`: no selected test calls the function (counted as "
+        "not killed); `untested`: not run yet. Score: (killed + new test) / (tested − "
+        "equivalent); `run score`: killed / (tested − equivalent), the tests as they were.",
         "",
         f"Mutants in the sample: {len(chosen)} (seed {args.seed}) of {len(codes)} generated in "
         "the configured modules.",
         "",
-        "| module | " + " | ".join(cols) + " | score |",
-        "|---|" + "---|" * (len(cols) + 1),
+        "| module | " + " | ".join(cols) + " | score | run score |",
+        "|---|" + "---|" * (len(cols) + 2),
     ]
     tot: Counter = Counter()
     for mod in sorted(per):
         c = per[mod]
         tot.update(c)
-        lines.append(f"| {mod} | " + " | ".join(str(c[k]) for k in cols) + f" | {_score(c)} |")
-    lines.append("| **all** | " + " | ".join(str(tot[k]) for k in cols) + f" | {_score(tot)} |")
+        lines.append(f"| {mod} | " + " | ".join(str(c[k]) for k in cols) + _scores(c))
+    lines.append("| **all** | " + " | ".join(str(tot[k]) for k in cols) + _scores(tot))
     reviewed = [n for n in chosen if n in verdicts and n not in survivors]
     lines += ["", "## Surviving mutants", ""]
     if not survivors:
@@ -187,7 +192,7 @@ def write_report(chosen: list[str], args: argparse.Namespace) -> tuple[int, int]
         lines += _entry(n, verdicts[n], status)
     REPORT.parent.mkdir(parents=True, exist_ok=True)
     REPORT.write_text("\n".join(lines).rstrip() + "\n", encoding="utf-8")
-    return tot["killed"], _denominator(tot)
+    return tot["killed"] + tot["new test"], _denominator(tot)
 
 
 def _entry(name: str, v: dict[str, str], status: str) -> list[str]:
@@ -201,12 +206,14 @@ def _entry(name: str, v: dict[str, str], status: str) -> list[str]:
 
 
 def _denominator(c: Counter) -> int:
-    return c["killed"] + c["survived"] + c["no tests"] + c["other"]
+    return c["killed"] + c["new test"] + c["survived"] + c["no tests"] + c["other"]
 
 
-def _score(c: Counter) -> str:
+def _scores(c: Counter) -> str:
     d = _denominator(c)
-    return f"{100 * c['killed'] / d:.1f} %" if d else "n/a"
+    if not d:
+        return " | n/a | n/a |"
+    return f" | {100 * (c['killed'] + c['new test']) / d:.1f} % | {100 * c['killed'] / d:.1f} % |"
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -240,7 +247,7 @@ def main(argv: list[str] | None = None) -> int:
     chosen = choose(list(codes), args.modules, args.sample, args.seed)
     if not args.report_only:
         covered = _covered()
-        retest = (lambda c: c is None or c in SURVIVED) if args.survivors else (lambda c: c is None)
+        retest = (lambda c: c in SURVIVED) if args.survivors else (lambda c: c is None)
         todo = [n for n in chosen if _mangled(n) in covered and (args.rerun or retest(codes[n]))]
         print(f"{len(chosen)} mutants chosen, {len(todo)} to test")
         if todo:

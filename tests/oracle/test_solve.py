@@ -442,3 +442,23 @@ def test_bad_time_limits_are_refused_by_name(kw, message) -> None:
     with pytest.raises(ValueError, match="^" + message.replace("(", r"\(")):
         solve_episode(_two_uav_env(), **kw)
     solve_episode(_two_uav_env(), delay_time_limit=0.0)  # 0 is allowed for the delay
+
+
+def test_the_local_search_never_returns_a_worse_plan() -> None:
+    """improve_plan keeps a candidate only if it covers more users, or as many sooner: its plan
+    is never worse than the one it was given, for users and then for the delay."""
+    from uavmulti.oracle.sequences import improve_plan
+
+    for k, mobile in ((2, False), (2, True), (1, True)):
+        env = CoverageParallelEnv(
+            tiny(n_users=10, slots=6, n_uavs=k, mobile=mobile, start="random")
+        )
+        for seed in range(3):
+            env.reset(seed=seed)
+            inst = build_instance(env)
+            for width in (1, 8):
+                start = beam_search(inst, width=width, per_pos=2)
+                u0, t0 = plan_value(inst, start)
+                plan, _ = improve_plan(inst, start, 400)
+                u1, t1 = plan_value(inst, plan)
+                assert (u1, -t1) >= (u0, -t0)
