@@ -171,6 +171,12 @@ def write_report(chosen: list[str], args: argparse.Namespace) -> tuple[int, int]
         tot.update(c)
         lines.append(f"| {mod} | " + " | ".join(str(c[k]) for k in cols) + _scores(c))
     lines.append("| **all** | " + " | ".join(str(tot[k]) for k in cols) + _scores(tot))
+    tested = len(chosen) - tot["untested"]
+    lines += [
+        "",
+        f"Tested: {tested} of the {len(chosen)} mutants of the sample"
+        + ("." if tested == len(chosen) else "; the rest are untested (a run stopped early)."),
+    ]
     reviewed = [n for n in chosen if n in verdicts and n not in survivors]
     lines += ["", "## Surviving mutants", ""]
     if not survivors:

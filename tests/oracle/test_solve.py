@@ -462,3 +462,14 @@ def test_the_local_search_never_returns_a_worse_plan() -> None:
                 plan, _ = improve_plan(inst, start, 400)
                 u1, t1 = plan_value(inst, plan)
                 assert (u1, -t1) >= (u0, -t0)
+
+
+def test_an_unbounded_beam_is_the_brute_force_optimum() -> None:
+    """With a width no layer reaches, the beam keeps every distinct (position, covered) state:
+    its plan is the best of all action sequences, for users and then for the delay."""
+    env = CoverageParallelEnv(tiny(n_users=7, slots=4, start="random"))
+    for seed in range(3):
+        env.reset(seed=seed)
+        inst = build_instance(env)
+        users, total = plan_value(inst, beam_search(inst, width=10**6, per_pos=10**6))
+        assert (users, -total) == brute_force(env)
