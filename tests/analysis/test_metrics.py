@@ -91,3 +91,11 @@ def test_wilson_ci95_against_scipy():
         assert lo == pytest.approx(ci.low, abs=1e-12) and hi == pytest.approx(ci.high, abs=1e-12)
     assert wilson_ci95(0, 10)[0] == 0.0 and wilson_ci95(10, 10)[1] == 1.0
     assert all(math.isnan(v) for v in wilson_ci95(0, 0))
+
+
+def test_cdf_at_integer_points_is_evaluated_as_floats() -> None:
+    """``at`` given as integers: F at those points, the points returned as float64 like the
+    support."""
+    f = cdf([1.0, 2.0, 2.0, None], at=[1, 2, 3])
+    assert f.x.dtype == np.float64 and f.x.tolist() == [1.0, 2.0, 3.0]
+    assert f.p.tolist() == [0.0, 0.25, 0.75]

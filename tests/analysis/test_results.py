@@ -126,3 +126,11 @@ def test_n_users_falls_back_to_the_bundled_scenario(result):
     r["scenario"] = "not/bundled"
     with pytest.raises(ValueError, match="n_users"):
         check_results(r)
+
+
+@pytest.mark.parametrize("field", ["avg_delay", "fairness", "coverage_curve"])
+def test_a_per_episode_list_of_the_wrong_length_is_refused(field: str) -> None:
+    res = copy.deepcopy(to_jsonable(evaluate("paper/large_var_k4", "greedy", episodes=2)))
+    res["per_episode"][field] = res["per_episode"][field][:1]
+    with pytest.raises(ValueError, match=rf"per_episode\.{field}: expected a list of 2 values"):
+        check_results(res)
