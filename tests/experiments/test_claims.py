@@ -7,9 +7,8 @@ import math
 
 import numpy as np
 import pytest
-from scipy import stats as sps
+from test_stats import scipy_percentile
 
-from uavmulti.experiments import stats
 from uavmulti.experiments.celldata import CellData
 from uavmulti.experiments.cells import Cell
 from uavmulti.experiments.claims import (
@@ -50,17 +49,7 @@ RANDOM = [[6, 6], [6, 6], [6, 7], [8, 8], [4, 5], [7, 7], [3, 4]]
 
 
 def _scipy_paired(a, b, statistic, level=0.95):
-    res = sps.bootstrap(
-        (np.asarray(a), np.asarray(b)),
-        statistic,
-        n_resamples=stats.BOOTSTRAP,
-        method="percentile",
-        confidence_level=level,
-        paired=True,
-        vectorized=True,
-        rng=np.random.default_rng(stats._SEED),
-    )
-    return res.confidence_interval.low, res.confidence_interval.high
+    return scipy_percentile((np.asarray(a), np.asarray(b)), statistic, level, paired=True)
 
 
 def test_ratio_claim_is_scipy_paired_percentile_at_95_percent() -> None:

@@ -31,7 +31,8 @@ from uavmulti.experiments.stats import (
 ASYMMETRIC = [3.0, 4.0, 4.0, 5.0, 6.0, 9.0, 15.0, 40.0]  # a long right tail
 
 
-def _scipy_percentile(data, statistic, level=0.95, paired=False):
+def scipy_percentile(data, statistic, level=0.95, paired=False):
+    """scipy's percentile interval with the project's generator and number of resamples."""
     res = sps.bootstrap(
         data,
         statistic,
@@ -94,15 +95,15 @@ def test_bootstrap_ci_on_binary_values_by_hand(
 @pytest.mark.parametrize(
     "values", [ASYMMETRIC, [10.0, 10.0, 12.0, 15.0, 10.0, 11.0], [0.0, 1.0, 1.0, 1.0, 1.0]]
 )
-def test_bootstrap_ci_is_scipy_percentile(values: list[float], level: float) -> None:
-    expected = _scipy_percentile((values,), np.mean, level)
+def test_bootstrap_ci_isscipy_percentile(values: list[float], level: float) -> None:
+    expected = scipy_percentile((values,), np.mean, level)
     assert bootstrap_ci(values, level) == pytest.approx(expected, rel=1e-12)
 
 
 def test_bootstrap_ci_default_is_scipy_at_95_percent() -> None:
     lo, hi = bootstrap_ci(ASYMMETRIC)
-    assert (lo, hi) == pytest.approx(_scipy_percentile((ASYMMETRIC,), np.mean), rel=1e-12)
-    lo90, hi90 = _scipy_percentile((ASYMMETRIC,), np.mean, 0.90)
+    assert (lo, hi) == pytest.approx(scipy_percentile((ASYMMETRIC,), np.mean), rel=1e-12)
+    lo90, hi90 = scipy_percentile((ASYMMETRIC,), np.mean, 0.90)
     assert lo < lo90 and hi > hi90  # and not the narrower 90 % one
     assert lo < float(np.mean(ASYMMETRIC)) < hi
     # the long tail: the interval reaches further above the mean than below it
@@ -116,10 +117,10 @@ def test_stratified_bootstrap_is_scipy_with_one_sample_per_stratum() -> None:
         return np.mean([s.mean(axis=axis) for s in samples], axis=0)
 
     for level in (0.95, 0.9):
-        expected = _scipy_percentile(tuple(groups), mean_of_means, level)
+        expected = scipy_percentile(tuple(groups), mean_of_means, level)
         assert stratified_bootstrap_ci(groups, level) == pytest.approx(expected, rel=1e-12)
     assert stratified_bootstrap_ci(groups) == pytest.approx(
-        _scipy_percentile(tuple(groups), mean_of_means), rel=1e-12
+        scipy_percentile(tuple(groups), mean_of_means), rel=1e-12
     )
 
 
@@ -141,8 +142,8 @@ def test_paired_bootstrap_statistic_is_scipy_paired_percentile() -> None:
     def ratio(x: np.ndarray, y: np.ndarray, axis: int = -1) -> np.ndarray:
         return x.mean(axis=axis) / y.mean(axis=axis)
 
-    assert (lo, hi) == pytest.approx(_scipy_percentile((a, b), ratio, paired=True), rel=1e-12)
-    lo90, hi90 = _scipy_percentile((a, b), ratio, 0.90, paired=True)
+    assert (lo, hi) == pytest.approx(scipy_percentile((a, b), ratio, paired=True), rel=1e-12)
+    lo90, hi90 = scipy_percentile((a, b), ratio, 0.90, paired=True)
     assert bootstrap_statistic([[a, b]], lambda x, y: x / y, level=0.9)[1:] == pytest.approx(
         (lo90, hi90), rel=1e-12
     )
@@ -166,7 +167,7 @@ def test_bootstrap_statistic_groups_independent_pairs_within() -> None:
             A[0][i].mean(axis), A[1][i].mean(axis), A[2][j].mean(axis), A[3][j].mean(axis)
         )
 
-    expected = _scipy_percentile((np.arange(4), np.arange(3)), on_indices)
+    expected = scipy_percentile((np.arange(4), np.arange(3)), on_indices)
     assert (lo, hi) == pytest.approx(expected, rel=1e-12)
     assert est == pytest.approx((np.mean(A[0]) / np.mean(A[1]) + np.mean(A[2]) / np.mean(A[3])) / 2)
 
