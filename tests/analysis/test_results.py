@@ -194,3 +194,11 @@ def test_the_evaluate_table_of_a_family_gives_ranges_and_its_own_n():
     assert "p on fam: 1–2 UAVs per episode, 2 episodes (seeds 0..1)" in text
     assert "of 40–100 (each episode's own N)" in text
     assert "Pr(U = N)        0.500" in text and "covered U / N    0.750 ± " in text
+
+
+@pytest.mark.parametrize("field", ["avg_delay", "fairness", "coverage_curve"])
+def test_a_per_episode_list_of_the_wrong_length_is_refused(field: str) -> None:
+    res = copy.deepcopy(to_jsonable(evaluate("paper/large_var_k4", "greedy", episodes=2)))
+    res["per_episode"][field] = res["per_episode"][field][:1]
+    with pytest.raises(ValueError, match=rf"per_episode\.{field}: expected a list of 2 values"):
+        check_results(res)

@@ -189,3 +189,68 @@ def test_dqn_trained_on_another_observation_is_evaluated_on_it(tmp_path: Path) -
         ).read_text()
     )
     assert res["overrides"] == {"obs": "demand"}
+
+
+SMALL = """\
+name: small
+scenarios: [paper/large_var_k4]
+seeds: [0, 1, 2]
+policies: [greedy]
+evaluate: {episodes: 1, seed: 1000}
+"""
+
+
+def test_resume_computes_exactly_the_unfinished_cells(tmp_path: Path) -> None:
+    """The fast guard of resume: of three cells, the one removed and the one left half-written
+    are computed again, the finished one is skipped, and the sweep ends complete."""
+    sweep = _sweep(tmp_path, SMALL)
+    out = tmp_path / "run"
+    cells = expand(sweep)
+    first = run_sweep(sweep, out, workers=1, log=None)
+    assert first.complete and sorted(first.computed) == sorted(c.id for c in cells)
+    results = {c.id: (out / CELLS / c.id / "results.json").read_bytes() for c in cells}
+    shutil.rmtree(out / CELLS / cells[1].id)  # lost
+    shutil.move(out / CELLS / cells[2].id, out / CELLS / f".tmp-{cells[2].id}-dead")  # half
+    lines: list[str] = []
+    second = run_sweep(sweep, out, workers=1, log=lines.append)
+    assert second.skipped == [cells[0].id]
+    assert sorted(second.computed) == sorted([cells[1].id, cells[2].id])
+    assert second.complete and not second.failed
+    assert not list((out / CELLS).glob(".tmp-*"))
+    for c in cells:  # recomputed the same, bit for bit
+        assert (out / CELLS / c.id / "results.json").read_bytes() == results[c.id]
+    assert lines[0] == "removed the unfinished cells of an interrupted run"
+    assert any(line.startswith("1 of 3 cells already finished") for line in lines)
+    assert len(read_table(out / "table.csv")) == 3
+
+
+def test_run_sweep_stops_its_backend_after_a_failure_on_one_worker_by_default(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """One local worker unless told otherwise, and the backend's outcomes are closed (its
+    workers stopped) when writing a cell fails halfway; nothing is left half-written."""
+    import uavmulti.experiments.runner as runner_mod
+
+    sweep = _sweep(tmp_path, SMALL)
+    seen: dict[str, object] = {}
+
+    class Outcomes:
+        def __init__(self, cells, backend, workers, address, workdir):
+            seen.update(backend=backend, workers=workers)
+            self.items = iter([(c, {"x": b"1"}, None) for c in cells])
+
+        def __iter__(self):
+            return self.items
+
+        def close(self) -> None:
+            seen["closed"] = True
+
+    def broken_write(out, cell_id, files):
+        raise OSError("disk full")
+
+    monkeypatch.setattr(runner_mod, "run_cells", Outcomes)
+    monkeypatch.setattr(runner_mod, "write_cell", broken_write)
+    with pytest.raises(OSError, match="disk full"):
+        run_sweep(sweep, tmp_path / "run", log=None)
+    assert seen == {"backend": "local", "workers": 1, "closed": True}
+    assert not list((tmp_path / "run" / CELLS).glob(".tmp-*"))

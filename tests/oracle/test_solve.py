@@ -316,3 +316,160 @@ def test_a_loose_bound_is_reported_not_optimal(monkeypatch) -> None:
     sol = solve_episode(env)
     assert sol.upper_bound == env.n_users + 5 > sol.distinct_users
     assert not sol.optimal
+
+
+def test_the_bound_check_at_its_edge() -> None:
+    """users == bound is allowed (that is an optimal plan); one user above it raises."""
+    from uavmulti.oracle.solve import _check_bound
+
+    _check_bound(7, 7, "trivial")
+    _check_bound(0, 0, "trivial")
+    _check_bound(6, 7, "milp")
+    with pytest.raises(AssertionError, match="covers 8 users, above the milp upper bound 7"):
+        _check_bound(8, 7, "milp")
+    with pytest.raises(AssertionError, match="covers 1 users, above the trivial upper bound 0"):
+        _check_bound(1, 0, "trivial")
+
+
+def test_a_bound_one_below_the_plan_raises(monkeypatch) -> None:
+    """A MILP bound exactly one below the plan the searches find: raised, naming both."""
+    import uavmulti.oracle.solve as solve_mod
+
+    env = _two_uav_env()
+    monkeypatch.setattr(solve_mod, "trivial_bound", lambda inst: inst.n_users + 5)
+    monkeypatch.setattr(
+        solve_mod, "milp_solve", lambda inst, *a: (inst.n_users + 5, None, False, 0)
+    )
+    found = solve_episode(env).distinct_users
+    assert found >= 1
+    monkeypatch.setattr(solve_mod, "milp_solve", lambda inst, *a: (found - 1, None, True, 0))
+    msg = f"covers {found} users, above the milp upper bound {found - 1}"
+    with pytest.raises(AssertionError, match=msg):
+        solve_episode(env)
+    # and a bound equal to the plan is an optimal plan, no error
+    monkeypatch.setattr(solve_mod, "milp_solve", lambda inst, *a: (found, None, True, 0))
+    sol = solve_episode(env)
+    assert sol.upper_bound == sol.distinct_users == found and sol.optimal
+
+
+def test_coordinate_descent_makes_another_pass_after_an_improvement(monkeypatch) -> None:
+    """ "While that improves the plan": a pass that improved is followed by another (K beams
+    each), up to ``rounds``; a pass that did not ends the descent."""
+    import uavmulti.oracle.beam as beam_mod
+
+    env = _two_uav_env()
+    inst = build_instance(env)
+    calls: list[int] = []
+
+    def counting(*a, **kw):
+        calls.append(1)
+        return beam_search(*a, **kw)
+
+    monkeypatch.setattr(beam_mod, "beam_search", counting)
+    still = [[0] * inst.n_uavs for _ in range(inst.slots)]  # every UAV stays where it starts
+    plan = beam_mod.coordinate_descent(inst, still, rounds=2)
+    assert plan_value(inst, plan)[0] > plan_value(inst, still)[0]
+    assert len(calls) == 2 * inst.n_uavs  # improved in the first pass, so a second one
+    calls.clear()
+    again = beam_mod.coordinate_descent(inst, plan, rounds=1)
+    assert len(calls) == inst.n_uavs and plan_value(inst, again) >= plan_value(inst, plan)
+
+
+def test_sequence_evaluation_with_moving_users_is_the_plan_the_env_plays() -> None:
+    """The slot-by-slot evaluation of a visit sequence (moving users) keeps every point it
+    reaches in time, skips repeats, and scores what the sequence's plan scores."""
+    from uavmulti.oracle.sequences import _SeqEval
+
+    env = CoverageParallelEnv(tiny(n_users=8, slots=6, mobile=True, start="random"))
+    checked = 0
+    for seed in range(3):
+        env.reset(seed=seed)
+        inst = build_instance(env)
+        ev = _SeqEval(inst)
+        assert ev.exact_slots
+        pts = [p for p in range(inst.n_points) if p != inst.start[0]][:: max(1, inst.n_points // 5)]
+        for seq in ([pts[0]], pts[:2], [pts[0], pts[0], pts[1]]):
+            users, total, _end, kept, _cov = ev(seq)
+            assert kept == list(dict.fromkeys(seq))[: len(kept)] and kept  # in order, no repeat
+            assert (users, total) == plan_value(inst, sequence_plan(inst, kept))
+            checked += 1
+    assert checked == 9
+
+
+def test_a_plan_the_local_search_found_is_named_and_the_search_gets_the_clock(monkeypatch) -> None:
+    """With the beams stubbed to let every UAV stay, the local search improves the plan: the
+    method says "beam+local", and the local search was given the solve's clock."""
+    import uavmulti.oracle.solve as solve_mod
+    from uavmulti.oracle.clock import Clock
+
+    clocks = []
+    real = solve_mod.improve_plan
+
+    def local(inst, plan, evals, **kw):
+        clocks.append(kw.get("clock"))
+        return real(inst, plan, evals, **kw)
+
+    monkeypatch.setattr(solve_mod, "improve_plan", local)
+    monkeypatch.setattr(
+        solve_mod, "beam_search", lambda inst, **kw: [[0] * inst.n_uavs] * inst.slots
+    )
+    monkeypatch.setattr(solve_mod, "coordinate_descent", lambda inst, plan, **kw: plan)
+    monkeypatch.setattr(solve_mod, "trivial_bound", lambda inst: inst.n_users + 5)
+    monkeypatch.setattr(
+        solve_mod, "milp_solve", lambda inst, *a: (inst.n_users + 5, None, False, 0)
+    )
+    env = _two_uav_env()
+    sol = solve_episode(env, time_limit=1000.0)
+    assert sol.method == "beam+local/trivial" and sol.distinct_users > 0
+    assert clocks and all(isinstance(c, Clock) and c.left() is not None for c in clocks)
+
+
+@pytest.mark.parametrize(
+    ("kw", "message"),
+    [
+        (
+            {"time_limit": 0},
+            "oracle time_limit: expected a positive number of seconds or None, got 0",
+        ),
+        ({"time_limit": math.nan}, "oracle time_limit: expected a positive number of seconds"),
+        (
+            {"delay_time_limit": -1.0},
+            "oracle delay_time_limit: expected a number of seconds ≥ 0 or None, got -1.0",
+        ),
+    ],
+)
+def test_bad_time_limits_are_refused_by_name(kw, message) -> None:
+    with pytest.raises(ValueError, match="^" + message.replace("(", r"\(")):
+        solve_episode(_two_uav_env(), **kw)
+    solve_episode(_two_uav_env(), delay_time_limit=0.0)  # 0 is allowed for the delay
+
+
+def test_the_local_search_never_returns_a_worse_plan() -> None:
+    """improve_plan keeps a candidate only if it covers more users, or as many sooner: its plan
+    is never worse than the one it was given, for users and then for the delay."""
+    from uavmulti.oracle.sequences import improve_plan
+
+    for k, mobile in ((2, False), (2, True), (1, True)):
+        env = CoverageParallelEnv(
+            tiny(n_users=10, slots=6, n_uavs=k, mobile=mobile, start="random")
+        )
+        for seed in range(3):
+            env.reset(seed=seed)
+            inst = build_instance(env)
+            for width in (1, 8):
+                start = beam_search(inst, width=width, per_pos=2)
+                u0, t0 = plan_value(inst, start)
+                plan, _ = improve_plan(inst, start, 400)
+                u1, t1 = plan_value(inst, plan)
+                assert (u1, -t1) >= (u0, -t0)
+
+
+def test_an_unbounded_beam_is_the_brute_force_optimum() -> None:
+    """With a width no layer reaches, the beam keeps every distinct (position, covered) state:
+    its plan is the best of all action sequences, for users and then for the delay."""
+    env = CoverageParallelEnv(tiny(n_users=7, slots=4, start="random"))
+    for seed in range(3):
+        env.reset(seed=seed)
+        inst = build_instance(env)
+        users, total = plan_value(inst, beam_search(inst, width=10**6, per_pos=10**6))
+        assert (users, -total) == brute_force(env)
