@@ -9,7 +9,7 @@ TORCH_INDEX ?=
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 
-.PHONY: run test test-fast lint format bench clean setup
+.PHONY: run test test-fast lint format bench mutate clean setup
 
 setup: $(STAMP)
 
@@ -43,6 +43,12 @@ format: $(STAMP)
 
 bench: $(STAMP)
 	$(PY) benchmarks/env_throughput.py
+
+# Mutation testing of the modules whose numbers users report (benchmarks/README.md): a
+# deterministic sample of mutants, each run against the fast tests that reach it.
+mutate: $(STAMP)
+	$(PY) -m pip install -q -e ".[mutation]"
+	$(PY) benchmarks/mutate.py --sample 200 --seed 0
 
 clean:
 	rm -rf $(VENV) .pytest_cache .ruff_cache .hypothesis
