@@ -19,6 +19,7 @@ With the ``default`` preset, the several-UAV settings of
 
 from __future__ import annotations
 
+import contextlib
 import sys
 import time
 from dataclasses import dataclass, field
@@ -26,8 +27,8 @@ from pathlib import Path
 from typing import Any
 
 from uavmulti.cli.dataclass_cli import parse_dataclass
+from uavmulti.cli.errors import EXIT_INTERRUPTED
 from uavmulti.cli.train_args import (
-    EXIT_INTERRUPTED,
     NET_CHOICES,
     TrainArgs,
     config_from_args,
@@ -103,10 +104,6 @@ def run_scaling(args: Args) -> Path:
     from uavmulti.scenario import load_scenario, parse_overrides
 
     ns = parse_ns(args.scaling or "")
-    if not args.no_train:
-        import torch
-
-        torch.set_num_threads(1)  # the training's thread count, for the evaluations too
     options: dict[str, Any] = {
         "train": not args.no_train,
         "preset": args.preset,
@@ -125,7 +122,12 @@ def run_scaling(args: Args) -> Path:
     out = args.out
     if out is None:
         out = Path(args.runs_dir) / "scaling" / load_scenario(args.scenario).name.replace("/", "_")
-    data = scaling_study(args.scenario, ns, out=out, **options)
+    with contextlib.ExitStack() as stack:
+        if not args.no_train:
+            from uavmulti.rl.device import torch_threads
+
+            stack.enter_context(torch_threads(1))  # the training's thread count, evaluations too
+        data = scaling_study(args.scenario, ns, out=out, **options)
     return Path(data["figures"][0]).parent
 
 

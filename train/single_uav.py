@@ -20,8 +20,8 @@ from dataclasses import dataclass, replace
 from pathlib import Path
 
 from uavmulti.cli.dataclass_cli import parse_dataclass
+from uavmulti.cli.errors import EXIT_INTERRUPTED
 from uavmulti.cli.train_args import (
-    EXIT_INTERRUPTED,
     TrainArgs,
     config_from_args,
     run_script,

@@ -31,14 +31,14 @@ def test_a_generalist_report_has_the_table_across_scenarios(tmp_path, monkeypatc
     ).is_file()
 
 
-@pytest.mark.slow  # fast in practice, but it calls run_training
+@pytest.mark.slow  # fast in practice, but it calls train_run
 def test_training_on_a_family_with_varying_teams_needs_one_team_size(tmp_path):
     from uavmulti.rl.config import preset
-    from uavmulti.rl.train import run_training
+    from uavmulti.rl.train import train_run
 
     cfg = preset("default", scenario="families/mixed", timesteps=300, out=str(tmp_path / "r"))
     with pytest.raises(ValueError, match=r"^n_uavs: the family 'families/mixed' draws 1–4 UAVs"):
-        run_training(cfg)
+        train_run(cfg)
     assert not (tmp_path / "r").exists()
 
 
@@ -79,7 +79,7 @@ def test_the_bundled_table_only_for_a_full_run_unless_asked(tmp_path, monkeypatc
     def trained(cfg):
         return TrainOutcome(tmp_path, "finished", cfg, train_wall_s=1.0)
 
-    monkeypatch.setattr(train_args, "run_training", trained)
+    monkeypatch.setattr(train_args, "train_run", trained)
     monkeypatch.setattr(report, "plot_learning_curve", lambda *a, **k: None)
     monkeypatch.setattr(report, "evaluate_and_report", lambda *a, **k: called.append("report"))
     monkeypatch.setattr(train_args, "_report_across", lambda *a: called.append("table"))

@@ -17,13 +17,14 @@ from uavmulti.rl.artifacts import METADATA_NAME, model_metadata, read_model_meta
 from uavmulti.rl.config import preset
 from uavmulti.rl.loader import load_model
 from uavmulti.rl.model_zip import MAX_METADATA_BYTES, ModelFileError
-from uavmulti.rl.train import _probe_env, build_model
+from uavmulti.rl.train import build_model
+from uavmulti.rl.training_run import resolve_run
 
 
 def _saved(tmp_path: Path, **changes) -> tuple[Path, dict, object]:
     cfg = preset("default", n_envs=1, tensorboard=False, progress=False, device="cpu", **changes)
     model, venv = build_model(cfg)
-    env = _probe_env(cfg)
+    env = resolve_run(cfg).env
     meta = {**model_metadata(cfg, env), "timesteps": 0}
     path = save_model(model, tmp_path / f"{cfg.net}.zip", meta)
     venv.close()

@@ -24,7 +24,7 @@ from uavmulti.envs.coverage import CoverageParallelEnv
 from uavmulti.rl import callbacks, vec_env
 from uavmulti.rl import train as rl_train
 from uavmulti.rl.config import TrainConfig, training_only
-from uavmulti.rl.train import run_training, train
+from uavmulti.rl.train import train, train_run
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -147,13 +147,13 @@ def test_sigkill_after_a_checkpoint_then_resume_is_exact(tmp_path: Path, capsys)
     assert state["episodes_done"] == 4 and state["num_timesteps"] == 80
     assert not (killed / "model.zip").exists()
     capsys.readouterr()
-    out = run_training(replace(cfg, resume=True))
+    out = train_run(replace(cfg, resume=True))
     assert out.status == "finished"
     assert "continuing" in capsys.readouterr().err
     _assert_same_run(whole, killed)
     # resuming the finished run: one line, nothing touched (this was an AttributeError)
     before = (killed / "model.zip").read_bytes()
-    again = run_training(replace(cfg, resume=True))
+    again = train_run(replace(cfg, resume=True))
     assert again.status == "already_finished"
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1 and "already finished (8 episodes, 160 transitions)" in err
@@ -176,13 +176,13 @@ def test_ctrl_c_stops_after_the_episode_with_a_checkpoint_and_resume_is_exact(
 
     monkeypatch.setattr(callbacks, "probe_policy", ctrl_c_probe)
     cfg = tiny(tmp_path / "run")
-    out = run_training(cfg)
+    out = train_run(cfg)
     monkeypatch.setattr(callbacks, "probe_policy", real_probe)
     assert out.status == "interrupted"
     assert "interrupted: checkpoint saved" in capsys.readouterr().out
     state = json.loads((out.run / "checkpoints" / "state.json").read_text())
     assert state["episodes_done"] == 4 and state["num_timesteps"] == 80  # the end of that round
-    assert run_training(replace(cfg, resume=True)).status == "finished"
+    assert train_run(replace(cfg, resume=True)).status == "finished"
     _assert_same_run(whole, out.run)
 
 
@@ -218,7 +218,7 @@ def test_copies_of_different_lengths_resume_exactly_from_the_middle_of_an_episod
 
     monkeypatch.setattr(callbacks, "probe_policy", ctrl_c_probe)
     cfg = tiny(tmp_path / "run", **changes)
-    out = run_training(cfg)
+    out = train_run(cfg)
     monkeypatch.setattr(callbacks, "probe_policy", real_probe)
     assert out.status == "interrupted"
     state = json.loads((out.run / "checkpoints" / "state.json").read_text())
@@ -226,7 +226,7 @@ def test_copies_of_different_lengths_resume_exactly_from_the_middle_of_an_episod
     assert state["num_timesteps"] == 78 and state["episodes_done"] == 4
     copies = state["rng"]["env_copies"]
     assert len(copies[0]["actions"]) == 19 and "actions" not in copies[1]
-    assert run_training(replace(cfg, resume=True)).status == "finished"
+    assert train_run(replace(cfg, resume=True)).status == "finished"
     _assert_same_run(whole, out.run)
     info = json.loads((whole / "train_info.json").read_text())
     assert info["timesteps"] == 170 and info["episodes_done"] == len(
@@ -257,7 +257,7 @@ def test_a_run_on_a_scenario_family_resumes_exactly(tmp_path: Path, monkeypatch)
     real_probe = callbacks.probe_policy
     _ctrl_c_at_probe(monkeypatch, 3)
     cfg = tiny(tmp_path / "run", **changes)
-    out = run_training(cfg)
+    out = train_run(cfg)
     monkeypatch.setattr(callbacks, "probe_policy", real_probe)
     assert out.status == "interrupted"
     state = json.loads((out.run / "checkpoints" / "state.json").read_text())
@@ -266,7 +266,7 @@ def test_a_run_on_a_scenario_family_resumes_exactly(tmp_path: Path, monkeypatch)
     assert all(
         set(c.get("rng", {"_family_rng": 0, "_rng": 0})) == {"_family_rng", "_rng"} for c in copies
     )
-    assert run_training(replace(cfg, resume=True)).status == "finished"
+    assert train_run(replace(cfg, resume=True)).status == "finished"
     _assert_same_run(whole, out.run, "families/mixed", overrides={}, n_uavs=1)
     meta = json.loads((whole / "train_info.json").read_text())
     assert meta["timesteps"] == 400 and meta["family"]["name"] == "families/mixed"
@@ -299,12 +299,12 @@ def test_a_run_that_learns_from_demonstrations_on_every_team_size_resumes_exactl
     real_probe = callbacks.probe_policy
     _ctrl_c_at_probe(monkeypatch, 4)
     cfg = tiny(tmp_path / "run", **changes)
-    out = run_training(cfg)
+    out = train_run(cfg)
     monkeypatch.setattr(callbacks, "probe_policy", real_probe)
     assert out.status == "interrupted"
     state = json.loads((out.run / "checkpoints" / "state.json").read_text())
     assert len(state["rng"]["env_copies"]) == 4
-    resumed = run_training(replace(cfg, resume=True))
+    resumed = train_run(replace(cfg, resume=True))
     assert resumed.status == "finished"
     again = json.loads((out.run / "train_info.json").read_text())
     # the resumed run rebuilt the same demonstrations (the DAgger round on a scratch model)
@@ -319,7 +319,7 @@ def test_resume_rebuilds_a_model_lost_after_the_last_checkpoint(tmp_path: Path) 
     run = train(cfg)
     shutil.copytree(run, tmp_path / "whole")
     (run / "model.zip").unlink()
-    assert run_training(replace(cfg, resume=True)).status == "finished"
+    assert train_run(replace(cfg, resume=True)).status == "finished"
     _assert_same_run(tmp_path / "whole", run)
 
 

@@ -20,7 +20,7 @@ from uavmulti.rl.artifacts import METADATA_NAME, model_metadata, save_model
 from uavmulti.rl.checkpoints import check_resume_config
 from uavmulti.rl.config import TrainConfig, preset, replace_config
 from uavmulti.rl.device import resolve_device
-from uavmulti.rl.train import build_model, run_training
+from uavmulti.rl.train import build_model, train_run
 
 
 @pytest.fixture
@@ -63,7 +63,7 @@ def test_the_default_device_is_auto() -> None:
 def test_cuda_without_a_gpu_fails_before_the_run_folder_exists(tmp_path: Path, no_gpu) -> None:
     cfg = preset("default", device="cuda", episodes=1, out=str(tmp_path / "run"))
     with pytest.raises(ValueError, match=r"^device: 'cuda' asked for"):
-        run_training(cfg)
+        train_run(cfg)
     assert not (tmp_path / "run").exists()
 
 

@@ -22,7 +22,8 @@ from uavmulti.rl.config import (
     transitions_per_gradient_step,
 )
 from uavmulti.rl.dqn import dqn_kwargs
-from uavmulti.rl.train import _probe_env, build_model, run_training
+from uavmulti.rl.train import build_model, train_run
+from uavmulti.rl.training_run import resolve_run
 from uavmulti.rl.training_reward import TRAINING_REWARDS, training_reward
 from uavmulti.scenario import ScenarioError
 
@@ -162,8 +163,8 @@ def test_the_coverage_reward_changes_the_training_reward_only(tmp_path: Path) ->
     # ... and nothing else: the probes and the model's scenario are the scenario as it is
     assert training_overrides(cov) == {"slots": 20, **TRAINING_REWARDS["coverage"].overrides}
     assert scenario_overrides(cov) == scenario_overrides(eq1) == {"slots": 20}
-    assert _probe_env(cov).scenario == _probe_env(eq1).scenario
-    env = _probe_env(cov)
+    assert resolve_run(cov).env.scenario == resolve_run(eq1).env.scenario
+    env = resolve_run(cov).env
     meta = model_metadata(cov, env)
     assert meta["overrides"] == {"slots": 20}
     assert meta["train_reward"] == training_reward("coverage").record()
@@ -175,7 +176,7 @@ def test_the_coverage_reward_changes_the_training_reward_only(tmp_path: Path) ->
     policy = make_policy("dqn", model=str(path))
     env.reset(seed=0)
     policy.reset(env, 0)  # accepted on the scenario itself, no --allow-other-scenario
-    eq1_meta = model_metadata(eq1, _probe_env(eq1))
+    eq1_meta = model_metadata(eq1, resolve_run(eq1).env)
     assert eq1_meta["train_reward"] == {
         "name": "eq1",
         "description": TRAINING_REWARDS["eq1"].description,
@@ -204,7 +205,7 @@ def test_a_tiny_generalist_run_on_the_demand_observation(tmp_path: Path) -> None
         out=str(tmp_path / "run"),
         **small,
     )
-    out = run_training(cfg)
+    out = train_run(cfg)
     assert out.status == "finished"
     meta = read_model_metadata(out.run / "model.zip")
     assert meta["obs_mode"] == "demand" and meta["preset"] == "generalist"

@@ -168,12 +168,8 @@ def _cell(
         raise ValueError(f"model {spec.options['model']}: the file changed during the evaluation")
     with _threads(spec):
         policy = make_policy(spec.name, **spec.options)
-        # a generalist gets its observation on any scenario (DQNPolicy.env_overrides)
-        overrides = getattr(policy, "env_overrides", lambda _: None)(scn) or None
-        try:
-            res = evaluate(
-                scn, policy, episodes=episodes, seed=seed, n_uavs=n_uavs, overrides=overrides
-            )
+        try:  # a generalist gets its observation on any scenario (Policy.env_overrides)
+            res = evaluate(scn, policy, episodes=episodes, seed=seed, n_uavs=n_uavs)
         except ValueError as exc:
             if spec.name != "dqn" or not str(exc).startswith("model "):
                 raise
@@ -188,7 +184,7 @@ def _cell(
         "n_uavs": res["n_uavs"],
         "n_users": res["n_users"],
         "slots": res["slots"],
-        "overrides": overrides,
+        "overrides": res.get("overrides"),  # the policy's (a generalist's observation) or None
         "per_episode": kept,
     }
 

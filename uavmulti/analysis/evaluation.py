@@ -33,7 +33,7 @@ from typing import Any
 from ..console import progress_bar
 from ..envs.coverage import CoverageParallelEnv
 from ..io import atomic_path, remove_stale_temporaries, to_jsonable
-from ..policies import Policy, make_policy
+from ..policies import Policy, make_policy, with_policy_overrides
 from ..scenario import Scenario, load_scenario
 from ..sim.metrics import avg_delay, first_cover_counts
 from .results import (
@@ -182,6 +182,9 @@ def evaluate(
 ) -> dict[str, Any]:
     """Evaluate ``policy`` on ``episodes`` episodes (seeds ``seed + i``); return (and write) results.
 
+    The env is the scenario with ``overrides`` on top of what the policy needs
+    (:meth:`~uavmulti.policies.Policy.env_overrides`: a generalist's observation mode).
+
     ``gap=True`` also solves each episode's user draw with the oracle (:mod:`uavmulti.oracle.solve`) and
     adds per episode ``oracle_distinct_users``, ``oracle_upper_bound``, ``oracle_optimal``, ``gap``
     (oracle − policy), ``gap_ratio`` (policy / oracle's best trajectory; 1 when the oracle covers
@@ -199,8 +202,10 @@ def evaluate(
     if episodes < 1:
         raise ValueError(f"episodes: expected a positive number, got {episodes}")
     scn = load_scenario(scenario)
-    env = CoverageParallelEnv(scn, n_uavs=n_uavs, **(overrides or {}))
     pol = make_policy(policy, **(policy_kwargs or {})) if isinstance(policy, str) else policy
+    # what the policy needs (a generalist's observation) under the caller's overrides
+    applied = with_policy_overrides(pol, scn, overrides)
+    env = CoverageParallelEnv(scn, n_uavs=n_uavs, **applied)
     inline = out is None or episodes <= inline_episodes
     keys = (*_KEYS, "altitudes") if env.rules.n_levels > 1 else _KEYS
     draw = tuple(env.episode_info())  # a family's per-episode sizes, right after the seed
@@ -250,7 +255,7 @@ def evaluate(
         policy_info=pol.describe(),
         **sizes,
         seed=seed,
-        overrides=overrides,
+        overrides=applied or overrides,
         model=scenario_model(env.scenario),
     )
     if inline:

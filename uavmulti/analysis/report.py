@@ -149,26 +149,9 @@ def _fmt(x: float | None, nd: int = 1) -> str:
     return "n/a" if x is None or (isinstance(x, float) and math.isnan(x)) else f"{x:.{nd}f}"
 
 
-def render_report(
-    run: Path,
-    cfg: TrainConfig,
-    results: dict[str, dict[str, Any]],
-    train_info: dict[str, Any],
-    timings: dict[str, float],
-    figures: list[str],
-) -> str:
-    """The text of ``report.md``."""
-    any_res = next(iter(results.values()))
-    scn = any_res["scenario"]
-    sizes, all_users = _sizes(cfg, any_res)
-    first, e = any_res["seed"], any_res["episodes"]
+def _results_table(results: dict[str, dict[str, Any]]) -> list[str]:
+    """One row per policy: distinct users, Pr(U = N), first-coverage delay, fairness."""
     lines = [
-        f"# DQN on `{scn}` — dqn-{cfg.net}, preset `{cfg.preset}`, seed {cfg.seed}",
-        "",
-        f"{sizes[0].upper()}{sizes[1:]}. Evaluation: {plural(e, 'episode')}, "
-        f"{f'seed {first}' if e == 1 else f'seeds {first}..{first + e - 1}'} "
-        "(the same user draws for every policy); deterministic DQN (argmax Q).",
-        "",
         "| policy | distinct users (mean ± 95 % CI) | Pr(U = N) | mean first-coverage delay (slots) | fairness |",
         "|---|---|---|---|---|",
     ]
@@ -180,7 +163,14 @@ def render_report(
             f"| {name} | {_fmt(s['distinct_users_mean'])} ± {_fmt(s['distinct_users_ci95'])} | "
             f"{_fmt(s['p_all_users'], 2)} | {delay} | {_fmt(s['fairness_mean'], 3)} |"
         )
-    lines.append("")
+    return lines
+
+
+def _verdict(
+    cfg: TrainConfig, scn: str, results: dict[str, dict[str, Any]], all_users: str
+) -> list[str]:
+    """The DQN against greedy and against each other policy it beats; the paper's claim."""
+    lines = []
     if "dqn" in results and "greedy" in results:
         d = results["dqn"]["summary"]["distinct_users_mean"]
         g = results["greedy"]["summary"]["distinct_users_mean"]
@@ -200,11 +190,17 @@ def render_report(
         lines += [w for w in wins if w]
     if cfg.preset == "paper":
         lines.append(f"**Paper:** {paper_claim(scn)}.")
-    lines.append("")
+    return lines
+
+
+def _training(
+    cfg: TrainConfig, results: dict[str, dict[str, Any]], train_info: dict[str, Any]
+) -> list[str]:
+    """What the DQN sees and was trained on; its best probe."""
     mode = (results.get("dqn", {}).get("policy_info") or {}).get("obs_mode") or cfg.obs
     reward = train_info.get("train_reward") or {"name": cfg.reward}
     why = f": {reward['description']}" if reward.get("description") else ""
-    lines += [
+    lines = [
         f"**The DQN is {observation_kind(str(mode))}**; trained on the reward "
         f"`{reward['name']}`{why} (evaluated on the scenario's own metrics).",
         "",
@@ -217,7 +213,11 @@ def render_report(
             f"(episode {bp['episode']}); weights kept: {train_info.get('kept_best')}."
         )
         lines.append("")
-    lines += [
+    return lines
+
+
+def _wall_time(train_info: dict[str, Any], timings: dict[str, float]) -> list[str]:
+    lines = [
         "## Wall time",
         "",
         f"- training: {_fmt(timings.get('train_s'))} s "
@@ -227,8 +227,11 @@ def render_report(
     for k, v in timings.items():
         if k.startswith("eval_"):
             lines.append(f"- evaluation of {k[5:]}: {_fmt(v)} s")
-    lines += [
-        "",
+    return lines
+
+
+def _files(run: Path, results: dict[str, dict[str, Any]], figures: list[str]) -> list[str]:
+    lines = [
         "## Files",
         "",
         "- `model.zip` (with `uavmulti.json`), `checkpoints/`, `tb/` (TensorBoard)",
@@ -238,10 +241,48 @@ def render_report(
     lines += [
         f"- `{Path(f).relative_to(run) if Path(f).is_relative_to(run) else f}`" for f in figures
     ]
-    lines += ["", "## Hyperparameters", "", "| field | value |", "|---|---|"]
-    for k, v in asdict(cfg).items():
-        lines.append(f"| {k} | `{v}` |")
-    lines.append("")
+    return lines
+
+
+def _hyperparameters(cfg: TrainConfig) -> list[str]:
+    lines = ["## Hyperparameters", "", "| field | value |", "|---|---|"]
+    lines += [f"| {k} | `{v}` |" for k, v in asdict(cfg).items()]
+    return lines
+
+
+def render_report(
+    run: Path,
+    cfg: TrainConfig,
+    results: dict[str, dict[str, Any]],
+    train_info: dict[str, Any],
+    timings: dict[str, float],
+    figures: list[str],
+) -> str:
+    """The text of ``report.md``: the evaluation, the verdict, the training, wall time, files
+    and hyperparameters."""
+    any_res = next(iter(results.values()))
+    scn = any_res["scenario"]
+    sizes, all_users = _sizes(cfg, any_res)
+    first, e = any_res["seed"], any_res["episodes"]
+    lines = [
+        f"# DQN on `{scn}` — dqn-{cfg.net}, preset `{cfg.preset}`, seed {cfg.seed}",
+        "",
+        f"{sizes[0].upper()}{sizes[1:]}. Evaluation: {plural(e, 'episode')}, "
+        f"{f'seed {first}' if e == 1 else f'seeds {first}..{first + e - 1}'} "
+        "(the same user draws for every policy); deterministic DQN (argmax Q).",
+        "",
+        *_results_table(results),
+        "",
+        *_verdict(cfg, scn, results, all_users),
+        "",
+        *_training(cfg, results, train_info),
+        *_wall_time(train_info, timings),
+        "",
+        *_files(run, results, figures),
+        "",
+        *_hyperparameters(cfg),
+        "",
+    ]
     return "\n".join(lines)
 
 

@@ -37,15 +37,13 @@ from typing import Any, NoReturn
 from ..console import plural
 from ..rl.device import DEVICES
 from .arg_types import check_team_size, non_negative_int, positive_float, positive_int
-from .errors import CLIError
+from .errors import EXIT_INTERRUPTED, EXIT_USAGE, CLIError
 from .policy_options import build_policy, split_overrides, torch_threads_for
 from .text import describe_scenario, results_table
 
 __all__ = ["main", "build_parser", "parse_overrides"]
 
 PROG = "uavmulti"
-EXIT_USAGE = 2
-EXIT_INTERRUPTED = 130
 #: Exit status when stdout's reader goes away (a closed pipe), as Python's documentation has it.
 EXIT_BROKEN_PIPE = 1
 
@@ -106,21 +104,13 @@ def _episode_inputs(args: argparse.Namespace) -> tuple[Any, dict[str, Any], dict
     return scn, overrides, options
 
 
-def _model_overrides(policy: Any, scn: Any, overrides: dict[str, Any]) -> dict[str, Any]:
-    """The scenario overrides with what the policy's model needs (a generalist's observation
-    mode, see :meth:`uavmulti.policies.dqn.DQNPolicy.env_overrides`); ``--set`` wins."""
-    extra = getattr(policy, "env_overrides", None)
-    return {**extra(scn), **overrides} if extra is not None else overrides
-
-
 def cmd_evaluate(args: argparse.Namespace) -> int:
     from ..analysis.evaluation import evaluate
 
     _check_out(args.out, (".json",))
     scn, overrides, options = _episode_inputs(args)
     with torch_threads_for(args.policy):
-        policy = build_policy(args, options)
-        overrides = _model_overrides(policy, scn, overrides)
+        policy = build_policy(args, options)  # evaluate adds what it needs (Policy.env_overrides)
         results = evaluate(
             scn,
             policy,
@@ -160,13 +150,16 @@ def cmd_plot(args: argparse.Namespace) -> int:
 def cmd_render(args: argparse.Namespace) -> int:
     from ..analysis.evaluation import run_episode
     from ..envs.coverage import CoverageParallelEnv
+    from ..policies import with_policy_overrides
 
     _check_out(args.out, (".png", ".gif"))
     scn, overrides, options = _episode_inputs(args)
     with torch_threads_for(args.policy):
         policy = build_policy(args, options)
-        overrides = _model_overrides(policy, scn, overrides)
-        env = CoverageParallelEnv(scn, n_uavs=args.n_uavs, **overrides)
+        # what the policy needs (a generalist's observation) under --set
+        env = CoverageParallelEnv(
+            scn, n_uavs=args.n_uavs, **with_policy_overrides(policy, scn, overrides)
+        )
         res = run_episode(env, policy, args.seed)
     k = env.n_uavs
     head = f"{env.scenario.name} · {policy.name} · {plural(k, 'UAV')} · seed {args.seed}"
@@ -216,7 +209,7 @@ def _add_train(sub: argparse._SubParsersAction, wanted: bool) -> None:
         "curve, evaluation results and report.md.",
     )
     training.add_train_arguments(p)
-    p.set_defaults(func=training.run_train)
+    p.set_defaults(func=training.cmd_train)
 
 
 def _train_unavailable(args: argparse.Namespace) -> int:

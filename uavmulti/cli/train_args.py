@@ -3,7 +3,7 @@
 ``uavmulti train`` and the ``train/`` scripts parse a :class:`TrainArgs` dataclass (the scripts
 extend it with their own fields) through :mod:`uavmulti.cli.dataclass_cli`, turn it into a
 :class:`~uavmulti.rl.config.TrainConfig` with :func:`config_from_args`, and run
-:func:`train_and_report`: train (:func:`uavmulti.rl.train.run_training`), draw the learning
+:func:`train_and_report`: train (:func:`uavmulti.rl.train.train_run`), draw the learning
 curve, evaluate the model beside the baselines and write ``report.md``
 (:func:`uavmulti.analysis.report.evaluate_and_report`).
 """
@@ -28,26 +28,24 @@ from ..rl.config import (
 )
 from ..rl.device import DEVICES
 from ..rl.networks import NETWORKS
-from ..rl.train import TrainOutcome, run_training
+from ..rl.train import TrainOutcome, train_run
 from ..scenario import parse_overrides
 from .arg_types import check_team_size, non_negative_int, positive_float, positive_int
 from .dataclass_cli import add_dataclass_arguments, from_namespace
-from .errors import CLIError
+from .errors import EXIT_INTERRUPTED, CLIError
 
 __all__ = [
     "NET_CHOICES",
     "TrainArgs",
     "add_train_arguments",
     "config_from_args",
+    "cmd_train",
     "run_script",
-    "run_train",
     "train_and_report",
 ]
 
 #: The network names a ``--net`` flag accepts.
 NET_CHOICES: list[str] = sorted(NETWORKS)
-#: Exit status of a run stopped by Ctrl-C (a checkpoint saved).
-EXIT_INTERRUPTED = 130
 
 
 class _ByPreset:
@@ -195,15 +193,18 @@ def train_and_report(cfg: TrainConfig, bundled_table: bool | None = None) -> Tra
     table over every bundled scenario (None: :func:`~uavmulti.rl.config.bundled_table_default`,
     on for a generalist run with the preset's full budget only).
 
-    Meant for command lines: it sets this process's torch threads to ``cfg.threads`` for the
-    evaluation too.
+    torch runs on ``cfg.threads`` threads for the evaluation too (the count before is put back).
     """
-    import torch
+    from ..rl.device import torch_threads
 
+    with torch_threads(cfg.threads):
+        return _train_and_report(cfg, bundled_table)
+
+
+def _train_and_report(cfg: TrainConfig, bundled_table: bool | None) -> TrainOutcome:
     from ..analysis.report import evaluate_and_report, plot_learning_curve
 
-    torch.set_num_threads(cfg.threads)
-    out = run_training(cfg)
+    out = train_run(cfg)
     run = out.run
     if out.status != "already_finished":
         plot_learning_curve(out.curve, run / "learning_curve.png", title=out.title)
@@ -252,7 +253,7 @@ def _report_across(run: Path, cfg: TrainConfig) -> None:
     atomic_write_text(report, text.rstrip() + "\n\n" + body.rstrip() + "\n")
 
 
-def run_train(args: argparse.Namespace) -> int:
+def cmd_train(args: argparse.Namespace) -> int:
     """``uavmulti train``: train, report, print where the run folder is; the exit status
     (0, or 130 when Ctrl-C stopped the run with a checkpoint)."""
     out = train_and_report(config_from_args(args), bundled_table=args.bundled_table)

@@ -119,6 +119,7 @@ from gymnasium import spaces
 from pettingzoo import ParallelEnv
 
 from ..scenario import Scenario, ScenarioFamily, family_rng, load_scenario
+from ..sim.rewards import TERM_NAMES
 from ..sim.state import WorldState
 from ..sim.step import WorldRules
 from .altitudes import altitude_fractions, radio_setup, setup_text
@@ -320,30 +321,14 @@ class CoverageParallelEnv(ParallelEnv):
             rewards = {a0: r.total[0]}
             terminations = {a0: done}
             truncations = {a0: False}
-            infos = {
-                a0: {
-                    "new_users": r.new_users[0],
-                    "new_point": r.new_point[0],
-                    "fairness": r.fairness[0],
-                    "penalty": r.penalty[0],
-                    "overlap": r.overlap[0],
-                }
-            }
+            infos = {a0: {name: getattr(r, name)[0] for name in TERM_NAMES}}
         else:
             observations = {a: obs[i] for i, a in enumerate(agents)}
             rewards = dict(zip(agents, r.total, strict=True))
             terminations = dict.fromkeys(agents, done)
             truncations = dict.fromkeys(agents, False)
-            infos = {
-                a: {
-                    "new_users": r.new_users[i],
-                    "new_point": r.new_point[i],
-                    "fairness": r.fairness[i],
-                    "penalty": r.penalty[i],
-                    "overlap": r.overlap[i],
-                }
-                for i, a in enumerate(agents)
-            }
+            terms = [(name, getattr(r, name)) for name in TERM_NAMES]
+            infos = {a: {name: term[i] for name, term in terms} for i, a in enumerate(agents)}
         if self._extra:
             self._extra_info(st, infos)
         if done:

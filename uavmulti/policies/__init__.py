@@ -6,7 +6,14 @@
 
 from __future__ import annotations
 
-from .base import POLICIES, Policy, make_policy, policy_names, register_policy
+from .base import (
+    POLICIES,
+    Policy,
+    make_policy,
+    policy_names,
+    register_policy,
+    with_policy_overrides,
+)
 from .coordinated import CoordinatedPolicy
 from .greedy import GreedyPolicy, GreedySeqPolicy
 from .lookahead import LookaheadPolicy
@@ -23,4 +30,5 @@ __all__ = [
     "make_policy",
     "policy_names",
     "register_policy",
+    "with_policy_overrides",
 ]

@@ -10,8 +10,17 @@ import numpy as np
 
 if TYPE_CHECKING:
     from ..envs.coverage import CoverageParallelEnv
+    from ..scenario import Scenario, ScenarioFamily
 
-__all__ = ["Policy", "POLICIES", "register_policy", "make_policy", "policy_names", "policy_rng"]
+__all__ = [
+    "Policy",
+    "POLICIES",
+    "register_policy",
+    "make_policy",
+    "policy_names",
+    "policy_rng",
+    "with_policy_overrides",
+]
 
 #: Distinguishes a policy's random stream from the env's when both are seeded with one episode seed.
 _POLICY_STREAM = 0x9A11C7
@@ -47,9 +56,22 @@ class Policy:
     def episode_info(self) -> dict[str, Any]:
         return {}
 
+    def env_overrides(self, scenario: Scenario | ScenarioFamily) -> dict[str, Any]:
+        """Scenario overrides an env of ``scenario`` needs to feed this policy (a model's
+        observation mode, say; applied by :func:`with_policy_overrides`). None by default."""
+        return {}
+
     def describe(self) -> dict[str, Any]:
         """What the results file records about this policy."""
         return {"name": self.name}
+
+
+def with_policy_overrides(
+    policy: Policy, scenario: Scenario | ScenarioFamily, overrides: dict[str, Any] | None
+) -> dict[str, Any]:
+    """The overrides of an env of ``scenario`` that ``policy`` acts in: the policy's
+    (:meth:`Policy.env_overrides`) under ``overrides`` (the caller's win)."""
+    return {**policy.env_overrides(scenario), **(overrides or {})}
 
 
 #: name -> factory (kwargs such as ``model=`` pass through).

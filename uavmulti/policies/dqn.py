@@ -235,9 +235,10 @@ class DQNPolicy(Policy):
     def env_overrides(self, scenario: Any) -> dict[str, Any]:
         """Scenario overrides an env needs to feed this model: for a model trained on a scenario
         family (a generalist), the family's observation mode when ``scenario`` uses another one
-        (the observation is the model's input format, not part of the scenario's world; the CLI
-        applies it; with the Python API pass ``obs=...`` to the env yourself). Empty for a model
-        of one scenario, which must be evaluated as it was trained."""
+        (the observation is the model's input format, not part of the scenario's world;
+        :func:`uavmulti.analysis.evaluation.evaluate` and ``uavmulti render`` apply it; an env
+        built by hand needs ``obs=...``). Empty for a model of one scenario, which must be
+        evaluated as it was trained."""
         mode = self.meta.get("obs_mode")
         if self.meta.get("family") is None or not isinstance(mode, str):
             return {}
@@ -252,14 +253,10 @@ class DQNPolicy(Policy):
             self._checked = env
 
     def act(self, env: CoverageParallelEnv, observations: dict[str, np.ndarray]) -> dict[str, int]:
-        import torch
+        from ..rl.greedy import greedy_actions
 
         agents = list(observations)
-        batch = np.stack([observations[a] for a in agents]).astype(np.float32, copy=False)
-        with torch.no_grad():
-            acts = (
-                self.q_net(torch.as_tensor(batch, device=self.device)).argmax(dim=1).cpu().numpy()
-            )
+        acts = greedy_actions(self.q_net, np.stack([observations[a] for a in agents]), self.device)
         if not self.deterministic:
             explore = self.rng.random(len(agents)) < self.epsilon
             acts = np.where(

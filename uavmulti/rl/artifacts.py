@@ -25,7 +25,7 @@ from typing import Any
 from .. import __version__
 from ..envs.coverage import CoverageParallelEnv
 from ..io import atomic_path
-from ..scenario import ScenarioFamily, load_scenario
+from ..scenario import Scenario, ScenarioFamily, load_scenario
 from .config import TrainConfig, scenario_overrides
 from .loader import read_metadata
 from .model_zip import METADATA_FORMAT, METADATA_NAME
@@ -41,13 +41,16 @@ __all__ = [
 ]
 
 
-def _family_record(cfg: TrainConfig, family: ScenarioFamily) -> dict[str, Any]:
+def _family_record(
+    cfg: TrainConfig, family: ScenarioFamily, base: Scenario | ScenarioFamily | None
+) -> dict[str, Any]:
     """The family a model is checked against: the training family with the run's scenario
     overrides but without the team size the run fixed (``--n-uavs``: SuperSuit trains one team
     size, and the demand observation does not depend on it), so the model is accepted for every
     team size in the family's range. Where the family cannot take the overrides without that
-    fixed size (an observation whose shape depends on the team), the env's family is kept."""
-    base = load_scenario(cfg.scenario)
+    fixed size (an observation whose shape depends on the team), the env's family is kept.
+    ``base``: ``cfg.scenario`` already loaded (None: loaded here)."""
+    base = load_scenario(base or cfg.scenario)
     if isinstance(base, ScenarioFamily):
         try:
             family = base.replace(**scenario_overrides(cfg))
@@ -56,8 +59,16 @@ def _family_record(cfg: TrainConfig, family: ScenarioFamily) -> dict[str, Any]:
     return family.model_dump(mode="json")
 
 
-def model_metadata(cfg: TrainConfig, env: CoverageParallelEnv, **extra: Any) -> dict[str, Any]:
-    """What a model was made for: scenario, observation mode and shape, actions, network, version."""
+def model_metadata(
+    cfg: TrainConfig,
+    env: CoverageParallelEnv,
+    *,
+    base: Scenario | ScenarioFamily | None = None,
+    **extra: Any,
+) -> dict[str, Any]:
+    """What a model was made for: scenario, observation mode and shape, actions, network, version
+    (``env``: the run's probe env; ``base``: ``cfg.scenario`` already loaded; ``extra``: more
+    fields)."""
     space = env.observation_space(env.possible_agents[0])
     # the same scenario with one more UAV (a start list fits one N only: the start does not
     # change the observation's shape, so probe from the centre)
@@ -79,7 +90,7 @@ def model_metadata(cfg: TrainConfig, env: CoverageParallelEnv, **extra: Any) -> 
         "network": network_record(cfg.net, space, cfg.net_arch),
         # the full settings: of the scenario, or of the family episodes are drawn from
         **(
-            {"family": _family_record(cfg, family)}
+            {"family": _family_record(cfg, family, base)}
             if (family := getattr(env, "family", None)) is not None
             else {"scenario_config": env.scenario.model_dump(mode="json")}
         ),

@@ -33,7 +33,6 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-import torch
 from stable_baselines3.common.callbacks import BaseCallback
 
 from ..console import Progress, progress_bar
@@ -41,6 +40,7 @@ from ..envs.coverage import CoverageParallelEnv
 from ..io import atomic_write_text
 from ..sim.metrics import avg_delay, first_cover_counts
 from .config import TrainConfig
+from .greedy import greedy_actions
 from .vec_env import EPISODE_KEY
 
 __all__ = [
@@ -69,17 +69,16 @@ def probe_policy(q_net: Any, envs: list[CoverageParallelEnv], seeds: list[int]) 
     device = next(q_net.parameters()).device
     was_training = q_net.training
     q_net.train(False)
-    with torch.no_grad():
-        running = [j for j, env in enumerate(envs) if env.agents]
-        while running:
-            batch = np.stack([obs[j][a] for j in running for a in envs[j].agents])
-            acts = q_net(torch.as_tensor(batch, device=device)).argmax(dim=1).cpu().numpy()
-            i = 0
-            for j in running:
-                agents = envs[j].agents
-                obs[j] = envs[j].step({a: int(acts[i + m]) for m, a in enumerate(agents)})[0]
-                i += len(agents)
-            running = [j for j in running if envs[j].agents]
+    running = [j for j, env in enumerate(envs) if env.agents]
+    while running:
+        batch = np.stack([obs[j][a] for j in running for a in envs[j].agents])
+        acts = greedy_actions(q_net, batch, device)
+        i = 0
+        for j in running:
+            agents = envs[j].agents
+            obs[j] = envs[j].step({a: int(acts[i + m]) for m, a in enumerate(agents)})[0]
+            i += len(agents)
+        running = [j for j in running if envs[j].agents]
     q_net.train(was_training)
     users = [env.world.distinct_users for env in envs]
     delays = [avg_delay(first_cover_counts(env.world.newly)) for env in envs]

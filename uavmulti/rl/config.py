@@ -25,7 +25,7 @@ from dataclasses import dataclass, field, fields, replace
 from pathlib import Path
 from typing import Any
 
-from ..scenario import load_scenario
+from ..scenario import Scenario, ScenarioFamily, load_scenario
 from .device import check_device_name
 from .training_reward import training_reward
 
@@ -448,46 +448,54 @@ def training_budget(cfg: TrainConfig, slots: int, n_uavs: int) -> int:
     return -(-cfg.episodes // cfg.n_envs) * cfg.n_envs * slots * n_uavs
 
 
-def run_dir_for(cfg: TrainConfig) -> Path:
-    """The run folder of ``cfg``: ``out`` or ``runs_dir/<scenario, / -> _>__dqn-<net>__<seed>``."""
+def run_dir_for(cfg: TrainConfig, scenario: Scenario | ScenarioFamily | None = None) -> Path:
+    """The run folder of ``cfg``: ``out`` or ``runs_dir/<scenario, / -> _>__dqn-<net>__<seed>``
+    (``scenario``: ``cfg.scenario`` already loaded; None: loaded here)."""
     if cfg.out:
         return Path(cfg.out)
-    name = load_scenario(cfg.scenario).name.replace("/", "_")
+    name = load_scenario(scenario or cfg.scenario).name.replace("/", "_")
     return Path(cfg.runs_dir) / f"{name}__dqn-{cfg.net}__{cfg.seed}"
 
 
-def copy_teams(cfg: TrainConfig) -> list[int] | None:
+def _team_range(scenario: Scenario | ScenarioFamily) -> tuple[int, int] | None:
+    """``(low, high)`` of a scenario family whose team size varies, else None."""
+    if isinstance(scenario, ScenarioFamily) and not scenario.family.uavs.fixed:
+        return scenario.family.uavs.low, scenario.family.uavs.high
+    return None
+
+
+def copy_teams(
+    cfg: TrainConfig, scenario: Scenario | ScenarioFamily | None = None
+) -> list[int] | None:
     """The team size of each env copy when ``cfg.all_teams`` applies (a family whose team size
     varies and ``n_uavs`` is not given): copy i gets the i-th of the family's sizes, cycled;
-    else None (every copy: ``n_uavs``)."""
+    else None (every copy: ``n_uavs``). ``scenario``: ``cfg.scenario`` already loaded."""
     if not cfg.all_teams or cfg.n_uavs is not None:
         return None
-    from ..scenario import ScenarioFamily, load_scenario
-
-    scn = load_scenario(cfg.scenario)
-    if not isinstance(scn, ScenarioFamily) or scn.family.uavs.fixed:
+    team = _team_range(load_scenario(scenario or cfg.scenario))
+    if team is None:
         return None
-    sizes = list(range(scn.family.uavs.low, scn.family.uavs.high + 1))
+    sizes = list(range(team[0], team[1] + 1))
     return [sizes[i % len(sizes)] for i in range(cfg.n_envs)]
 
 
-def demo_teams(cfg: TrainConfig, probe_team: int) -> list[int]:
+def demo_teams(
+    cfg: TrainConfig, probe_team: int, scenario: Scenario | ScenarioFamily | None = None
+) -> list[int]:
     """The team sizes the demonstrations are collected for: every size of the copies (in
     increasing order), or the probes' ``probe_team``."""
-    teams = copy_teams(cfg)
+    teams = copy_teams(cfg, scenario)
     return sorted(set(teams)) if teams else [int(probe_team)]
 
 
-def varying_team(cfg: TrainConfig) -> tuple[int, int] | None:
+def varying_team(
+    cfg: TrainConfig, scenario: Scenario | ScenarioFamily | None = None
+) -> tuple[int, int] | None:
     """``(low, high)`` when ``cfg`` trains on a scenario family whose team size varies and
     neither ``n_uavs`` nor ``all_teams`` fixes it, else None. A vector env's copies each need one
     team size, so such a run fixes it (``n_uavs``: one for all; the CLI takes the family's
-    smallest) or gives the copies all of them (``all_teams``)."""
+    smallest) or gives the copies all of them (``all_teams``). ``scenario``: ``cfg.scenario``
+    already loaded."""
     if cfg.n_uavs is not None or cfg.all_teams:
         return None
-    from ..scenario import ScenarioFamily, load_scenario
-
-    scn = load_scenario(cfg.scenario)
-    if isinstance(scn, ScenarioFamily) and not scn.family.uavs.fixed:
-        return scn.family.uavs.low, scn.family.uavs.high
-    return None
+    return _team_range(load_scenario(scenario or cfg.scenario))

@@ -38,7 +38,7 @@ import numpy as np
 from ..envs.coverage import CoverageParallelEnv
 from ..planners.lookahead import check_horizon, plan_team
 from ..planners.planning import PlanningView
-from .config import TrainConfig, demo_teams, training_overrides
+from .config import TrainConfig, training_overrides
 from .training_reward import training_reward
 
 __all__ = [
@@ -213,19 +213,19 @@ def joined(a: Demonstrations, b: Demonstrations) -> Demonstrations:
 
 def demonstrations_for(
     cfg: TrainConfig,
-    probe_team: int,
+    teams: list[int],
     actor: Callable[[np.ndarray], np.ndarray] | None = None,
     round_: int = 0,
 ) -> Demonstrations | None:
     """The demonstrations a run of ``cfg`` learns from (None without ``demo_episodes``): the
     planner on the training env (its reward overrides and scale, the run's γ and n) for every
-    team size of :func:`uavmulti.rl.config.demo_teams`; DAgger round ``round_`` ≥ 1 with the
+    team size in ``teams`` (:func:`uavmulti.rl.config.demo_teams`); DAgger round ``round_`` ≥ 1 with the
     learner's ``actor`` flying (episodes ``round_ · demo_episodes`` on)."""
     if not cfg.demo_episodes:
         return None
     return collect_demonstrations(
         cfg.scenario,
-        demo_teams(cfg, probe_team),
+        teams,
         cfg.demo_episodes,
         cfg.seed,
         horizon=cfg.demo_horizon,

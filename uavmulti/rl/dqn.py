@@ -21,6 +21,7 @@ from stable_baselines3 import DQN
 from torch.nn import functional as F
 
 from .config import LinearSchedule, TrainConfig
+from .greedy import greedy_actions
 
 if TYPE_CHECKING:
     from .demonstrations import Demonstrations
@@ -153,9 +154,7 @@ class UavDQN(DQN):
             ), state
         if self._mode_matters():
             self.policy.set_training_mode(False)
-        with th.no_grad():
-            q = self.q_net(th.as_tensor(observation, dtype=th.float32, device=self.device))
-        return q.argmax(dim=1).cpu().numpy(), state
+        return greedy_actions(self.q_net, observation, self.device), state
 
 
 def learning_rate(cfg: TrainConfig) -> float | LinearSchedule:

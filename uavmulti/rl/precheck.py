@@ -2,8 +2,9 @@
 
 :func:`~uavmulti.rl.config.validate_config` checks each field alone; :func:`check_config` adds
 what needs the scenario or the machine (a family's team size, the device, the replay buffer's
-memory). ``uavmulti train`` (:func:`uavmulti.rl.train.run_training`) and the sweep's check of
-every cell call it, so one place decides.
+memory). A training run (:func:`uavmulti.rl.training_run.resolve_run`, for
+:func:`uavmulti.rl.train.train_run` and ``uavmulti train``) and the sweep's check of every cell
+call it, so one place decides.
 """
 
 from __future__ import annotations
@@ -11,6 +12,7 @@ from __future__ import annotations
 import math
 import os
 
+from ..scenario import Scenario, ScenarioFamily
 from ..scenario.limits import _fmt_bytes
 from .config import TrainConfig, copy_teams, scenario_overrides, validate_config, varying_team
 from .device import resolve_device
@@ -32,24 +34,27 @@ def _physical_memory() -> int | None:
         return None
 
 
-def check_config(cfg: TrainConfig) -> TrainConfig:
+def check_config(
+    cfg: TrainConfig, scenario: Scenario | ScenarioFamily | None = None
+) -> TrainConfig:
     """Everything about ``cfg`` that can be checked before training starts, with a one-line
     ValueError naming the field: :func:`validate_config`, a scenario family whose team size
     varies without ``n_uavs`` or ``all_teams``, ``device: cuda`` without a CUDA GPU, and a replay
     buffer that would not fit in this machine's memory (:func:`replay_memory_bytes` with the
-    scenario's observation; a run that shares the machine can still run short)."""
+    scenario's observation; a run that shares the machine can still run short). ``scenario``:
+    ``cfg.scenario`` already loaded (None: loaded here)."""
     from ..envs.coverage import CoverageParallelEnv
 
     cfg = validate_config(cfg)
-    if (team := varying_team(cfg)) is not None:
+    if (team := varying_team(cfg, scenario)) is not None:
         raise ValueError(
             f"n_uavs: the family {cfg.scenario!r} draws {team[0]}–{team[1]} UAVs per episode and "
             "a run trains one team size: set n_uavs (CLI --n-uavs)"
         )
     resolve_device(cfg.device)  # `cuda` without a GPU fails here, before any work
-    teams = copy_teams(cfg) or [cfg.n_uavs]
+    teams = copy_teams(cfg, scenario) or [cfg.n_uavs]
     largest = max(teams, key=lambda k: -1 if k is None else k)
-    env = CoverageParallelEnv(cfg.scenario, n_uavs=largest, **scenario_overrides(cfg))
+    env = CoverageParallelEnv(scenario or cfg.scenario, n_uavs=largest, **scenario_overrides(cfg))
     space = env.observation_space(env.possible_agents[0])
     need = replay_memory_bytes(cfg, int(space.dtype.itemsize) * math.prod(space.shape))
     have = _physical_memory()

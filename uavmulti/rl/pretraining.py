@@ -20,14 +20,15 @@ from __future__ import annotations
 
 import sys
 import time
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
-import torch as th
 
 from .config import TrainConfig
 from .demonstrations import Demonstrations, demonstrations_for, joined
 from .dqn import UavDQN
+from .greedy import greedy_actions
 
 __all__ = ["demonstrations_of_a_resumed_run", "learn_from_demonstrations"]
 
@@ -36,13 +37,8 @@ def _say(text: str) -> None:
     print(text, file=sys.stderr)
 
 
-def _actor(model: UavDQN):  # type: ignore[no-untyped-def]
-    def act(obs: np.ndarray) -> np.ndarray:
-        with th.no_grad():
-            q = model.q_net(th.as_tensor(obs, dtype=th.float32, device=model.device))
-        return q.argmax(dim=1).cpu().numpy()
-
-    return act
+def _actor(model: UavDQN) -> Callable[[np.ndarray], np.ndarray]:
+    return lambda obs: greedy_actions(model.q_net, obs, model.device)
 
 
 def _pretrain(cfg: TrainConfig, model: UavDQN, info: dict[str, Any], tag: str) -> None:
@@ -58,13 +54,11 @@ def _pretrain(cfg: TrainConfig, model: UavDQN, info: dict[str, Any], tag: str) -
     )
 
 
-def learn_from_demonstrations(
-    cfg: TrainConfig, model: UavDQN, probe_team: int, pretrain: bool = True
-) -> dict[str, Any] | None:
-    """Steps 1–3 of the module docstring on ``model`` (only step 1 with ``pretrain`` False);
-    what was done, for ``train_info.json``, or None without ``demo_episodes``."""
+def _collected(cfg: TrainConfig, teams: list[int]) -> tuple[Demonstrations, dict[str, Any]] | None:
+    """Step 1: the planner's demonstrations and what was collected (None without
+    ``demo_episodes``)."""
     t0 = time.perf_counter()
-    demos = demonstrations_for(cfg, probe_team)
+    demos = demonstrations_for(cfg, teams)
     if demos is None:
         return None
     info: dict[str, Any] = {
@@ -76,12 +70,32 @@ def learn_from_demonstrations(
         f"{len(demos)} transitions, {demos.users:.1f} users per clean episode "
         f"({time.perf_counter() - t0:.0f} s)"
     )
+    return demos, info
+
+
+def _summed_up(info: dict[str, Any], demos: Demonstrations, t0: float) -> dict[str, Any]:
+    info["episodes"] = demos.episodes
+    info["transitions"] = len(demos)
+    info["collect_s"] = round(time.perf_counter() - t0 - info.get("pretrain_s", 0.0), 2)
+    return info
+
+
+def learn_from_demonstrations(
+    cfg: TrainConfig, model: UavDQN, teams: list[int]
+) -> dict[str, Any] | None:
+    """Steps 1–3 of the module docstring on ``model`` for the team sizes ``teams``; what was
+    done, for ``train_info.json``, or None without ``demo_episodes``."""
+    t0 = time.perf_counter()
+    collected = _collected(cfg, teams)
+    if collected is None:
+        return None
+    demos, info = collected
     model.use_demonstrations(demos, cfg.demo_batch, cfg.demo_margin, cfg.demo_weight)
-    if pretrain and cfg.pretrain_steps:
+    if cfg.pretrain_steps:
         _pretrain(cfg, model, info, "")
         for r in range(1, cfg.dagger_rounds + 1):
             t1 = time.perf_counter()
-            more = demonstrations_for(cfg, probe_team, actor=_actor(model), round_=r)
+            more = demonstrations_for(cfg, teams, actor=_actor(model), round_=r)
             assert more is not None
             demos = joined(demos, more)
             model.use_demonstrations(demos, cfg.demo_batch, cfg.demo_margin, cfg.demo_weight)
@@ -91,16 +105,22 @@ def learn_from_demonstrations(
             )
             _pretrain(cfg, model, info, f" {r}")
         info["dagger_rounds"] = cfg.dagger_rounds
-    info["episodes"] = demos.episodes
-    info["transitions"] = len(demos)
-    info["collect_s"] = round(time.perf_counter() - t0 - info.get("pretrain_s", 0.0), 2)
-    return info
+    return _summed_up(info, demos, t0)
 
 
 def demonstrations_of_a_resumed_run(
-    cfg: TrainConfig, scratch: UavDQN, probe_team: int
+    cfg: TrainConfig, teams: list[int], scratch: Callable[[], UavDQN]
 ) -> tuple[Demonstrations | None, dict[str, Any] | None]:
     """The demonstrations a fresh run of ``cfg`` ended its steps 1–3 with, rebuilt for a resume
-    (DAgger rounds replayed on ``scratch``, a model built afresh from the run's seed)."""
-    info = learn_from_demonstrations(cfg, scratch, probe_team, pretrain=cfg.dagger_rounds > 0)
-    return scratch.demos, info
+    (its checkpoint holds the weights): without DAgger step 1 again; with DAgger steps 1–3
+    replayed on ``scratch()``, a model built afresh from the run's seed (the rounds depend on
+    its pre-trained weights)."""
+    if cfg.dagger_rounds:
+        model = scratch()
+        return model.demos, learn_from_demonstrations(cfg, model, teams)
+    t0 = time.perf_counter()
+    collected = _collected(cfg, teams)
+    if collected is None:
+        return None, None
+    demos, info = collected
+    return demos, _summed_up(info, demos, t0)

@@ -1,4 +1,5 @@
-"""Training a DQN: :func:`build_model` (the vector env and the model) and :func:`train`.
+"""Training a DQN: :func:`train_run` (train or resume and say how it ended), :func:`train`
+(the same, the run folder only) and :func:`build_model` (the vector env and the model).
 
 The path: ``uavmulti.parallel_env`` -> SuperSuit (:mod:`uavmulti.rl.vec_env`) -> SB3 ``DQN``
 (:mod:`uavmulti.rl.dqn`) with one network shared by all UAVs (the vector env has one entry per
@@ -12,9 +13,15 @@ scenario as it is. ``cfg.device`` picks the torch device (:mod:`uavmulti.rl.devi
 A run folder (``runs/<scenario>__dqn-<net>__<seed>/`` or ``out``) gets ``model.zip`` (with
 ``uavmulti.json``, see :mod:`uavmulti.rl.artifacts`), ``checkpoints/``
 (:mod:`uavmulti.rl.checkpoints`), ``learning_curve.csv``, ``train_info.json`` and ``tb/``
-(TensorBoard, when installed). :func:`train` does not evaluate: its caller writes the figures and
-the report (``uavmulti train`` and the ``train/`` scripts call
-:func:`uavmulti.analysis.report.evaluate_and_report`).
+(TensorBoard, when installed). :func:`train_run` does not evaluate: its caller writes the figures
+and the report (``uavmulti train`` and the ``train/`` scripts call
+:func:`uavmulti.cli.train_args.train_and_report`).
+
+A run is resolved once (:func:`uavmulti.rl.training_run.resolve_run`: scenario, team sizes,
+budget, device, folder, probe envs) and then goes through four phases that read it: resume (the
+checkpoint, or the end of a finished run), demonstrations (collected, pre-trained on, or rebuilt
+for a resumed run), learning (SB3's loop under the Ctrl-C handler) and finishing (the last probe,
+the kept weights, ``model.zip``, the curve, ``train_info.json``).
 
 Ctrl-C during training stops at the end of the current episode with a checkpoint (a second
 Ctrl-C stops at once, keeping the last checkpoint); ``resume=True`` continues from the last
@@ -23,7 +30,7 @@ Resuming a finished run does nothing and says so.
 
 Process state: for the duration of a run, torch uses ``cfg.threads`` threads and Ctrl-C is
 caught (main thread only); SB3 seeds Python's, numpy's and torch's global generators. All of
-these are put back as they were when :func:`train` returns or raises.
+these are put back as they were when :func:`train_run` returns or raises.
 """
 
 from __future__ import annotations
@@ -35,7 +42,7 @@ import threading
 import time
 import warnings
 from collections.abc import Iterator
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -43,26 +50,19 @@ from stable_baselines3.common.logger import Logger
 from stable_baselines3.common.utils import set_random_seed
 
 from ..console import plural
-from ..envs.coverage import CoverageParallelEnv
 from ..envs.observations import identical_observations
 from ..io import write_json
 from . import checkpoints
 from .artifacts import model_metadata, read_model_metadata, save_model
 from .callbacks import RunCallback, StopTraining, write_curve
-from .config import (
-    TrainConfig,
-    copy_teams,
-    run_dir_for,
-    scenario_overrides,
-    training_budget,
-    training_overrides,
-)
-from .device import resolve_device, torch_threads
+from .config import TrainConfig, training_overrides
+from .demonstrations import Demonstrations
+from .device import torch_threads
 from .dqn import UavDQN, new_dqn
 from .networks import policy_kwargs_for
-from .precheck import check_config
 from .pretraining import demonstrations_of_a_resumed_run, learn_from_demonstrations
 from .training_reward import training_reward
+from .training_run import TrainingRun, resolve_run
 from .vec_env import make_vec_env
 
 __all__ = [
@@ -71,12 +71,13 @@ __all__ = [
     "identical_observation_warning",
     "run_training",
     "train",
+    "train_run",
 ]
 
 
 @dataclass
 class TrainOutcome:
-    """What :func:`run_training` did. ``status``: ``finished`` (trained to the end now),
+    """What :func:`train_run` did. ``status``: ``finished`` (trained to the end now),
     ``interrupted`` (stopped with a checkpoint; resume to continue) or ``already_finished``
     (a resumed run that had ended before: nothing was done)."""
 
@@ -88,57 +89,41 @@ class TrainOutcome:
     title: str = ""
 
 
-def _probe_env(cfg: TrainConfig, n_uavs: int | None = None) -> CoverageParallelEnv:
-    """An env of the scenario as it is (the run's overrides, not the training reward's) with
-    ``n_uavs`` UAVs (None: ``cfg.n_uavs``, or the smallest of the copies' team sizes)."""
-    team = n_uavs if n_uavs is not None else cfg.n_uavs
-    if team is None and (teams := copy_teams(cfg)):
-        team = min(teams)
-    return CoverageParallelEnv(cfg.scenario, n_uavs=team, **scenario_overrides(cfg))
-
-
-def _probe_envs(cfg: TrainConfig) -> list[CoverageParallelEnv]:
-    """The probe episodes' envs: ``n_uavs`` each, or with ``all_teams`` the copies' team sizes
-    in turn (probe i: the i-th size, cycled), so the kept weights serve every team size."""
-    teams = copy_teams(cfg)
-    sizes = sorted(set(teams)) if teams else [None]
-    return [_probe_env(cfg, sizes[i % len(sizes)]) for i in range(cfg.probe_episodes)]
-
-
 def _seed_everything(model: Any, seed: int) -> None:
     set_random_seed(seed)
     model.action_space.seed(seed)
 
 
 def build_model(
-    cfg: TrainConfig,
+    run: TrainingRun | TrainConfig,
     seed: int | None = None,
     checkpoint: dict[str, Any] | None = None,
     tensorboard_log: str | None = None,
 ) -> tuple[Any, Any]:
-    """The (new or checkpointed) DQN of ``cfg`` and its vector env: ``(model, venv)``.
+    """The (new or checkpointed) DQN of a run and its vector env: ``(model, venv)``.
 
-    A new model: ``seed`` (default ``cfg.seed``) seeds the network, the replay sampling,
-    ε-greedy and the env copies (copy i: seed + i). A checkpoint (from
-    :func:`uavmulti.rl.checkpoints.load_checkpoint`, trusted input): the model, its replay buffer
-    and every random generator as they were when it was saved. The model lives on
-    ``cfg.device`` (resolved: a one-line ValueError for ``cuda`` without a GPU).
+    ``run``: a resolved run, or a configuration to resolve (:func:`resolve_run`). A new model:
+    ``seed`` (default ``cfg.seed``) seeds the network, the replay sampling, ε-greedy and the env
+    copies (copy i: seed + i). A checkpoint (from :func:`uavmulti.rl.checkpoints.load_checkpoint`,
+    trusted input): the model, its replay buffer and every random generator as they were when it
+    was saved. The model lives on the run's device.
     """
+    if isinstance(run, TrainConfig):
+        run = resolve_run(run)
+    cfg = run.cfg
     seed = cfg.seed if seed is None else seed
-    device = resolve_device(cfg.device)
-    env0 = _probe_env(cfg)
-    space = env0.observation_space(env0.possible_agents[0])
+    space = run.env.observation_space(run.env.possible_agents[0])
     pkw = policy_kwargs_for(cfg.net, space, cfg.net_arch)
     if cfg.adam_fused:
         pkw["optimizer_kwargs"] = {"fused": True}
     venv = make_vec_env(
-        cfg.scenario,
+        run.scenario,
         cfg.n_uavs,
         cfg.n_envs,
         seed,
         training_overrides(cfg),
         reward_scale=training_reward(cfg.reward).scale,
-        teams=copy_teams(cfg),
+        teams=list(run.teams) if run.teams else None,
     )
     set_random_seed(seed)
     if checkpoint:
@@ -146,25 +131,27 @@ def build_model(
             # SB3 warns that n_steps is "ignored" on load: the saved replay_buffer_kwargs hold it
             warnings.filterwarnings("ignore", message=r".*n_steps=\d+` is ignored")
             model = UavDQN.load(
-                checkpoint["model"], env=venv, device=device, tensorboard_log=tensorboard_log
+                checkpoint["model"], env=venv, device=run.device, tensorboard_log=tensorboard_log
             )
         model.double_q = cfg.double_q
         if checkpoint.get("replay_buffer") is not None:
             model.load_replay_buffer(checkpoint["replay_buffer"])
         checkpoints.restore_rng(model, checkpoint["rng"])
     else:
-        model = new_dqn(cfg, venv, pkw, tensorboard_log, device=device)
+        model = new_dqn(cfg, venv, pkw, tensorboard_log, device=run.device)
         _seed_everything(model, seed)
     return model, venv
 
 
-def identical_observation_warning(cfg: TrainConfig) -> str | None:
+def identical_observation_warning(run: TrainingRun | TrainConfig) -> str | None:
     """A one-line warning when several UAVs see identical observations at reset (a shared
     network would then move them as one); None otherwise."""
-    env = _probe_env(cfg)
+    if isinstance(run, TrainConfig):
+        run = resolve_run(run)
+    env = run.probe_env()
     if env.n_uavs < 2:
         return None
-    obs, _ = env.reset(seed=cfg.seed)
+    obs, _ = env.reset(seed=run.cfg.seed)
     pairs = identical_observations(obs)
     if not pairs:
         return None
@@ -212,9 +199,9 @@ def _graceful_ctrl_c(cb: RunCallback) -> Iterator[None]:
         signal.signal(signal.SIGINT, previous)
 
 
-def _finished_model(run: Path, total: int) -> dict[str, Any] | None:
-    """The metadata of ``run/model.zip`` when it is the end of a run of ``total`` transitions."""
-    path = run / "model.zip"
+def _finished_model(folder: Path, total: int) -> dict[str, Any] | None:
+    """The metadata of ``folder/model.zip`` when it is the end of a run of ``total`` transitions."""
+    path = folder / "model.zip"
     if not path.is_file():
         return None
     try:
@@ -226,88 +213,85 @@ def _finished_model(run: Path, total: int) -> dict[str, Any] | None:
 
 
 def train(cfg: TrainConfig) -> Path:
-    """Train a DQN per ``cfg``; the run folder (``model.zip`` inside). See :func:`run_training`."""
-    return run_training(cfg).run
+    """Train a DQN per ``cfg``; the run folder (``model.zip`` inside). See :func:`train_run`."""
+    return train_run(cfg).run
 
 
-def run_training(cfg: TrainConfig) -> TrainOutcome:
+def train_run(cfg: TrainConfig) -> TrainOutcome:
     """Train (or resume) a DQN per ``cfg`` and say how it ended (:class:`TrainOutcome`).
 
     Bad input (configuration, scenario, a resume folder that does not match its ``state.json``
     or whose settings differ) raises a one-line ValueError.
     """
-    cfg = check_config(cfg)  # every check before any work: one-line ValueErrors
-    if cfg.timesteps is None:
-        # no more copies than episodes; the budget rounds up to whole rounds of the copies
-        cfg = replace(cfg, n_envs=min(cfg.n_envs, cfg.episodes))
-    with _process_state(cfg.threads):
-        return _run(cfg)
+    run = resolve_run(cfg)
+    with _process_state(run.cfg.threads):
+        return _phases(run)
 
 
-def _run(cfg: TrainConfig) -> TrainOutcome:
-    t0 = time.perf_counter()
-    run = run_dir_for(cfg)
-    env0 = _probe_env(cfg)  # validates the scenario and overrides first: one-line errors
-    title = f"{env0.scenario.name}: dqn-{cfg.net}"
-    total = training_budget(cfg, env0.slots, env0.n_uavs)
+#: The former name of :func:`train_run` (the sweeps still call it).
+run_training = train_run
 
-    state: dict[str, Any] = {}
-    if cfg.resume:
-        done = _finished_model(run, total)
-        if done is not None:
-            checkpoints.check_resume_config(done["config"], cfg, run)
-            print(
-                f"resume: {run} already finished ({plural(done.get('episodes_done') or 0, 'episode')}, "
-                f"{plural(done['timesteps'], 'transition')}); nothing to do",
-                file=sys.stderr,
-            )
-            return TrainOutcome(run, "already_finished", cfg, title=title)
-        loaded = checkpoints.load_checkpoint(run)
-        if loaded is None:
-            print(
-                f"resume: no checkpoint in {run / 'checkpoints'}; starting afresh", file=sys.stderr
-            )
-        else:
-            checkpoints.check_resume_config(loaded["config"], cfg, run)
-            state = loaded
-    warning = identical_observation_warning(cfg)
-    if warning:
-        print(warning, file=sys.stderr)
-    meta = model_metadata(cfg, env0, train_device=resolve_device(cfg.device))
-    tb = None
-    if cfg.tensorboard:
-        try:
-            import tensorboard  # noqa: F401
 
-            tb = str(run / "tb")
-        except ImportError:
-            tb = None
-    demo_info = resumed_demos = None
-    if state and cfg.demo_episodes:  # before the checkpoint restores every generator
-        scratch, scratch_venv = build_model(cfg)
-        resumed_demos, demo_info = demonstrations_of_a_resumed_run(cfg, scratch, env0.n_uavs)
-        scratch_venv.close()
-        del scratch
-    model, venv = build_model(cfg, checkpoint=state or None, tensorboard_log=tb)
-    if state:
+@dataclass
+class _Resumed:
+    """What the resume phase found: the checkpoint's state (empty: start afresh), or the
+    metadata of a run that had finished."""
+
+    state: dict[str, Any] = field(default_factory=dict)
+    finished: dict[str, Any] | None = None
+
+
+def _resume(run: TrainingRun) -> _Resumed:
+    """Phase 1: the checkpoint of the run folder to continue from (``resume`` only)."""
+    cfg, folder = run.cfg, run.folder
+    if not cfg.resume:
+        return _Resumed()
+    done = _finished_model(folder, run.budget)
+    if done is not None:
+        checkpoints.check_resume_config(done["config"], cfg, folder)
+        return _Resumed(finished=done)
+    loaded = checkpoints.load_checkpoint(folder)
+    if loaded is None:
         print(
-            f"resume: continuing {run} from episode {state['episodes_done']} "
-            f"({plural(int(model.num_timesteps), 'transition')})",
-            file=sys.stderr,
+            f"resume: no checkpoint in {folder / 'checkpoints'}; starting afresh", file=sys.stderr
         )
-    if resumed_demos is not None:
-        model.use_demonstrations(resumed_demos, cfg.demo_batch, cfg.demo_margin, cfg.demo_weight)
-    elif not state:
-        demo_info = learn_from_demonstrations(cfg, model, env0.n_uavs)
-    run.mkdir(parents=True, exist_ok=True)  # everything checked and built: the folder is used now
-    cb = RunCallback(
-        cfg,
-        state,
-        save=lambda c: checkpoints.save_checkpoint(cfg, run, model, meta, c),
-        probe_envs=lambda: _probe_envs(cfg),
-    )
-    remaining = max(total - int(model.num_timesteps), 0)
-    finished = True
+        return _Resumed()
+    checkpoints.check_resume_config(loaded["config"], cfg, folder)
+    return _Resumed(state=loaded)
+
+
+def _tensorboard_folder(run: TrainingRun) -> str | None:
+    if not run.cfg.tensorboard:
+        return None
+    try:
+        import tensorboard  # noqa: F401
+    except ImportError:
+        return None
+    return str(run.folder / "tb")
+
+
+def _demonstrations(
+    run: TrainingRun,
+    model: UavDQN,
+    fresh: bool,
+    resumed: tuple[Demonstrations | None, dict[str, Any] | None],
+) -> dict[str, Any] | None:
+    """Phase 2: the model learns from the planner (a fresh run), or gets the demonstrations a
+    resumed run had (``resumed``, rebuilt before the checkpoint was loaded); what was done."""
+    cfg = run.cfg
+    demos, info = resumed
+    if demos is not None:
+        model.use_demonstrations(demos, cfg.demo_batch, cfg.demo_margin, cfg.demo_weight)
+        return info
+    if not fresh:
+        return info
+    return learn_from_demonstrations(cfg, model, run.demo_teams)
+
+
+def _learn(run: TrainingRun, model: UavDQN, venv: Any, cb: RunCallback, fresh: bool) -> bool:
+    """Phase 3: SB3's loop until the budget is spent (True) or a stop request (False); a second
+    Ctrl-C ends it at once (KeyboardInterrupt, the last checkpoint kept)."""
+    remaining = max(run.budget - int(model.num_timesteps), 0)
     try:
         with warnings.catch_warnings(), _graceful_ctrl_c(cb):
             warnings.filterwarnings("ignore", message=".*render_mode.*")
@@ -317,29 +301,41 @@ def _run(cfg: TrainConfig) -> TrainOutcome:
                     callback=cb,
                     log_interval=10,
                     tb_log_name="dqn",
-                    reset_num_timesteps=not state,
+                    reset_num_timesteps=fresh,
                 )
             else:  # the checkpoint is the end of training: only the final steps are left
                 model.set_logger(Logger(folder=None, output_formats=[]))
                 cb.init_callback(model)
     except StopTraining:
-        finished = False
+        return False
     except KeyboardInterrupt:
-        last = cb.last_checkpoint or (
-            run / "checkpoints"
-            if (run / "checkpoints" / checkpoints.STATE_NAME).is_file()
-            else None
-        )
+        ckpts = run.folder / "checkpoints"
+        last = cb.last_checkpoint or (ckpts if (ckpts / checkpoints.STATE_NAME).is_file() else None)
         where = f"the last checkpoint ({last}) is kept" if last else "no checkpoint was written"
         print(f"interrupted at once: {where}", file=sys.stderr)
         venv.close()
         raise
     finally:
         cb.close_bar()
-    train_wall = time.perf_counter() - t0
+    return True
+
+
+def _finish(
+    run: TrainingRun,
+    model: UavDQN,
+    cb: RunCallback,
+    meta: dict[str, Any],
+    demo_info: dict[str, Any] | None,
+    finished: bool,
+    trained: bool,
+    train_wall: float,
+) -> bool:
+    """Phase 4: the last checkpoint and probe, the kept weights, ``model.zip``, the curve and
+    ``train_info.json``; whether the run was interrupted (``trained``: steps were taken now)."""
+    cfg, folder = run.cfg, run.folder
     final_probe = None
     if finished:
-        if cfg.checkpoint_every and remaining > 0:
+        if cfg.checkpoint_every and trained:
             cb.save_checkpoint()
         if cfg.eval_every:
             cb.probe()  # the last weights get their probe too
@@ -356,23 +352,80 @@ def _run(cfg: TrainConfig) -> TrainOutcome:
         "train_wall_s": round(train_wall, 2),
         **({"demonstrations": demo_info} if demo_info else {}),
     }
-    save_model(model, run / "model.zip", meta_final)
-    write_curve(run / "learning_curve.csv", cb.curve)
+    save_model(model, folder / "model.zip", meta_final)
+    write_curve(folder / "learning_curve.csv", cb.curve)
     interrupted = not finished or cb.stop_requested
     write_json(
-        run / "train_info.json", {**meta_final, "probes": cb.probes, "interrupted": interrupted}
+        folder / "train_info.json",
+        {**meta_final, "probes": cb.probes, "interrupted": interrupted},
     )
-    venv.close()
     if interrupted and not finished:
-        ck = cb.last_checkpoint or run / "checkpoints"
-        print(f"interrupted: checkpoint saved to {ck}; continue with --resume (run folder {run})")
+        ck = cb.last_checkpoint or folder / "checkpoints"
+        print(
+            f"interrupted: checkpoint saved to {ck}; continue with --resume (run folder {folder})"
+        )
     elif interrupted:
-        print(f"interrupted after the last episode: {run / 'model.zip'} is complete")
+        print(f"interrupted after the last episode: {folder / 'model.zip'} is complete")
+    return interrupted
+
+
+def _phases(run: TrainingRun) -> TrainOutcome:
+    t0 = time.perf_counter()
+    cfg, folder = run.cfg, run.folder
+    resumed = _resume(run)
+    if resumed.finished is not None:
+        done = resumed.finished
+        print(
+            f"resume: {folder} already finished ({plural(done.get('episodes_done') or 0, 'episode')}, "
+            f"{plural(done['timesteps'], 'transition')}); nothing to do",
+            file=sys.stderr,
+        )
+        return TrainOutcome(folder, "already_finished", cfg, title=run.title)
+    state = resumed.state
+    warning = identical_observation_warning(run)
+    if warning:
+        print(warning, file=sys.stderr)
+    meta = model_metadata(cfg, run.env, base=run.scenario, train_device=run.device)
+    rebuilt: tuple[Demonstrations | None, dict[str, Any] | None] = (None, None)
+    if state and cfg.demo_episodes:  # before the checkpoint restores every generator
+        rebuilt = demonstrations_of_a_resumed_run(cfg, run.demo_teams, lambda: _scratch(run))
+    model, venv = build_model(
+        run, checkpoint=state or None, tensorboard_log=_tensorboard_folder(run)
+    )
+    if state:
+        print(
+            f"resume: continuing {folder} from episode {state['episodes_done']} "
+            f"({plural(int(model.num_timesteps), 'transition')})",
+            file=sys.stderr,
+        )
+    demo_info = _demonstrations(run, model, not state, rebuilt)
+    folder.mkdir(
+        parents=True, exist_ok=True
+    )  # everything checked and built: the folder is used now
+    cb = RunCallback(
+        cfg,
+        state,
+        save=lambda c: checkpoints.save_checkpoint(cfg, folder, model, meta, c),
+        probe_envs=run.probe_envs,
+    )
+    trained = run.budget > int(model.num_timesteps)
+    finished = _learn(run, model, venv, cb, fresh=not state)
+    train_wall = time.perf_counter() - t0
+    interrupted = _finish(run, model, cb, meta, demo_info, finished, trained, train_wall)
+    venv.close()
     return TrainOutcome(
-        run,
+        folder,
         "interrupted" if interrupted else "finished",
         cfg,
         curve=cb.curve,
         train_wall_s=train_wall,
-        title=title,
+        title=run.title,
     )
+
+
+def _scratch(run: TrainingRun) -> UavDQN:
+    """A model built afresh from the run's seed (its vector env closed): a resumed run replays
+    its DAgger rounds on it."""
+    model, venv = build_model(run)
+    venv.close()
+    return model
