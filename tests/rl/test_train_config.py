@@ -70,3 +70,41 @@ def test_the_bundled_table_is_for_a_full_generalist_run_only() -> None:
     assert not bundled_table_default(preset("generalist", episodes=10_000))  # no timesteps
     for other in ("default", "paper"):
         assert not bundled_table_default(preset(other))
+
+
+def test_the_generalist_guide_quotes_the_preset() -> None:
+    """docs/generalist.md states the preset's numbers; each one read from the preset."""
+    import re
+
+    text = (Path(__file__).resolve().parents[2] / "docs" / "generalist.md").read_text("utf-8")
+    text = " ".join(text.split())  # a phrase may break across lines
+    g = preset("generalist")
+    quoted = dict(re.findall(r"`(\w+)` \(([\d.,]+)\)", text))
+    assert set(quoted) >= {"demo_episodes", "demo_horizon", "demo_noise", "pretrain_steps"}
+    for name, value in quoted.items():
+        assert float(value.replace(",", "")) == getattr(g, name), name
+    assert g.timesteps is not None
+    phrases = [
+        f"gradient steps of batch {g.batch_size} on",
+        f"flies {g.demo_episodes} more episodes",
+        f"{g.pretrain_steps:,} more pre-training steps",
+        f"{g.timesteps // 1000}k transitions on {g.n_envs} env copies",
+        f"ε from {g.exploration_initial_eps:g} to {g.exploration_final_eps:g}",
+        f"minibatch of {g.demo_batch} demonstrations (`demo_batch`",
+        f"Probes every {g.eval_every:,} transitions ({g.probe_episodes} family episodes",
+    ]
+    for phrase in phrases:
+        assert phrase in text, phrase
+
+
+def test_train_arguments_default_to_the_configuration() -> None:
+    """An argument no preset sets defaults to TrainConfig's value (one source)."""
+    from dataclasses import MISSING, fields
+
+    from uavmulti.cli.train_args import TrainArgs
+    from uavmulti.rl.config import TrainConfig
+
+    base = {f.name: f.default for f in fields(TrainConfig)}
+    for f in fields(TrainArgs):
+        if f.name in base and f.default is not MISSING and f.default is not None:
+            assert f.default == base[f.name], f.name

@@ -78,6 +78,10 @@ def preset_help_values() -> dict[str, Any]:
     return {**configs, "by": _ByPreset(configs)}
 
 
+#: The dataclass defaults (what every preset starts from): the arguments that no preset changes
+#: default to them.
+_BASE = TrainConfig()
+
 #: Field metadata of a help text that quotes the presets.
 _QUOTES = {"help_values": preset_help_values}
 
@@ -86,7 +90,7 @@ _QUOTES = {"help_values": preset_help_values}
 class TrainArgs:
     """The command-line arguments of a training run (None: the preset's or the scenario's)."""
 
-    scenario: str = "paper/large_var_k4"
+    scenario: str = _BASE.scenario
     """bundled scenario name (paper/large_var_k4) or YAML file"""
     preset: str = field(default="default", metadata={"choices": sorted(PRESETS), **_QUOTES})
     """hyperparameter preset: default (ours, measured), paper (the paper's CNN, lr {paper.lr:g}, {paper.episodes} episodes) or generalist (an informed DQN on the {generalist.obs} observation that learns from the look-ahead planner first: {generalist.demo_episodes} planner episodes per team size, {generalist.pretrain_steps:,} pre-training steps, {generalist.dagger_rounds} DAgger rounds; then {generalist.timesteps:,} transitions on every team size of a family)"""
@@ -96,7 +100,7 @@ class TrainArgs:
     """training episodes (default: the preset's, {default.episodes:,} for default, {paper.episodes:,} for paper; the generalist counts transitions, see --timesteps)"""
     timesteps: int | None = field(default=None, metadata={"type": positive_int, **_QUOTES})
     """training budget in transitions over all UAVs and env copies instead of episodes (for scenario families, whose T varies; the generalist's: {generalist.timesteps:,}); --episodes without it replaces a preset's"""
-    seed: int = field(default=0, metadata={"type": non_negative_int})
+    seed: int = field(default=_BASE.seed, metadata={"type": non_negative_int})
     """seed of the network, replay sampling and training envs (part of the run folder's name)"""
     n_uavs: int | None = field(default=None, metadata={"type": positive_int})
     """number of UAVs, one network shared by all (default: the scenario's uavs.count; for a scenario family one of the team sizes it draws)"""
@@ -108,23 +112,23 @@ class TrainArgs:
     """initial learning rate (default: the preset's, {by.lr})"""
     eval_episodes: int | None = field(default=None, metadata={"type": non_negative_int, **_QUOTES})
     """evaluation episodes per policy after training (seeds eval_seed..; 0: no evaluation; default: the preset's, {by.eval_episodes})"""
-    eval_seed: int = field(default=0, metadata={"type": non_negative_int})
+    eval_seed: int = field(default=_BASE.eval_seed, metadata={"type": non_negative_int})
     """first evaluation seed (episode i uses eval_seed + i, the same for every policy; default 0, with every preset)"""
     out: str | None = None
     """run folder (default runs_dir/<scenario>__dqn-<net>__<seed>)"""
-    runs_dir: str = "runs"
+    runs_dir: str = _BASE.runs_dir
     """parent folder of the run folders named automatically"""
-    resume: bool = False
+    resume: bool = _BASE.resume
     """continue from the run folder's last checkpoint (exactly; a finished run is left as it is)"""
     set: list[str] = field(default_factory=list, metadata={"metavar": "FIELD=VALUE"})
     """scenario override, e.g. --set slots=20 (repeatable)"""
-    progress: bool = True
+    progress: bool = _BASE.progress
     """report progress on stderr: a bar on a terminal, plain lines in a pipe or a log"""
     demo_episodes: int | None = field(default=None, metadata={"type": non_negative_int, **_QUOTES})
     """look-ahead planner episodes per team size to learn from first (0: none; default: the preset's, {by.demo_episodes})"""
     pretrain_steps: int | None = field(default=None, metadata={"type": non_negative_int, **_QUOTES})
     """gradient steps on the demonstrations alone before the DQN's own training, and again after each DAgger round (default: the preset's, {by.pretrain_steps})"""
-    device: str = field(default="auto", metadata={"choices": list(DEVICES)})
+    device: str = field(default=_BASE.device, metadata={"choices": list(DEVICES)})
     """torch device of training: auto (a CUDA GPU when torch sees one, else the CPU), cpu or cuda (an error without a GPU); results on the CPU are reproducible bit for bit on the same machine and library build"""
     bundled_table: bool | None = field(default=None, metadata=_QUOTES)
     """end the report with a table over every bundled scenario: the model beside greedy, greedy-seq, the look-ahead planner and the oracle (minutes of evaluation); default: on for a generalist run with the preset's full budget ({generalist.timesteps:,} transitions, {generalist.demo_episodes} planner episodes per team size, {generalist.pretrain_steps:,} pre-training steps), off for a smaller try and for the other presets"""

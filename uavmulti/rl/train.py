@@ -56,7 +56,6 @@ from . import checkpoints
 from .artifacts import model_metadata, read_model_metadata, save_model
 from .callbacks import RunCallback, StopTraining, write_curve
 from .config import TrainConfig, training_overrides
-from .demonstrations import Demonstrations
 from .device import torch_threads
 from .dqn import UavDQN, new_dqn
 from .networks import policy_kwargs_for
@@ -270,22 +269,38 @@ def _tensorboard_folder(run: TrainingRun) -> str | None:
     return str(run.folder / "tb")
 
 
-def _demonstrations(
-    run: TrainingRun,
-    model: UavDQN,
-    fresh: bool,
-    resumed: tuple[Demonstrations | None, dict[str, Any] | None],
-) -> dict[str, Any] | None:
-    """Phase 2: the model learns from the planner (a fresh run), or gets the demonstrations a
-    resumed run had (``resumed``, rebuilt before the checkpoint was loaded); what was done."""
+def _model_and_demonstrations(
+    run: TrainingRun, state: dict[str, Any]
+) -> tuple[UavDQN, Any, dict[str, Any] | None]:
+    """Phase 2: the model (new, or the checkpoint's ``state``) with its demonstrations: a fresh
+    run learns from the planner; a resumed run gets the demonstrations it had, rebuilt before
+    the checkpoint restores every generator. ``(model, venv, what the demonstrations did)``."""
     cfg = run.cfg
-    demos, info = resumed
+    demos, info = None, None
+    if state and cfg.demo_episodes:
+        demos, info = demonstrations_of_a_resumed_run(cfg, run.demo_teams, lambda: _scratch(run))
+    model, venv = build_model(
+        run, checkpoint=state or None, tensorboard_log=_tensorboard_folder(run)
+    )
+    if state:
+        print(
+            f"resume: continuing {run.folder} from episode {state['episodes_done']} "
+            f"({plural(int(model.num_timesteps), 'transition')})",
+            file=sys.stderr,
+        )
     if demos is not None:
         model.use_demonstrations(demos, cfg.demo_batch, cfg.demo_margin, cfg.demo_weight)
-        return info
-    if not fresh:
-        return info
-    return learn_from_demonstrations(cfg, model, run.demo_teams)
+    elif not state:
+        info = learn_from_demonstrations(cfg, model, run.demo_teams)
+    return model, venv, info
+
+
+def _scratch(run: TrainingRun) -> UavDQN:
+    """A model built afresh from the run's seed (its vector env closed): a resumed run replays
+    its DAgger rounds on it."""
+    model, venv = build_model(run)
+    venv.close()
+    return model
 
 
 def _learn(run: TrainingRun, model: UavDQN, venv: Any, cb: RunCallback, fresh: bool) -> bool:
@@ -386,22 +401,8 @@ def _phases(run: TrainingRun) -> TrainOutcome:
     if warning:
         print(warning, file=sys.stderr)
     meta = model_metadata(cfg, run.env, base=run.scenario, train_device=run.device)
-    rebuilt: tuple[Demonstrations | None, dict[str, Any] | None] = (None, None)
-    if state and cfg.demo_episodes:  # before the checkpoint restores every generator
-        rebuilt = demonstrations_of_a_resumed_run(cfg, run.demo_teams, lambda: _scratch(run))
-    model, venv = build_model(
-        run, checkpoint=state or None, tensorboard_log=_tensorboard_folder(run)
-    )
-    if state:
-        print(
-            f"resume: continuing {folder} from episode {state['episodes_done']} "
-            f"({plural(int(model.num_timesteps), 'transition')})",
-            file=sys.stderr,
-        )
-    demo_info = _demonstrations(run, model, not state, rebuilt)
-    folder.mkdir(
-        parents=True, exist_ok=True
-    )  # everything checked and built: the folder is used now
+    model, venv, demo_info = _model_and_demonstrations(run, state)
+    folder.mkdir(parents=True, exist_ok=True)  # all checked and built: the folder is used now
     cb = RunCallback(
         cfg,
         state,
@@ -421,11 +422,3 @@ def _phases(run: TrainingRun) -> TrainOutcome:
         train_wall_s=train_wall,
         title=run.title,
     )
-
-
-def _scratch(run: TrainingRun) -> UavDQN:
-    """A model built afresh from the run's seed (its vector env closed): a resumed run replays
-    its DAgger rounds on it."""
-    model, venv = build_model(run)
-    venv.close()
-    return model
