@@ -12,7 +12,16 @@ from pathlib import Path
 
 TESTS = Path(__file__).resolve().parent
 #: Calls that train a model or start a process.
-SLOW_CALLS = {"train", "train_run", "run_training", "learn", "run", "Popen", "check_output", "check_call"}
+SLOW_CALLS = {
+    "train",
+    "train_run",
+    "run_training",
+    "learn",
+    "run",
+    "Popen",
+    "check_output",
+    "check_call",
+}
 #: ``run`` counts only as ``subprocess.run``.
 _ATTR_OWNER = {"run": "subprocess"}
 

@@ -72,3 +72,20 @@ def test_a_scenario_outside_the_family_is_refused_in_one_line(generalist, tmp_pa
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and err[0].startswith("uavmulti: error:")
     assert "families/mixed" in err[0] and not out.exists()
+
+
+@pytest.mark.slow
+def test_the_python_api_gives_a_generalist_its_observation_and_set_wins(generalist):
+    from uavmulti.analysis.evaluation import evaluate
+
+    policy = make_policy("dqn", model=str(generalist))
+    res = evaluate("paper/large_var_k4", policy, episodes=1)  # no obs given: the model's
+    assert res["overrides"] == {"obs": "demand"}
+    with pytest.raises(ValueError, match="model "):  # the caller's overrides win
+        evaluate("paper/large_var_k4", policy, episodes=1, overrides={"obs": "paper"})
+
+
+def test_a_policy_without_a_model_needs_no_overrides() -> None:
+    scn = load_scenario("paper/large_var_k4")
+    assert make_policy("greedy").env_overrides(scn) == {}
+    assert make_policy("random").env_overrides(scn) == {}

@@ -13,7 +13,7 @@ from uavmulti.envs.coverage import CoverageParallelEnv
 from uavmulti.planners.lookahead import plan_team
 from uavmulti.planners.planning import PlanningView
 from uavmulti.policies.lookahead import LookaheadPolicy
-from uavmulti.rl.config import copy_teams, demo_teams, preset, training_only
+from uavmulti.rl.config import copy_teams, preset, training_only
 from uavmulti.rl.demonstrations import (
     DEMO_SEED_BASE,
     Demonstrations,
@@ -23,6 +23,7 @@ from uavmulti.rl.demonstrations import (
     joined,
 )
 from uavmulti.rl.train import build_model
+from uavmulti.rl.training_run import resolve_run
 from uavmulti.rl.vec_env import copies_of, make_vec_env
 
 SMALL = {"slots": 12, "obs": "demand"}
@@ -232,11 +233,11 @@ def test_a_vector_env_of_several_team_sizes() -> None:
 def test_all_teams_on_a_family_and_on_a_scenario() -> None:
     cfg = preset("generalist", scenario="families/mixed", n_envs=6)
     assert copy_teams(cfg) == [1, 2, 3, 4, 1, 2]
-    assert demo_teams(cfg, probe_team=1) == [1, 2, 3, 4]
+    assert resolve_run(cfg).demo_teams == [1, 2, 3, 4]
     # n_uavs given, or a scenario of one team size: every copy has that team
     assert copy_teams(preset("generalist", scenario="families/mixed", n_uavs=2)) is None
     assert copy_teams(preset("generalist", scenario="multi/k4_two_uavs")) is None
-    assert demo_teams(preset("generalist", scenario="multi/k4_two_uavs"), 2) == [2]
+    assert resolve_run(preset("generalist", scenario="multi/k4_two_uavs")).demo_teams == [2]
 
 
 def test_dagger_rows_label_the_learners_states_with_the_planners_choice() -> None:

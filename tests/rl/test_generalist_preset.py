@@ -23,8 +23,8 @@ from uavmulti.rl.config import (
 )
 from uavmulti.rl.dqn import dqn_kwargs
 from uavmulti.rl.train import build_model, train_run
-from uavmulti.rl.training_run import resolve_run
 from uavmulti.rl.training_reward import TRAINING_REWARDS, training_reward
+from uavmulti.rl.training_run import resolve_run
 from uavmulti.scenario import ScenarioError
 
 

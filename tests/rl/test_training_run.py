@@ -42,7 +42,9 @@ def test_a_family_with_every_team_size_is_resolved_once(monkeypatch) -> None:
 
 
 def test_a_budget_in_episodes_caps_the_copies_and_counts_the_scenarios_slots() -> None:
-    cfg = training_only("default", scenario="paper/small_var_k4", episodes=3, overrides={"slots": 20})
+    cfg = training_only(
+        "default", scenario="paper/small_var_k4", episodes=3, overrides={"slots": 20}
+    )
     run = resolve_run(cfg)
     assert cfg.n_envs == 4 and run.cfg.n_envs == 3  # no more copies than episodes
     assert run.teams is None and run.probe_team is None and run.demo_teams == [1]

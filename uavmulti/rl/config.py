@@ -47,7 +47,6 @@ __all__ = [
     "training_budget",
     "run_dir_for",
     "copy_teams",
-    "demo_teams",
 ]
 
 
@@ -477,15 +476,6 @@ def copy_teams(
         return None
     sizes = list(range(team[0], team[1] + 1))
     return [sizes[i % len(sizes)] for i in range(cfg.n_envs)]
-
-
-def demo_teams(
-    cfg: TrainConfig, probe_team: int, scenario: Scenario | ScenarioFamily | None = None
-) -> list[int]:
-    """The team sizes the demonstrations are collected for: every size of the copies (in
-    increasing order), or the probes' ``probe_team``."""
-    teams = copy_teams(cfg, scenario)
-    return sorted(set(teams)) if teams else [int(probe_team)]
 
 
 def varying_team(

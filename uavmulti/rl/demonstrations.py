@@ -219,7 +219,7 @@ def demonstrations_for(
 ) -> Demonstrations | None:
     """The demonstrations a run of ``cfg`` learns from (None without ``demo_episodes``): the
     planner on the training env (its reward overrides and scale, the run's γ and n) for every
-    team size in ``teams`` (:func:`uavmulti.rl.config.demo_teams`); DAgger round ``round_`` ≥ 1 with the
+    team size in ``teams`` (:attr:`uavmulti.rl.training_run.TrainingRun.demo_teams`); DAgger round ``round_`` ≥ 1 with the
     learner's ``actor`` flying (episodes ``round_ · demo_episodes`` on)."""
     if not cfg.demo_episodes:
         return None
