@@ -92,7 +92,7 @@ class TrainArgs:
 
     scenario: str = _BASE.scenario
     """bundled scenario name (paper/large_var_k4) or YAML file"""
-    preset: str = field(default="default", metadata={"choices": sorted(PRESETS), **_QUOTES})
+    preset: str = field(default=_BASE.preset, metadata={"choices": sorted(PRESETS), **_QUOTES})
     """hyperparameter preset: default (ours, measured), paper (the paper's CNN, lr {paper.lr:g}, {paper.episodes} episodes) or generalist (an informed DQN on the {generalist.obs} observation that learns from the look-ahead planner first: {generalist.demo_episodes} planner episodes per team size, {generalist.pretrain_steps:,} pre-training steps, {generalist.dagger_rounds} DAgger rounds; then {generalist.timesteps:,} transitions on every team size of a family)"""
     net: str | None = field(default=None, metadata={"choices": NET_CHOICES, **_QUOTES})
     """network: mlp, cnn (the paper's), rnn (GRU over the history) or map (CNN over map grids); default: the preset's, {by.net}"""
