@@ -13,7 +13,9 @@ from uavmulti.cli import app as cli
 def test_a_generalist_report_has_the_table_across_scenarios(tmp_path, monkeypatch):
     # two scenarios stand for the bundled ones, to keep the test short
     monkeypatch.setattr(
-        uavmulti.scenario, "bundled_scenarios", lambda: ["paper/large_var_k4", "multi/k4_two_uavs", "city/a2g_3km_k12"]
+        uavmulti.scenario,
+        "bundled_scenarios",
+        lambda: ["paper/large_var_k4", "multi/k4_two_uavs", "city/a2g_3km_k12"],
     )
     run = tmp_path / "gen"
     argv = ["train", "families/mixed", "--preset", "generalist", "--n-uavs", "1"]
