@@ -43,6 +43,11 @@ CASES: dict[str, tuple[list[str], list[str]]] = {
         ["| paper/large_var_k4 | greedy |", "lookahead h=2", "## Targets"],
     ),
     "eval_memory.py": (["--episodes", "2", "4"], ["peak RSS ratio"]),
+    "pretrained_card.py": (
+        ["--export", "uavmulti/models/generalist.zip", "--model", "{tmp}/g.zip"]
+        + ["--out", "{tmp}/card.json", "--episodes", "1"],
+        ["exported uavmulti/models/generalist.zip", "card.json"],
+    ),
     "mutate.py": (["--dry-run"], ["uavmulti/experiments/stats.py", "mutation/report.md"]),
     "obs_speed.py": (
         ["--steps", "200", "--repeats", "1"],

@@ -132,7 +132,8 @@ def test_evaluate_a_family_through_the_cli(tmp_path: Path, capsys) -> None:
     argv2 = ["evaluate", MIXED, "--policy", "greedy", "--n-uavs", "2", "--episodes", "20"]
     assert main([*argv2, "--out", str(two), "--no-progress"]) == 0
     res2 = load_results(two)
-    assert res2["scenario"] == MIXED and res2["n_uavs"] == 2
+    assert res2["scenario"] == MIXED and res2["family"]["n_uavs"] == {"min": 2, "max": 2}
+    assert set(res2["per_episode"]["n_uavs"]) == {2}
     assert len(set(res2["per_episode"]["distinct_users"])) > 1
     capsys.readouterr()
     assert main(["validate", MIXED]) == 0

@@ -3,6 +3,7 @@ metadata back goes through the safe loader (size limits, checked fields)."""
 
 from __future__ import annotations
 
+import hashlib
 import json
 import zipfile
 from pathlib import Path
@@ -87,3 +88,27 @@ def test_reading_the_metadata_keeps_the_loaders_limits(tmp_path) -> None:
         read_model_metadata(bad)
     with pytest.raises(ValueError, match=r"no such file"):
         read_model_metadata(tmp_path / "missing.zip")
+
+
+def test_export_policy_keeps_what_evaluation_reads_and_nothing_else(tmp_path):
+    # the metadata and the Q-network only: the same Q-values as the source, smaller, the same
+    # bytes from the same source, and read by the safe loader like any model
+    import zipfile
+
+    import torch
+
+    from uavmulti.rl.artifacts import export_policy
+    from uavmulti.rl.loader import load_model
+
+    src = Path(__file__).resolve().parents[1] / "data" / "legacy_mlp_v1.zip"
+    a = export_policy(src, tmp_path / "a.zip")
+    b = export_policy(src, tmp_path / "b.zip")
+    assert a.read_bytes() == b.read_bytes()
+    assert sorted(zipfile.ZipFile(a).namelist()) == ["policy.pth", "uavmulti.json"]
+    assert a.stat().st_size < src.stat().st_size
+    before, after = load_model(src), load_model(a)
+    assert after.meta["exported_from"]["sha256"] == hashlib.sha256(src.read_bytes()).hexdigest()
+    assert {k: v for k, v in after.meta.items() if k != "exported_from"} == before.meta
+    x = torch.randn(16, *before.meta["obs_shape"], generator=torch.Generator().manual_seed(0))
+    with torch.no_grad():
+        assert torch.equal(before.q_net(x), after.q_net(x))  # the same tensors, one machine

@@ -33,6 +33,7 @@ from .networks import network_record
 from .training_reward import training_reward
 
 __all__ = [
+    "export_policy",
     "METADATA_NAME",
     "METADATA_FORMAT",
     "model_metadata",
@@ -111,6 +112,44 @@ def save_model(model: Any, path: str | Path, meta: dict[str, Any]) -> Path:
         with zipfile.ZipFile(tmp, "a") as zf:
             zf.writestr(METADATA_NAME, json.dumps(meta, indent=1, default=str))
     return path
+
+
+def export_policy(src: str | Path, dst: str | Path) -> Path:
+    """Write to ``dst`` (atomically) the model ``src`` as evaluation reads it: ``uavmulti.json``
+    and the Q-network's tensors only, deflated. The target network, the optimizer state and
+    SB3's ``data`` are left out (a quarter of a training run's ``model.zip``: what ships with the
+    package). ``src`` is read through the safe loader; the metadata gains ``exported_from``
+    (the source's sha256). The same source gives the same bytes."""
+    import hashlib
+    import io
+
+    import torch
+
+    from .loader import load_model
+    from .model_zip import WEIGHTS_NAME
+
+    src, dst = Path(src), Path(dst)
+    loaded = load_model(src)
+    meta = {
+        **loaded.meta,
+        "exported_from": {
+            "sha256": hashlib.sha256(src.read_bytes()).hexdigest(),
+            "kept": [METADATA_NAME, f"{WEIGHTS_NAME} (q_net only)"],
+        },
+    }
+    weights = io.BytesIO()
+    state = {f"q_net.{k}": v.detach().clone() for k, v in loaded.q_net.state_dict().items()}
+    torch.save(state, weights)
+    with atomic_path(dst, suffix=".zip") as tmp:
+        with zipfile.ZipFile(tmp, "w") as zf:
+            for name, data in (
+                (METADATA_NAME, json.dumps(meta, indent=1, default=str).encode("utf-8")),
+                (WEIGHTS_NAME, weights.getvalue()),
+            ):
+                info = zipfile.ZipInfo(name, date_time=(1980, 1, 1, 0, 0, 0))
+                info.compress_type = zipfile.ZIP_DEFLATED
+                zf.writestr(info, data)
+    return dst
 
 
 def read_model_metadata(path: str | Path) -> dict[str, Any]:
