@@ -15,7 +15,6 @@ TESTS = Path(__file__).resolve().parent
 SLOW_CALLS = {
     "train",
     "train_run",
-    "run_training",
     "learn",
     "run",
     "Popen",

@@ -44,9 +44,9 @@ def test_a_family_needs_a_team_size() -> None:
 
 @pytest.mark.slow
 def test_training_is_refused_before_its_run_folder_exists(tmp_path: Path) -> None:
-    from uavmulti.rl.train import run_training
+    from uavmulti.rl.train import train_run
 
     out = tmp_path / "run"
     with pytest.raises(ValueError, match="^buffer_size: "):
-        run_training(preset("default", buffer_size=10**11, out=str(out), progress=False))
+        train_run(preset("default", buffer_size=10**11, out=str(out), progress=False))
     assert not out.exists()

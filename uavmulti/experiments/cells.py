@@ -161,11 +161,11 @@ def _train(cell: Cell, folder: Path) -> tuple[Path, float, dict[str, Any]]:
     """Train the cell's DQN into ``folder``: the model, the wall time and the scenario overrides
     the model was trained with (``obs``, ``overrides``: its evaluation needs the same)."""
     from ..rl.config import scenario_overrides
-    from ..rl.train import run_training
+    from ..rl.train import train_run
 
     cfg = train_config(cell, folder)
     t0 = time.perf_counter()
-    outcome = run_training(cfg)
+    outcome = train_run(cfg)
     if outcome.status != "finished":
         raise KeyboardInterrupt(f"{cell.id}: training was interrupted")
     return folder / "model.zip", time.perf_counter() - t0, scenario_overrides(cfg)
@@ -190,18 +190,13 @@ def run_cell(cell: Cell, workdir: str | None = None) -> dict[str, bytes]:
             from ..rl.device import torch_threads
 
             stack.enter_context(torch_threads(1))  # results bit for bit need a fixed count
-        overrides: dict[str, Any] = {}
+        overrides: dict[str, Any] = {}  # the training's; evaluate adds the policy's under them
         if cell.train is not None:
             model, train_wall, overrides = _train(cell, run)
             options["model"] = str(model)
             options.setdefault("device", "cpu")
         t0 = time.perf_counter()
         policy = make_policy(cell.policy, **options)
-        model_needs = getattr(policy, "env_overrides", None)  # e.g. a generalist's observation
-        if model_needs is not None:
-            from ..scenario import load_scenario
-
-            overrides = {**model_needs(load_scenario(cell.scenario)), **overrides}
         evaluated = Path(tmp) / RESULTS_FILE
         results = evaluate(
             cell.scenario,

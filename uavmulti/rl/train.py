@@ -68,7 +68,6 @@ __all__ = [
     "TrainOutcome",
     "build_model",
     "identical_observation_warning",
-    "run_training",
     "train",
     "train_run",
 ]
@@ -225,10 +224,6 @@ def train_run(cfg: TrainConfig) -> TrainOutcome:
     run = resolve_run(cfg)
     with _process_state(run.cfg.threads):
         return _phases(run)
-
-
-#: The former name of :func:`train_run` (the sweeps still call it).
-run_training = train_run
 
 
 @dataclass
