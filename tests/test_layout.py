@@ -17,7 +17,7 @@ ROOT = Path(__file__).resolve().parents[1] / "uavmulti"
 
 #: The layers, lowest first: a layer may import only layers before it (and itself).
 LAYERS = (
-    ("io", "lattice", "channel", "console"),
+    ("io", "lattice", "channel", "console", "arg_types"),
     ("scenario",),
     ("sim",),
     ("envs",),

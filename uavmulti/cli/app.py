@@ -34,9 +34,10 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any, NoReturn
 
+from ..arg_types import non_negative_int, positive_float, positive_int
 from ..console import plural
 from ..rl.device import DEVICES
-from .arg_types import check_team_size, non_negative_int, positive_float, positive_int
+from .arg_types import check_team_size
 from .errors import EXIT_INTERRUPTED, EXIT_USAGE, CLIError
 from .policy_options import build_policy, split_overrides, torch_threads_for
 from .text import describe_scenario, results_table

@@ -6,7 +6,7 @@ dashes), its type and default, and the docstring under the field as its help. Fi
 become ``--x/--no-x`` switches, except fields named ``no_*``, which are plain ``--no-*`` flags;
 ``list[str]`` fields are repeatable flags (``--set a=1 --set b=2``). A field's metadata
 may add: ``"choices"`` (the values allowed), ``"type"`` (an argparse type that checks the value,
-e.g. :func:`uavmulti.cli.arg_types.non_negative_int`, instead of the bare ``int``),
+e.g. :func:`uavmulti.arg_types.non_negative_int`, instead of the bare ``int``),
 ``"metavar"``, and ``"help_values"``: a function returning a mapping that the docstring is
 formatted with (``str.format_map``) when the parser is built, so a help text can quote values
 that live elsewhere (``{generalist.pretrain_steps:,}``). Fields named in ``positional`` become

@@ -17,6 +17,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from ..arg_types import non_negative_int, positive_float, positive_int
 from ..rl.config import (
     PRESETS,
     TrainConfig,
@@ -30,7 +31,7 @@ from ..rl.device import DEVICES
 from ..rl.networks import NETWORKS
 from ..rl.train import TrainOutcome, train_run
 from ..scenario import parse_overrides
-from .arg_types import check_team_size, non_negative_int, positive_float, positive_int
+from .arg_types import check_team_size
 from .dataclass_cli import add_dataclass_arguments, from_namespace
 from .errors import EXIT_INTERRUPTED, CLIError
 

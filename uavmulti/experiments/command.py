@@ -24,19 +24,11 @@ import argparse
 import os
 import sys
 
+from ..arg_types import positive_int
+
 __all__ = ["add_sweep_command", "run_sweep_command", "run_sweep_readme_command"]
 
 HELP = "run a sweep file: scenarios × team sizes × policies × seeds, resumable"
-
-
-def _workers(text: str) -> int:
-    try:
-        n = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a positive integer, got {text!r}") from None
-    if n < 1:
-        raise argparse.ArgumentTypeError(f"expected a positive integer, got {text!r}")
-    return n
 
 
 def add_sweep_command(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
@@ -58,7 +50,7 @@ def add_sweep_command(sub: argparse._SubParsersAction) -> argparse.ArgumentParse
     )
     p.add_argument(
         "--workers",
-        type=_workers,
+        type=positive_int,
         default=None,
         metavar="N",
         help="worker processes (local) or CPUs of a local Ray instance (default: the CPUs here)",

@@ -1,0 +1,48 @@
+"""argparse types: each refuses a bad value with a one-line message; imports nothing from the package.
+
+The lowest layer, so that every command-line parser (``uavmulti`` in :mod:`uavmulti.cli` and the
+``sweep`` commands of :mod:`uavmulti.experiments.command`) shares one definition. argparse puts
+the option's name in front (``--seed: expected a non-negative integer, got -5``, see
+:class:`uavmulti.cli.app._Parser`), so every type error names its option.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+
+__all__ = ["non_negative_int", "positive_float", "positive_int"]
+
+
+def _int(text: str, what: str) -> int:
+    try:
+        return int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected {what}, got {text!r}") from None
+
+
+def positive_int(text: str) -> int:
+    """An integer >= 1 (a count of episodes, UAVs, workers)."""
+    v = _int(text, "a positive integer")
+    if v < 1:
+        raise argparse.ArgumentTypeError(f"expected a positive integer, got {v}")
+    return v
+
+
+def non_negative_int(text: str) -> int:
+    """An integer >= 0 (a seed, a count that may be zero)."""
+    v = _int(text, "a non-negative integer")
+    if v < 0:
+        raise argparse.ArgumentTypeError(f"expected a non-negative integer, got {v}")
+    return v
+
+
+def positive_float(text: str) -> float:
+    """A finite number > 0."""
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a positive number, got {text!r}") from None
+    if not v > 0 or math.isinf(v):
+        raise argparse.ArgumentTypeError(f"expected a positive number, got {text!r}")
+    return v
