@@ -263,3 +263,18 @@ def test_slot_rewards_terms_sum_and_tally(seed, k):
     assert r.covered_now == now and r.newly == now & ~tally.covered
     assert r.tally == tally.add(now)
     assert r.jain == pytest.approx(tally.add(now).jain)
+
+
+def test_the_coefficients_are_the_schemas_reward_section():
+    """One home for the reward's defaults: the schema's; the coefficients name the same fields."""
+    import dataclasses
+
+    from uavmulti.scenario import RewardConfig
+
+    names = [f.name for f in dataclasses.fields(RewardCoefficients)]
+    assert names == list(RewardConfig.model_fields)
+    assert all(f.default is dataclasses.MISSING for f in dataclasses.fields(RewardCoefficients))
+    coef = RewardCoefficients.from_config(RewardConfig())
+    assert coef == RewardCoefficients(0.2, -1.0, True, "individual", 0.0)
+    custom = RewardConfig(new_point_bonus=0.5, fairness=False, mode="team", overlap_penalty=-0.1)
+    assert dataclasses.asdict(RewardCoefficients.from_config(custom)) == custom.model_dump()

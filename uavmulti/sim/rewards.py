@@ -47,13 +47,15 @@ TERM_NAMES = ("new_users", "new_point", "fairness", "penalty", "overlap")
 
 @dataclass(frozen=True)
 class RewardCoefficients:
-    """Every coefficient of the reward, by name."""
+    """Every coefficient of the reward, by name: a scenario's ``reward`` section as plain values.
+    No defaults here: they live in the schema (:class:`~uavmulti.scenario.RewardConfig`;
+    ``from_config(RewardConfig())`` gives them)."""
 
-    new_point_bonus: float = 0.2  # g
-    out_of_area_penalty: float = -1.0  # P
-    fairness: bool = True
-    mode: Literal["individual", "team"] = "individual"
-    overlap_penalty: float = 0.0
+    new_point_bonus: float  # g
+    out_of_area_penalty: float  # P
+    fairness: bool
+    mode: Literal["individual", "team"]
+    overlap_penalty: float
 
     @classmethod
     def from_config(cls, cfg: RewardConfig) -> RewardCoefficients:
