@@ -12,6 +12,7 @@ from hypothesis import given
 from hypothesis import strategies as st
 from radio_worlds import a2g, radio_scenario
 
+from uavmulti.sim.slot import level_move_targets
 from uavmulti.sim.state import WorldState
 from uavmulti.sim.step import CLIMB, DESCEND, WorldRules, action_names
 
@@ -52,6 +53,24 @@ def test_levels_rules():
     assert world.coverage is world.coverages[0]
     with pytest.raises(ValueError, match="action 11"):
         rules.step(world, [11])
+
+
+def test_the_level_move_table_is_the_slot_rule():
+    """Every state and action of the searchers' table lands where ``WorldRules.move`` does."""
+    rules = level_rules()
+    g = rules.lattice.n_nodes
+    table = level_move_targets(np.array(rules.moves.target), rules.n_levels)
+    assert table.shape == (3 * g, 11) and table.dtype == np.int64
+    for s in range(3 * g):
+        for a in range(11):
+            node, level, _ = rules.move(s % g, s // g, a)
+            assert table[s, a] == level * g + node
+    # the planar moves may number the points any way: a permutation carries through
+    perm = np.random.default_rng(0).permutation(g)
+    inv = np.argsort(perm)
+    renumbered = level_move_targets(inv[np.array(rules.moves.target)[perm]], 2)
+    assert renumbered[g + 5, CLIMB] == g + 5 and renumbered[5, DESCEND] == 5
+    assert renumbered[5, 0] == inv[rules.moves.target[perm[5]][0]]
 
 
 def test_climb_descend_and_their_limits():

@@ -38,6 +38,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from ..lattice import move_table
+from ..sim.slot import level_move_targets
 
 if TYPE_CHECKING:
     from ..envs.coverage import CoverageParallelEnv
@@ -52,8 +53,6 @@ __all__ = [
 ]
 
 _WORD = 64
-#: Actions that change the level (present only with several levels).
-CLIMB, DESCEND = 9, 10
 
 
 @dataclass
@@ -127,18 +126,6 @@ def _words(bits: list[int], nw: int) -> np.ndarray:
     return np.array([[(b >> (_WORD * w)) & mask for w in range(nw)] for b in bits], dtype=np.uint64)
 
 
-def _level_succ(planar: np.ndarray, n_levels: int) -> np.ndarray:
-    """(L·P, 11) successors: the planar moves per level, then climb and descend."""
-    n_p = planar.shape[0]
-    here = np.arange(n_p, dtype=np.int64)
-    blocks = []
-    for lv in range(n_levels):
-        up = here + (lv + 1) * n_p if lv + 1 < n_levels else here + lv * n_p
-        down = here + (lv - 1) * n_p if lv > 0 else here + lv * n_p
-        blocks.append(np.column_stack([planar + lv * n_p, up, down]))
-    return np.concatenate(blocks).astype(np.int64)
-
-
 def build_instance(env: CoverageParallelEnv) -> Instance:
     """The instance of the episode ``env`` was just reset to (the env is not stepped)."""
     st = env.world
@@ -162,7 +149,7 @@ def build_instance(env: CoverageParallelEnv) -> Instance:
         levels = None
         points = pts
     else:
-        succ = _level_succ(succ, n_levels)
+        succ = level_move_targets(succ, n_levels)
         cov_int = [[b for c in coverages for b in c.points(pos_list, t)] for t in rows]
         levels = np.repeat(np.arange(n_levels, dtype=np.int64), len(pts))
         points = np.tile(pts, (n_levels, 1))

@@ -18,8 +18,9 @@ raise ``ValueError`` rather than score plans wrongly.
 from __future__ import annotations
 
 from ..lattice import MOVES
+from ..sim.slot import CLIMB, DESCEND
 from .clock import NO_CLOCK, Clock
-from .instance import CLIMB, DESCEND, Instance, plan_value
+from .instance import Instance, plan_value
 
 __all__ = [
     "LOCAL_EVALS",

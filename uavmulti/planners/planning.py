@@ -36,6 +36,7 @@ import numpy as np
 from ..lattice import move_table
 from ..oracle.instance import serve_words
 from ..sim.coverage import coverage_table
+from ..sim.slot import level_move_targets
 
 if TYPE_CHECKING:
     from ..envs.coverage import CoverageParallelEnv
@@ -87,18 +88,9 @@ def move_targets(n: int) -> np.ndarray:
 @functools.lru_cache(maxsize=8)
 def level_moves(n: int, n_levels: int) -> np.ndarray:
     """(L·(n+1)², 11) int64, read-only: the state each action leads to from each state (state
-    ``l·(n+1)² + node``): the lattice's moves at the same level, then climb and descend (a UAV
-    at the top that climbs, or at the bottom that descends, stays)."""
-    base = move_targets(n)
-    g = base.shape[0]
-    here = np.arange(g, dtype=np.int64)
-    blocks = [
-        np.column_stack(
-            [base + lv * g, here + min(lv + 1, n_levels - 1) * g, here + max(lv - 1, 0) * g]
-        )
-        for lv in range(n_levels)
-    ]
-    table = np.concatenate(blocks)
+    ``l·(n+1)² + node``): :func:`uavmulti.sim.slot.level_move_targets` over the lattice's moves
+    (a UAV at the top that climbs, or at the bottom that descends, stays)."""
+    table = level_move_targets(move_targets(n), n_levels)
     table.setflags(write=False)
     return table
 

@@ -42,10 +42,29 @@ from .rewards import (
 )
 from .state import WorldState
 
-__all__ = ["CLIMB", "DESCEND", "SlotRule", "action_names"]
+__all__ = ["CLIMB", "DESCEND", "SlotRule", "action_names", "level_move_targets"]
 
 #: The altitude actions, after the nine moves (only with altitude levels).
 CLIMB, DESCEND = N_ACTIONS, N_ACTIONS + 1
+
+
+def level_move_targets(planar: np.ndarray, n_levels: int) -> np.ndarray:
+    """(L·P, 11) int64: the state each action leads to from each state ``l·P + p``, given the
+    lattice's moves ``planar`` (P, 9) between P points (numbered any way): the nine moves keep
+    the level, then :data:`CLIMB` and :data:`DESCEND` keep the point and change the level; a
+    climb at the top and a descent at the bottom are refused (the UAV stays), as in
+    :meth:`SlotRule.move`. What the planners and the oracle search over."""
+    planar = np.asarray(planar, dtype=np.int64)
+    n_p = planar.shape[0]
+    here = np.arange(n_p, dtype=np.int64)
+    blocks = []
+    for lv in range(n_levels):
+        block = np.empty((n_p, N_ACTIONS + 2), dtype=np.int64)
+        block[:, :N_ACTIONS] = planar + lv * n_p
+        block[:, CLIMB] = here + min(lv + 1, n_levels - 1) * n_p
+        block[:, DESCEND] = here + max(lv - 1, 0) * n_p
+        blocks.append(block)
+    return np.concatenate(blocks)
 
 
 def action_names(n_actions: int) -> tuple[str, ...]:
