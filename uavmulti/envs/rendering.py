@@ -202,19 +202,30 @@ def draw_episode(
     trajectory in its own colour, a square at the start and a triangle now (with its altitude
     written beside it when the view has altitudes).
     """
-    from matplotlib.collections import LineCollection, PatchCollection
-    from matplotlib.patches import Circle, Rectangle
-
     view = episode_view(source, t)
+    # a city-scale lattice: thousands of hover points and dozens of UAVs; finer marks keep the
+    # map legible (the grid shows the lattice, so the hover-point crosses are left out)
+    dense = view.cells > DENSE_CELLS
+    _draw_area(ax, view, dense)
+    _draw_coverage(ax, view)
+    _draw_hover_points(ax, view, dense)
+    _draw_users(ax, view, dense, show_start)
+    for k in range(view.n_uavs):
+        _draw_uav(ax, view, k, dense)
+    _draw_labels(ax, view, title, legend)
+
+
+def _draw_area(ax: Any, view: EpisodeView, dense: bool) -> None:
+    """The axes' limits, the cell grid and the area's border."""
+    from matplotlib.collections import LineCollection
+    from matplotlib.patches import Rectangle
+
     L = view.side
     x0, x1, y0, y1 = _limits(view)
     ax.set_xlim(x0, x1)
     ax.set_ylim(y0, y1)
     ax.set_aspect("equal")
     cell = L / view.cells
-    # a city-scale lattice: thousands of hover points and dozens of UAVs; finer marks keep the
-    # map legible (the grid shows the lattice, so the hover-point crosses are left out)
-    dense = view.cells > DENSE_CELLS
     ticks = [i * cell for i in range(view.cells + 1)]
     grid = [[(x, 0.0), (x, L)] for x in ticks] + [[(0.0, y), (L, y)] for y in ticks]
     ax.add_collection(
@@ -224,7 +235,12 @@ def draw_episode(
     )
     ax.add_patch(Rectangle((0, 0), L, L, fill=False, edgecolor="black", linewidth=1.0, zorder=1))
 
-    # coverage circles at the hover points visited in slots 1..t, per UAV
+
+def _draw_coverage(ax: Any, view: EpisodeView) -> None:
+    """The coverage circles at the hover points visited in slots 1..t, per UAV."""
+    from matplotlib.collections import PatchCollection
+    from matplotlib.patches import Circle
+
     for k in range(view.n_uavs):
         colour = UAV_COLOURS[k % len(UAV_COLOURS)]
         if view.radii is None:
@@ -246,6 +262,9 @@ def draw_episode(
                 )
             )
 
+
+def _draw_hover_points(ax: Any, view: EpisodeView, dense: bool) -> None:
+    """The hover points as small crosses (none on a dense lattice: its grid shows them)."""
     ax.scatter(
         view.points_m[: 0 if dense else None, 0],
         view.points_m[: 0 if dense else None, 1],
@@ -258,6 +277,9 @@ def draw_episode(
         label=None if dense else "hover points",
     )
 
+
+def _draw_users(ax: Any, view: EpisodeView, dense: bool, show_start: bool) -> None:
+    """The users in slot t, covered so far or not, and (``show_start``) mobile users' starts."""
     if show_start and view.users_start is not None and view.n_users:
         ax.scatter(
             view.users_start[:, 0],
@@ -290,55 +312,61 @@ def draw_episode(
             label=f"covered ({int(cov.sum())})",
         )
 
-    for k in range(view.n_uavs):
-        colour = UAV_COLOURS[k % len(UAV_COLOURS)]
-        path = view.trajectory[:, k, :]
-        now_alt = None if view.altitudes is None else float(view.altitudes[-1, k])
-        ax.plot(
-            path[:, 0],
-            path[:, 1],
-            "-",
-            color=colour,
-            linewidth=0.8 if dense else 1.6,
-            alpha=0.75 if dense else 0.9,
-            zorder=5,
-            marker="" if dense else "o",
-            markersize=2.5,
-        )
-        ax.plot(
-            path[0, 0],
-            path[0, 1],
-            "s",
-            color=colour,
-            markersize=5 if dense else 8,
-            markeredgecolor="black",
-            zorder=6,
-            label=(
-                f"UAV {k} (■ start, ▲ now" + ("" if now_alt is None else f", {now_alt:g} m") + ")"
-                if view.n_uavs <= 6
-                else None
-            ),
-        )
-        ax.plot(
-            path[-1, 0],
-            path[-1, 1],
-            "^",
-            color=colour,
-            markersize=6 if dense else 9,
-            markeredgecolor="black",
-            zorder=6,
-        )
-        if now_alt is not None:
-            ax.annotate(
-                f"{now_alt:g} m",
-                (float(path[-1, 0]), float(path[-1, 1])),
-                xytext=(6, 6),
-                textcoords="offset points",
-                fontsize=7,
-                color=colour,
-                zorder=7,
-            )
 
+def _draw_uav(ax: Any, view: EpisodeView, k: int, dense: bool) -> None:
+    """UAV ``k``'s trajectory in its colour: a square at the start, a triangle now (with its
+    altitude written beside it when the view has altitudes)."""
+    colour = UAV_COLOURS[k % len(UAV_COLOURS)]
+    path = view.trajectory[:, k, :]
+    now_alt = None if view.altitudes is None else float(view.altitudes[-1, k])
+    ax.plot(
+        path[:, 0],
+        path[:, 1],
+        "-",
+        color=colour,
+        linewidth=0.8 if dense else 1.6,
+        alpha=0.75 if dense else 0.9,
+        zorder=5,
+        marker="" if dense else "o",
+        markersize=2.5,
+    )
+    ax.plot(
+        path[0, 0],
+        path[0, 1],
+        "s",
+        color=colour,
+        markersize=5 if dense else 8,
+        markeredgecolor="black",
+        zorder=6,
+        label=(
+            f"UAV {k} (■ start, ▲ now" + ("" if now_alt is None else f", {now_alt:g} m") + ")"
+            if view.n_uavs <= 6
+            else None
+        ),
+    )
+    ax.plot(
+        path[-1, 0],
+        path[-1, 1],
+        "^",
+        color=colour,
+        markersize=6 if dense else 9,
+        markeredgecolor="black",
+        zorder=6,
+    )
+    if now_alt is not None:
+        ax.annotate(
+            f"{now_alt:g} m",
+            (float(path[-1, 0]), float(path[-1, 1])),
+            xytext=(6, 6),
+            textcoords="offset points",
+            fontsize=7,
+            color=colour,
+            zorder=7,
+        )
+
+
+def _draw_labels(ax: Any, view: EpisodeView, title: str | None, legend: bool) -> None:
+    """The axis labels, the title (by default: distinct users covered, the slot) and the legend."""
     ax.set_xlabel("x (m)")
     ax.set_ylabel("y (m)")
     if title is None:
