@@ -93,6 +93,18 @@ def paper_claims(
     claim about every scenario (Fig. 2) averages over."""
     q = f"`{dqn}`"
     cnn = "the CNN (`dqn-paper`)" if dqn == "dqn-paper" else f"{q} (an MLP: the same preset)"
+    return [
+        *_fig2_optimal(dqn, q, scenarios),
+        *_fig3_users(dqn, q, baselines),
+        *_fig4_delay(dqn, q, baselines),
+        *_fig5_static(dqn, q, baselines),
+        *_fig7_mobile(dqn, q, cnn),
+        *_fig8_mobile_delay(dqn, q, cnn),
+    ]
+
+
+def _fig2_optimal(dqn: str, q: str, scenarios: Sequence[str]) -> list[Claim]:
+    """Fig. 2: the DQN finds an optimal path, read as near the oracle over ``scenarios``."""
     c: list[Claim] = []
     if scenarios:
         where = "all six" if tuple(scenarios) == SCENARIOS else ", ".join(scenarios)
@@ -107,6 +119,12 @@ def paper_claims(
                 3,
             )
         )
+    return c
+
+
+def _fig3_users(dqn: str, q: str, baselines: bool) -> list[Claim]:
+    """Fig. 3 (large variance): users covered against greedy and random, and with more clusters."""
+    c: list[Claim] = []
     for s in (LV4, LV8):
         c.append(
             _claim(
@@ -164,6 +182,12 @@ def paper_claims(
                 across("users", "random", LV4, LV8),
             )
         )
+    return c
+
+
+def _fig4_delay(dqn: str, q: str, baselines: bool) -> list[Claim]:
+    """Fig. 4 (large variance): the mean delay against random and greedy."""
+    c: list[Claim] = []
     for s in (LV4, LV8):
         for lab in (dqn, "greedy") if baselines else (dqn,):
             c.append(
@@ -188,6 +212,12 @@ def paper_claims(
                 3,
             )
         )
+    return c
+
+
+def _fig5_static(dqn: str, q: str, baselines: bool) -> list[Claim]:
+    """Fig. 5 (small variance): DQN and greedy at par, above a floor; who finds every user."""
+    c: list[Claim] = []
     for s, floor in ((SV4, 70.0), (SV8, 50.0)):
         c.append(
             _claim(
@@ -246,6 +276,12 @@ def paper_claims(
             3,
         )
     )
+    return c
+
+
+def _fig7_mobile(dqn: str, q: str, cnn: str) -> list[Claim]:
+    """Fig. 7 (mobile users): users covered against greedy and random, the RNN against ``cnn``."""
+    c: list[Claim] = []
     for s in (MB4, MB8):
         c.append(
             _claim(
@@ -279,6 +315,12 @@ def paper_claims(
                 diff("users", s, "dqn-rnn", dqn),
             )
         )
+    return c
+
+
+def _fig8_mobile_delay(dqn: str, q: str, cnn: str) -> list[Claim]:
+    """Fig. 8 (mobile users): the mean delay against greedy and random, the RNN against ``cnn``."""
+    c: list[Claim] = []
     for s in (MB4, MB8):
         for other in ("greedy", "random"):
             c.append(
