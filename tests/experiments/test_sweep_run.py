@@ -210,16 +210,18 @@ def test_resume_computes_exactly_the_unfinished_cells(tmp_path: Path) -> None:
     assert first.complete and sorted(first.computed) == sorted(c.id for c in cells)
     results = {c.id: (out / CELLS / c.id / "results.json").read_bytes() for c in cells}
     shutil.rmtree(out / CELLS / cells[1].id)  # lost
-    shutil.move(out / CELLS / cells[2].id, out / CELLS / f".tmp-{cells[2].id}-dead")  # half
+    # half-written: a cell's staging folder in the sweep's work folder, as a killed run leaves it
+    (out / WORK).mkdir(exist_ok=True)
+    shutil.move(out / CELLS / cells[2].id, out / WORK / "stage-00000000deadbeef")
     lines: list[str] = []
     second = run_sweep(sweep, out, workers=1, log=lines.append)
     assert second.skipped == [cells[0].id]
     assert sorted(second.computed) == sorted([cells[1].id, cells[2].id])
     assert second.complete and not second.failed
-    assert not list((out / CELLS).glob(".tmp-*"))
+    assert not (out / WORK).exists()  # the staging folder is gone
     for c in cells:  # recomputed the same, bit for bit
         assert (out / CELLS / c.id / "results.json").read_bytes() == results[c.id]
-    assert lines[0] == "removed the unfinished cells of an interrupted run"
+    assert "removed the unfinished cells of an interrupted run" in lines
     assert any(line.startswith("1 of 3 cells already finished") for line in lines)
     assert len(read_table(out / "table.csv")) == 3
 
