@@ -9,7 +9,7 @@ import sys
 import pytest
 
 from uavmulti.analysis.evaluation import evaluate
-from uavmulti.policies import make_policy
+from uavmulti.policies import Policy, make_policy
 
 
 class _Terminal(io.StringIO):
@@ -17,12 +17,13 @@ class _Terminal(io.StringIO):
         return True
 
 
-class _FailsInEpisode:
+class _FailsInEpisode(Policy):
     """Greedy, until episode ``k`` (0-based) starts."""
+
+    name = "greedy"
 
     def __init__(self, k: int) -> None:
         self.inner, self.k, self.episodes = make_policy("greedy"), k, 0
-        self.name = "greedy"
 
     def reset(self, env, seed):
         if self.episodes == self.k:

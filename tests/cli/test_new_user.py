@@ -93,7 +93,10 @@ def test_a_family_refuses_a_team_size_it_never_draws(tmp_path, capsys):
     assert "--n-uavs 9" in err and "families/mixed draws 1–4 UAVs" in err
     assert not out.exists()
     assert cli.main([*argv, "--n-uavs", "4", "--no-progress", "--out", str(out)]) == 0
-    assert "greedy on families/mixed: 4 UAVs per episode, 1 episode (seed 0)" in capsys.readouterr().out
+    assert (
+        "greedy on families/mixed: 4 UAVs per episode, 1 episode (seed 0)"
+        in capsys.readouterr().out
+    )
     # a family widened by --set takes the wider range
     wide = ["--set", "family__uavs=[1,9]", "--n-uavs", "9", "--no-progress"]
     assert cli.main([*argv, *wide, "--out", str(out)]) == 0
