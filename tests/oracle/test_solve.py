@@ -7,6 +7,7 @@ import json
 import math
 
 import pytest
+from test_sequences import two_corners
 
 from uavmulti.analysis.evaluation import evaluate, run_episode
 from uavmulti.envs.coverage import CoverageParallelEnv
@@ -473,3 +474,31 @@ def test_an_unbounded_beam_is_the_brute_force_optimum() -> None:
         inst = build_instance(env)
         users, total = plan_value(inst, beam_search(inst, width=10**6, per_pos=10**6))
         assert (users, -total) == brute_force(env)
+
+
+def test_the_milp_plan_is_taken_for_more_users_only(monkeypatch) -> None:
+    """The MILP decides the number of users only: its plan replaces the searches' plan when it
+    covers more users, never on a tie, so the delay reported comes from the deterministic
+    searches, not from whichever of several optima HiGHS returns. The searches are pinned to
+    one plan (the wide beam, coordinate descent and local search give it back unchanged) and
+    the trivial bound is loosened so that the MILP runs."""
+    import uavmulti.oracle.solve as solve_mod
+
+    env = CoverageParallelEnv(two_corners())
+    env.reset(seed=0)
+    early = [[2, 6], [0, 5], [0, 0]]  # every user (8), Σ delay 3·1 + 5·2 = 13
+    late = [[0, 0], [2, 6], [0, 5]]  # the same users one slot later: Σ delay 3·2 + 5·3 = 21
+    uav0_only = [[2, 0], [0, 0], [0, 0]]  # UAV 0's three users in slot 1
+    inst = build_instance(env)
+    assert plan_value(inst, early) == (8, 13) and plan_value(inst, late) == (8, 21)
+    assert plan_value(inst, uav0_only) == (3, 3)
+    monkeypatch.setattr(solve_mod, "trivial_bound", lambda inst: inst.n_users + 1)
+    monkeypatch.setattr(solve_mod, "coordinate_descent", lambda inst, plan, clock: plan)
+    monkeypatch.setattr(solve_mod, "improve_plan", lambda inst, plan, n, clock: (plan, 0))
+    monkeypatch.setattr(solve_mod, "milp_solve", lambda inst, *a: (8, early, True, 1))
+    for searched, method, delay in ((late, "beam", 21 / 8), (uav0_only, "milp", 13 / 8)):
+        monkeypatch.setattr(solve_mod, "beam_search", lambda inst, width, per_pos, s=searched: s)
+        sol = solve_episode(env)
+        assert (sol.distinct_users, sol.upper_bound, sol.optimal) == (8, 8, True)
+        assert sol.method == f"{method}/milp", sol.method  # the plan's search / the bound's
+        assert sol.avg_delay == pytest.approx(delay)

@@ -220,3 +220,77 @@ def test_accepted_low_mass_mixture_samples(std):
     scn = scenario(users={"clusters": [{"weight": 1.0, "mean": [0, 0], "std": std}]})
     xy, _ = sample_users(np.random.default_rng(0), 100, mixture_of(scn))
     assert ((xy >= 0) & (xy <= 1000)).all()
+
+
+def part(scn: Scenario, name: str) -> float:
+    (bytes_,) = [p.bytes for p in episode_memory(scn) if p.name == name]
+    return bytes_
+
+
+# The parts below are the module docstring's formulas worked by hand for the helper's world:
+# side 1000 m, 10 cells (n = 20, G = 441 nodes, half cell 50 m), R = 50 m (r = 1 half cell),
+# T = 67 slots, one UAV.
+
+
+@pytest.mark.parametrize(
+    "n_users, expected",
+    [
+        # B = 44.5; C = 16, h = π·1.5² = 2.25π; N·h = 706.9 > G: min(G, N·h) = 441
+        (100, 45 * 100 * 16 + 72 * 100 * 2.25 * math.pi + 8 * 441 + 441 * 44.5),
+        # B = 33.25; N·h = 22.5π = 70.7 < G: min(G, N·h) = 22.5π
+        (10, 45 * 10 * 16 + 72 * 10 * 2.25 * math.pi + 8 * 441 + 22.5 * math.pi * 33.25),
+    ],
+)
+def test_the_coverage_table_part_is_the_documented_formula(n_users, expected):
+    scn = scenario(users={"count": n_users})
+    assert part(scn, "coverage table") == pytest.approx(expected, rel=1e-12)
+
+
+def test_the_moving_coverage_part_along_the_diagonal():
+    """Drifting users at 30 m/slot: v·T = 2010 m is longer than the diagonal bound
+    √2·(L + 2R) = 1100√2 m, so the path length is the latter; S = min(21, ⌈2110/50⌉ + 2) = 21;
+    h' = A + p + 1 with reach (R + 1 m)/(l/2) = 1.02 half cells; 9·K·(T+1) = 612 > G."""
+    length = 1100 * math.sqrt(2) / 50  # half cells
+    near = 2 * 1.02 * length + math.pi * 1.02**2 + (length + math.pi * 1.02) + 1
+    expected = (
+        80 * 100 * 21**2 + 20 * 100 * near * 68 + 100 * near * (130 + 44.5 / 2) + 441 * 68 * 52.5
+    )
+    fast = scenario(users={"mobility": {"speed": 30}})
+    assert part(fast, "moving coverage") == pytest.approx(expected, rel=1e-12)
+    # beyond the diagonal (and S at the grid's side) the speed no longer grows the estimate
+    faster = scenario(users={"mobility": {"speed": 60}})
+    assert part(faster, "moving coverage") == pytest.approx(expected, rel=1e-12)
+
+
+@pytest.mark.parametrize(
+    "prior, expected",
+    [(False, 441 * (12 * 3 * 5 + 40 + 10 * 5)), (True, 441 * (12 * 3 * 6 + 40 + 10 * 6 + 36_000))],
+)
+def test_the_map_observation_part_is_the_documented_formula(prior, expected):
+    """12·K·C'·G + 40·G + 10·C'·G (+ 36 000·G for the prior), K = 3, C' = 5 (6 with the prior)."""
+    scn = scenario(uavs={"count": 3}, observation={"mode": "map", "hotspot_prior": prior})
+    assert part(scn, "map observations") == expected
+
+
+def test_the_reach_limit_is_exact_for_truncated_users():
+    """Users of ``resample`` (the default) stay inside their area: their reach is the cluster
+    mean plus speed·T, no σ. With a half cell of 2⁻¹¹ m the limit is 2⁵³ half cells = 2⁴² m
+    (positions stay exact); a reach of exactly 2⁴² m is accepted, 1 m more is not."""
+    side = 2.0**-10
+    limit, mean = 2.0**42, side / 2
+    assert (limit - mean) + mean == limit  # exact in float64
+
+    def world(speed: float) -> Scenario:
+        return scenario(
+            area={"side": side, "cells_per_side": 1},
+            uavs={"slots": 1, "coverage_radius": side},
+            users={
+                "count": 10,
+                "mobility": {"speed": speed},
+                "clusters": [{"weight": 1.0, "mean": [mean, mean], "std": side / 10}],
+            },
+        )
+
+    assert world(limit - mean).users.mobility.speed == limit - mean
+    with pytest.raises(ValueError, match=r"users.clusters\[0\], users.mobility: users can get"):
+        world(limit - mean + 1.0)

@@ -44,7 +44,8 @@ REFUSED: dict[str, tuple[str, str, str]] = {
     "a2g_with_disk_radius": (
         A2G + "uavs: {altitude: 100, coverage_radius: 50}\n",
         "uavs.coverage_radius",
-        "not with coverage.model: a2g",
+        "not with coverage.model: a2g (the radius follows from the channel and the altitude; "
+        "remove it)",
     ),
     "unknown_environment": (
         BASE + "coverage: {model: a2g, environment: rural}\nuavs: {altitude: 100}\n",
@@ -465,6 +466,15 @@ def test_altitude_bounds_are_lengths():
         coverage={"model": "a2g", "max_path_loss_db": 125}, uavs={"altitudes": [10, 1e4]}
     )
     assert all(math.isfinite(r) and r > 0 for r in far.radii)
+
+
+def test_altitude_bounds_are_inclusive():
+    """The lengths' range [1e-75, 1e75] m includes its ends: an altitude of exactly 1e-75 m is
+    accepted (its ground radius is finite), one just below is refused."""
+    low = scenario(coverage={"model": "a2g"}, uavs={"altitudes": [1e-75, 100]})
+    assert low.uavs.altitudes == [1e-75, 100] and all(math.isfinite(r) for r in low.radii)
+    with pytest.raises(ValueError, match=r"uavs.altitudes\[0\]: 9.9e-76 m is outside"):
+        scenario(coverage={"model": "a2g"}, uavs={"altitudes": [9.9e-76, 100]})
 
 
 DOCS = Path(__file__).resolve().parents[2] / "docs"
