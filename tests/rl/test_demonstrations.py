@@ -270,3 +270,21 @@ def test_joined_demonstrations_keep_their_next_rows() -> None:
 def test_dagger_needs_pre_training() -> None:
     with pytest.raises(ValueError, match=r"^dagger_rounds: needs pre-training"):
         preset("default", demo_episodes=2, dagger_rounds=1)
+
+
+def test_dagger_noise_flips_the_learners_actions_not_the_planners() -> None:
+    """In a noisy DAgger episode the actions carried out are the learner's, each replaced by a
+    uniform draw with probability ``noise`` (the generator seeded by ``(seed, K)``): the
+    planner's choices are labels only."""
+    demos = collect_demonstrations(
+        "multi/k4_two_uavs", [2], 1, seed=5, noise=0.5, overrides=SMALL, gamma=0.9, n_steps=2,
+        actor=lambda obs: np.full(obs.shape[0], 2), first_episode=1,
+    )  # fmt: skip
+    rng = np.random.default_rng([5, 2])
+    want = []
+    for _slot in range(12):
+        flip = rng.random(2) < 0.5
+        draws = rng.integers(0, 9, size=2)
+        want += np.where(flip, draws, 2).tolist()
+    assert demos.actions.tolist() == want
+    assert (demos.actions != demos.expert).any()

@@ -167,7 +167,7 @@ def collect_demonstrations(
                 if eps > 0:
                     flip = rng.random(len(agents)) < eps
                     draws = rng.integers(0, n_act, size=len(agents))
-                    acted = np.where(flip, draws, expert)
+                    acted = np.where(flip, draws, acted)
                 ep_obs.append(stacked)
                 act_rows.append(acted.astype(np.int64))
                 exp_rows.append(expert.astype(np.int64))
