@@ -19,6 +19,7 @@ from uavmulti.analysis.evaluation import evaluate
 from uavmulti.policies import make_policy
 from uavmulti.policies.generalist import BUNDLED_MODEL, bundled_model_path
 from uavmulti.rl.device import torch_threads
+from uavmulti.rl.config import TrainConfig
 from uavmulti.rl.loader import read_metadata
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -55,8 +56,12 @@ def test_the_card_command_is_the_recorded_training_run() -> None:
     assert (meta["scenario"], meta["preset"], meta["seed"]) == ("families/mixed", "generalist", 0)
     recorded = meta["config"]
     learning = sorted(set(expected) - NOT_LEARNING)
-    assert set(learning) <= set(recorded)
-    assert {k: recorded[k] for k in learning} == {k: expected[k] for k in learning}
+    # a setting added since the recording must keep its default (the recorded run's behaviour)
+    defaults = asdict(TrainConfig())
+    newer = sorted(set(learning) - set(recorded))
+    assert {k: expected[k] for k in newer} == {k: defaults[k] for k in newer}
+    kept = [k for k in learning if k in recorded]
+    assert {k: recorded[k] for k in kept} == {k: expected[k] for k in kept}
 
 
 def test_the_card_documents_the_bundled_file() -> None:

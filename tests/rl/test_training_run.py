@@ -17,7 +17,9 @@ from uavmulti.rl.training_run import resolve_run
 
 
 def test_a_family_with_every_team_size_is_resolved_once(monkeypatch) -> None:
-    """The scenario file is read once; every later step gets the loaded family."""
+    """The scenario file is read once; every later step gets the loaded family. (The preset
+    reads it first, to see whether the family's lattice varies.)"""
+    cfg = preset("generalist", scenario="families/mixed", n_envs=6, timesteps=600, device="cpu")
     reads: list[Any] = []
     for module in (config, training_run, artifacts, coverage):
         real = module.load_scenario
@@ -28,7 +30,6 @@ def test_a_family_with_every_team_size_is_resolved_once(monkeypatch) -> None:
             return real(src)
 
         monkeypatch.setattr(module, "load_scenario", counting)
-    cfg = preset("generalist", scenario="families/mixed", n_envs=6, timesteps=600, device="cpu")
     run = resolve_run(cfg)
     model_metadata(run.cfg, run.env, base=run.scenario)
     envs = run.probe_envs()

@@ -27,11 +27,14 @@ from typing import Any
 
 from ..scenario import Scenario, ScenarioFamily, load_scenario
 from .device import check_device_name
+from .presets import MULTI_UAV_DEFAULTS, PRESETS, VARYING_LATTICE
 from .training_reward import training_reward
 
 __all__ = [
     "TrainConfig",
     "PRESETS",
+    "VARYING_LATTICE",
+    "lattice_varies",
     "bundled_table_default",
     "MULTI_UAV_DEFAULTS",
     "multi_uav_defaults",
@@ -39,6 +42,8 @@ __all__ = [
     "TRAINING_ONLY",
     "training_only",
     "validate_config",
+    "DEMO_EXPERTS",
+    "check_demo_expert",
     "replace_config",
     "LinearSchedule",
     "scenario_overrides",
@@ -175,83 +180,12 @@ class TrainConfig:
     """Margin m of the large-margin loss (Q of the planner's action above the others by m)."""
     demo_weight: float = 1.0
     """Weight of the demonstration loss beside the replay TD loss (0: pre-training only)."""
-
-
-#: Preset name -> the fields that differ from :class:`TrainConfig`'s defaults.
-PRESETS: dict[str, dict[str, Any]] = {
-    # ours, measured on paper/{large_var,small_var,mobile}_k4: MLP [64, 64],
-    # lr 1e-3 -> 1e-4, γ 0.9, double-Q, 4 env copies with one gradient step of batch 128 per vector
-    # step, ε 1 -> 0.05 over 30 %, 1000 episodes, the best of 50-episode probes every 2000 steps kept.
-    "default": {},
-    # the paper's setting: Table V CNN, γ 0.9, Adam lr 1e-4 (constant), Huber loss (SB3's DQN loss),
-    # ε from 1 down, target network, replay; 500 episodes; no probes (not in the paper).
-    "paper": {
-        "net": "cnn",
-        "lr": 1e-4,
-        "lr_final": None,
-        "episodes": 500,
-        "n_envs": 1,
-        "batch_size": 32,
-        "gradient_steps": None,
-        "double_q": False,
-        "exploration_fraction": 0.5,
-        "eval_every": 0,
-        "keep_best": False,
-    },
-    # an informed DQN meant for many scenarios, learning from the look-ahead planner first
-    # (DQfD and DAgger, :mod:`uavmulti.rl.pretraining`): 800 planner episodes per team size of the
-    # family (every other one with 20 % random actions), 30k pre-training steps of batch 256, two
-    # DAgger rounds (800 episodes per team size flown by the network and labelled by the planner,
-    # 30k more steps each), then the DQN's own 500k transitions on 8 copies that cycle through the
-    # family's team sizes, with 64 demonstrations beside every replay minibatch. The demand observation, MLP 256×256,
-    # double-Q, 3-step returns, γ 0.95, lr 5e-4 -> 5e-5, ε 0.1 -> 0.02 (the pre-trained policy
-    # needs little exploration), the best of 40-episode probes (the pre-trained weights too) kept.
-    # Checkpoints every 2,000 episodes hold the replay buffer (≈ 1.8 GB when full).
-    "generalist": {
-        "obs": "demand",
-        "net": "mlp",
-        "net_arch": [256, 256],
-        "reward": "coverage",
-        "timesteps": 500_000,
-        "n_envs": 8,
-        "all_teams": True,
-        "lr": 5e-4,
-        "lr_final": 5e-5,
-        "gamma": 0.95,
-        "buffer_size": 300_000,
-        "batch_size": 256,
-        "train_freq": 1,
-        "gradient_steps": 1,
-        "learning_starts": 5_000,
-        "target_update_interval": 4_000,
-        "exploration_fraction": 0.2,
-        "exploration_initial_eps": 0.1,
-        "exploration_final_eps": 0.02,
-        "double_q": True,
-        "n_steps": 3,
-        "eval_every": 25_000,
-        "probe_episodes": 40,
-        "keep_best": True,
-        "checkpoint_every": 2_000,
-        "demo_episodes": 800,
-        "demo_horizon": 2,
-        "demo_noise": 0.2,
-        "pretrain_steps": 30_000,
-        "dagger_rounds": 2,
-        "demo_batch": 64,
-        "demo_margin": 0.8,
-        "demo_weight": 1.0,
-        # evaluate on seeds far from the training copies' and probes' seeds
-        "eval_seed": 7_000_000,
-    },
-}
-
-
-#: Training settings for several UAVs that differ from the ``default`` preset (measured on
-#: multi/k8_four_uavs, N = 4, obs team): SB3 does one gradient step per *vector* step, which holds
-#: N transitions with N UAVs; a 4× larger batch keeps the samples per transition of one UAV at a
-#: quarter of the cost of 4 gradient steps, and 3-step returns propagate coverage rewards faster.
-MULTI_UAV_DEFAULTS: dict[str, Any] = {"batch_size": 128, "n_steps": 3}
+    demo_expert: str = "lookahead"
+    """The planner whose actions label the demonstrations: ``lookahead`` (h = ``demo_horizon``)
+    or ``coordinated`` (the team planner, :mod:`uavmulti.planners.coordinated`)."""
+    demo_transitions: int = 0
+    """Per team size and round, no more demonstration episodes once this many transitions are
+    collected (0: ``demo_episodes`` episodes, however long)."""
 
 
 def multi_uav_defaults(preset_name: str = "default") -> dict[str, Any]:
@@ -272,8 +206,22 @@ def bundled_table_default(cfg: TrainConfig) -> bool:
     )
 
 
+def lattice_varies(scenario: str | Scenario | ScenarioFamily) -> bool:
+    """Whether ``scenario`` is a family whose lattice varies (``family.cells_per_side``); False
+    for one that does not load (:func:`~uavmulti.rl.training_run.resolve_run` says why)."""
+    try:
+        scn = load_scenario(scenario)
+    except (ValueError, OSError):
+        return False
+    return isinstance(scn, ScenarioFamily) and scn.family.cells_per_side is not None
+
+
 def preset(name: str = "default", **changes: Any) -> TrainConfig:
-    """The :class:`TrainConfig` of preset ``name`` with ``changes`` applied (None values ignored)."""
+    """The :class:`TrainConfig` of preset ``name`` with ``changes`` applied (None values ignored).
+
+    On a scenario family whose lattice varies (:func:`lattice_varies`) a preset named in
+    :data:`VARYING_LATTICE` takes those values too (under ``changes``): this is the one place
+    where a run's settings depend on its scenario."""
     if name not in PRESETS:
         raise ValueError(f"preset: unknown preset {name!r} (known: {', '.join(sorted(PRESETS))})")
     known = {f.name for f in fields(TrainConfig)}
@@ -281,7 +229,10 @@ def preset(name: str = "default", **changes: Any) -> TrainConfig:
     if bad:
         raise ValueError(f"TrainConfig: unknown field {bad[0]!r}")
     given = {k: v for k, v in changes.items() if v is not None}
-    values = {**PRESETS[name], **given, "preset": name}
+    values = {**PRESETS[name], **given}
+    if name in VARYING_LATTICE and lattice_varies(values.get("scenario", TrainConfig.scenario)):
+        values = {**PRESETS[name], **VARYING_LATTICE[name], **given}
+    values["preset"] = name
     if "episodes" in given and "timesteps" not in given:
         values["timesteps"] = None  # a budget in episodes asked for: the preset's is dropped
     return validate_config(TrainConfig(**values))
@@ -316,6 +267,17 @@ _REAL = (
     "demo_margin",
     "demo_weight",
 )
+
+
+#: The planners that can label demonstrations (``demo_expert``).
+DEMO_EXPERTS = ("lookahead", "coordinated")
+
+
+def check_demo_expert(name: Any) -> str:
+    """``name`` if it is one of :data:`DEMO_EXPERTS`; else a one-line ValueError."""
+    if not isinstance(name, str) or name not in DEMO_EXPERTS:
+        raise ValueError(f"demo_expert: expected one of {', '.join(DEMO_EXPERTS)}, got {name!r}")
+    return name
 
 
 def validate_config(cfg: TrainConfig) -> TrainConfig:
@@ -353,6 +315,7 @@ def validate_config(cfg: TrainConfig) -> TrainConfig:
         "checkpoint_every",
         "eval_episodes",
         "demo_episodes",
+        "demo_transitions",
         "pretrain_steps",
         "dagger_rounds",
     )
@@ -394,6 +357,7 @@ def validate_config(cfg: TrainConfig) -> TrainConfig:
     for name in ("demo_margin", "demo_weight"):
         if not getattr(cfg, name) >= 0:
             raise ValueError(f"{name}: expected a number >= 0, got {getattr(cfg, name)}")
+    check_demo_expert(cfg.demo_expert)
     if cfg.pretrain_steps and not cfg.demo_episodes:
         raise ValueError("pretrain_steps: needs demonstrations (demo_episodes > 0)")
     if cfg.dagger_rounds and not cfg.pretrain_steps:
@@ -467,15 +431,19 @@ def copy_teams(
     cfg: TrainConfig, scenario: Scenario | ScenarioFamily | None = None
 ) -> list[int] | None:
     """The team size of each env copy when ``cfg.all_teams`` applies (a family whose team size
-    varies and ``n_uavs`` is not given): copy i gets the i-th of the family's sizes, cycled;
-    else None (every copy: ``n_uavs``). ``scenario``: ``cfg.scenario`` already loaded."""
+    varies and ``n_uavs`` is not given): copy i gets the i-th of the family's sizes, cycled
+    (with more sizes than copies: sizes spread evenly from the smallest to the largest); else None (every copy: ``n_uavs``). ``scenario``: ``cfg.scenario`` already loaded."""
     if not cfg.all_teams or cfg.n_uavs is not None:
         return None
     team = _team_range(load_scenario(scenario or cfg.scenario))
     if team is None:
         return None
-    sizes = list(range(team[0], team[1] + 1))
-    return [sizes[i % len(sizes)] for i in range(cfg.n_envs)]
+    low, high = team
+    n = cfg.n_envs
+    if high - low + 1 > n:  # more sizes than copies: spread over the range, both ends kept
+        return [low + round(i * (high - low) / max(n - 1, 1)) for i in range(n)]
+    sizes = list(range(low, high + 1))
+    return [sizes[i % len(sizes)] for i in range(n)]
 
 
 def varying_team(

@@ -36,13 +36,15 @@ from typing import Any
 import numpy as np
 
 from ..envs.coverage import CoverageParallelEnv
+from ..planners.coordinated import CoordinatedPlanner
 from ..planners.lookahead import check_horizon, plan_team
 from ..planners.planning import PlanningView
-from .config import TrainConfig, training_overrides
+from .config import TrainConfig, check_demo_expert, training_overrides
 from .training_reward import training_reward
 
 __all__ = [
     "DEMO_SEED_BASE",
+    "DEMO_SEED_BASE_LARGE",
     "Demonstrations",
     "collect_demonstrations",
     "demo_seed",
@@ -55,10 +57,32 @@ __all__ = [
 DEMO_SEED_BASE = 1_000_000_000
 
 
+#: Demonstration episode seeds of teams of 10 or more UAVs start here.
+DEMO_SEED_BASE_LARGE = 1_000_000_000_000
+
+
 def demo_seed(seed: int, team: int, episode: int) -> int:
     """The episode seed of demonstration ``episode`` with ``team`` UAVs in a run of ``seed``:
-    ``1e9 + 1e7 · seed + 1e6 · team + episode`` (episode < 1e6, team < 10)."""
-    return DEMO_SEED_BASE + 10_000_000 * int(seed) + 1_000_000 * int(team) + int(episode)
+    ``1e9 + 1e7 · seed + 1e6 · team + episode`` for a team of fewer than 10 UAVs, else
+    ``1e12 + 1e9 · seed + 1e6 · team + episode`` (team < 1000; episode < 1e6 in both)."""
+    if int(team) < 10:
+        return DEMO_SEED_BASE + 10_000_000 * int(seed) + 1_000_000 * int(team) + int(episode)
+    return DEMO_SEED_BASE_LARGE + 1_000_000_000 * int(seed) + 1_000_000 * int(team) + int(episode)
+
+
+def _expert(env: CoverageParallelEnv, name: str, horizon: int) -> Callable[[], np.ndarray]:
+    """The planner ``name`` for the episode ``env`` has just been reset to: a function giving
+    every live UAV's action for the coming slot (``uav_0`` first)."""
+    view = PlanningView(env)
+    if name == "coordinated":
+        planner = CoordinatedPlanner(view, radius=env.rules.radius)
+
+        def coordinated() -> np.ndarray:
+            assert env.world is not None
+            return np.array([d.action for d in planner.decide(env.world.t)])
+
+        return coordinated
+    return lambda: np.array([p.actions[0] for p in plan_team(env, view, horizon)])
 
 
 @dataclass(frozen=True)
@@ -126,6 +150,8 @@ def collect_demonstrations(
     progress: Callable[[int], None] | None = None,
     actor: Callable[[np.ndarray], np.ndarray] | None = None,
     first_episode: int = 0,
+    expert: str = "lookahead",
+    transitions: int = 0,
 ) -> Demonstrations:
     """Run the look-ahead planner ``episodes`` times per team size in ``teams`` and return the
     transitions (see the module docstring). ``overrides``: the training env's scenario overrides;
@@ -134,8 +160,16 @@ def collect_demonstrations(
 
     ``actor`` (DAgger): the actions carried out are ``actor(obs)`` for the (K, F) observations
     (the learner's) instead of the planner's, which stay the labels; ``first_episode``: episode
-    indices (and seeds) start there, so that rounds draw other episodes."""
+    indices (and seeds) start there, so that rounds draw other episodes.
+
+    ``expert``: the planner whose actions are the labels (:data:`~uavmulti.rl.config.DEMO_EXPERTS`: ``lookahead`` with
+    h = ``horizon``, or ``coordinated`` with its default options). ``transitions`` > 0: per team
+    size, no more episodes once that many rows are collected (at most ``episodes`` episodes;
+    a budget in rows for a family whose teams and episodes are large)."""
     horizon = check_horizon(horizon)
+    expert_name = check_demo_expert(expert)
+    if transitions < 0:
+        raise ValueError(f"demo_transitions: expected a number >= 0, got {transitions}")
     if episodes < 1:
         raise ValueError(f"demo_episodes: expected a positive number, got {episodes}")
     if not 0 <= noise <= 1:
@@ -153,15 +187,18 @@ def collect_demonstrations(
         env = CoverageParallelEnv(scenario, n_uavs=int(team), **(overrides or {}))
         n_act = env.action_space(env.possible_agents[0]).n
         rng = np.random.default_rng([int(seed), int(team)])
+        team_rows = 0
         for e in range(first_episode, first_episode + episodes):
+            if transitions and team_rows >= transitions:
+                break
             obs, _ = env.reset(seed=demo_seed(seed, int(team), e))
-            view = PlanningView(env)
+            label = _expert(env, expert_name, horizon)
             eps = noise if e % 2 else 0.0
             ep_obs: list[np.ndarray] = []
             ep_rew: list[np.ndarray] = []
             while env.agents:
                 agents = list(env.agents)
-                expert = np.array([p.actions[0] for p in plan_team(env, view, horizon)])
+                expert = label()
                 stacked = np.stack([obs[a] for a in agents])
                 acted = expert.copy() if actor is None else np.asarray(actor(stacked))
                 if eps > 0:
@@ -179,6 +216,7 @@ def collect_demonstrations(
             nxt_rows.append(nxt)
             disc_rows.append(disc)
             offset += ret.shape[0]
+            team_rows += ret.shape[0]
             if eps == 0 and actor is None:
                 assert env.world is not None
                 clean_users.append(int(env.world.distinct_users))
@@ -236,4 +274,6 @@ def demonstrations_for(
         reward_scale=training_reward(cfg.reward).scale,
         actor=actor,
         first_episode=round_ * cfg.demo_episodes,
+        expert=cfg.demo_expert,
+        transitions=cfg.demo_transitions,
     )

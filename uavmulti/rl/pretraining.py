@@ -61,12 +61,12 @@ def _collected(cfg: TrainConfig, teams: list[int]) -> tuple[Demonstrations, dict
     demos = demonstrations_for(cfg, teams)
     if demos is None:
         return None
-    info: dict[str, Any] = {
-        "planner": f"lookahead h={cfg.demo_horizon}",
-        "planner_users": round(demos.users, 3),
-    }
+    planner = (
+        f"lookahead h={cfg.demo_horizon}" if cfg.demo_expert == "lookahead" else cfg.demo_expert
+    )
+    info: dict[str, Any] = {"planner": planner, "planner_users": round(demos.users, 3)}
     _say(
-        f"demonstrations: {demos.episodes} episodes of lookahead h={cfg.demo_horizon}, "
+        f"demonstrations: {demos.episodes} episodes of {planner}, "
         f"{len(demos)} transitions, {demos.users:.1f} users per clean episode "
         f"({time.perf_counter() - t0:.0f} s)"
     )

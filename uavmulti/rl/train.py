@@ -57,6 +57,13 @@ from .artifacts import model_metadata, read_model_metadata, save_model
 from .callbacks import RunCallback, StopTraining, write_curve
 from .config import TrainConfig, training_overrides
 from .device import torch_threads
+from .demo_store import (
+    DEMOS_NAME,
+    DemonstrationFileError,
+    load_demonstrations,
+    save_demonstrations,
+)
+from .demonstrations import Demonstrations
 from .dqn import UavDQN, new_dqn
 from .networks import policy_kwargs_for
 from .pretraining import demonstrations_of_a_resumed_run, learn_from_demonstrations
@@ -273,7 +280,12 @@ def _model_and_demonstrations(
     cfg = run.cfg
     demos, info = None, None
     if state and cfg.demo_episodes:
-        demos, info = demonstrations_of_a_resumed_run(cfg, run.demo_teams, lambda: _scratch(run))
+        demos, info = _stored_demonstrations(run)
+        if demos is None:
+            demos, info = demonstrations_of_a_resumed_run(
+                cfg, run.demo_teams, lambda: _scratch(run)
+            )
+            _store_demonstrations(run, demos, info)
     model, venv = build_model(
         run, checkpoint=state or None, tensorboard_log=_tensorboard_folder(run)
     )
@@ -288,6 +300,30 @@ def _model_and_demonstrations(
     elif not state:
         info = learn_from_demonstrations(cfg, model, run.demo_teams)
     return model, venv, info
+
+
+def _stored_demonstrations(
+    run: TrainingRun,
+) -> tuple[Demonstrations | None, dict[str, Any] | None]:
+    """The demonstrations a resumed run kept in its folder (:mod:`uavmulti.rl.demo_store`), or
+    ``(None, None)``: no file, or one it cannot use (said in one line: they are collected again)."""
+    try:
+        stored = load_demonstrations(run.folder, run.cfg)
+    except DemonstrationFileError as exc:
+        print(f"resume: {exc}; collecting the demonstrations again", file=sys.stderr)
+        return None, None
+    if stored is None:
+        return None, None
+    print(f"resume: demonstrations read from {run.folder / DEMOS_NAME}", file=sys.stderr)
+    return stored
+
+
+def _store_demonstrations(
+    run: TrainingRun, demos: Demonstrations | None, info: dict[str, Any] | None
+) -> None:
+    """Keep the demonstrations just collected in the run folder, for a resume."""
+    if demos is not None:
+        save_demonstrations(run.folder, demos, info, run.cfg)
 
 
 def _scratch(run: TrainingRun) -> UavDQN:
@@ -398,6 +434,8 @@ def _phases(run: TrainingRun) -> TrainOutcome:
     meta = model_metadata(cfg, run.env, base=run.scenario, train_device=run.device)
     model, venv, demo_info = _model_and_demonstrations(run, state)
     folder.mkdir(parents=True, exist_ok=True)  # all checked and built: the folder is used now
+    if not state:
+        _store_demonstrations(run, model.demos, demo_info)
     cb = RunCallback(
         cfg,
         state,
