@@ -18,8 +18,8 @@ from uavmulti import load_scenario, parallel_env
 from uavmulti.analysis.evaluation import evaluate
 from uavmulti.policies import make_policy
 from uavmulti.policies.generalist import BUNDLED_MODEL, bundled_model_path
-from uavmulti.rl.device import torch_threads
 from uavmulti.rl.config import TrainConfig
+from uavmulti.rl.device import torch_threads
 from uavmulti.rl.loader import read_metadata
 
 ROOT = Path(__file__).resolve().parents[2]

@@ -56,7 +56,6 @@ from . import checkpoints
 from .artifacts import model_metadata, read_model_metadata, save_model
 from .callbacks import RunCallback, StopTraining, write_curve
 from .config import TrainConfig, training_overrides
-from .device import torch_threads
 from .demo_store import (
     DEMOS_NAME,
     DemonstrationFileError,
@@ -64,6 +63,7 @@ from .demo_store import (
     save_demonstrations,
 )
 from .demonstrations import Demonstrations
+from .device import torch_threads
 from .dqn import UavDQN, new_dqn
 from .networks import policy_kwargs_for
 from .pretraining import demonstrations_of_a_resumed_run, learn_from_demonstrations
