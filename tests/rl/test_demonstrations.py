@@ -5,6 +5,8 @@ planner's choices, and a vector env can hold copies of several team sizes."""
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 import torch as th
@@ -12,10 +14,12 @@ import torch as th
 from uavmulti.envs.coverage import CoverageParallelEnv
 from uavmulti.planners.lookahead import plan_team
 from uavmulti.planners.planning import PlanningView
+from uavmulti.policies.coordinated import CoordinatedPolicy
 from uavmulti.policies.lookahead import LookaheadPolicy
 from uavmulti.rl.config import copy_teams, preset, training_only
 from uavmulti.rl.demonstrations import (
     DEMO_SEED_BASE,
+    DEMO_SEED_BASE_LARGE,
     Demonstrations,
     _episode_rows,
     collect_demonstrations,
@@ -288,3 +292,53 @@ def test_dagger_noise_flips_the_learners_actions_not_the_planners() -> None:
         want += np.where(flip, draws, 2).tolist()
     assert demos.actions.tolist() == want
     assert (demos.actions != demos.expert).any()
+
+
+def test_seeds_of_large_teams_are_apart_and_small_teams_keep_theirs() -> None:
+    assert demo_seed(0, 4, 7) == 1_004_000_007 and demo_seed(3, 9, 0) == 1_039_000_000
+    seeds = {demo_seed(s, k, e) for s in (0, 1, 2) for k in range(1, 33) for e in (0, 999_999)}
+    assert len(seeds) == 3 * 32 * 2  # no two (seed, team, episode) share a seed
+    assert demo_seed(0, 10, 0) == DEMO_SEED_BASE_LARGE + 10_000_000 > demo_seed(99, 9, 999_999)
+
+
+def test_coordinated_labels_are_the_coordinated_policys_episode() -> None:
+    demos = _collect(teams=[4], noise=0.0, episodes=1, expert="coordinated",
+                     scenario="families/mixed")  # fmt: skip
+    env = CoverageParallelEnv("families/mixed", n_uavs=4, **SMALL)
+    pol = CoordinatedPolicy()
+    seed = demo_seed(5, 4, 0)
+    obs, _ = env.reset(seed=seed)
+    pol.reset(env, seed)
+    actions = []
+    while env.agents:
+        act = pol.act(env, obs)
+        actions += [act[a] for a in env.agents]
+        obs, *_ = env.step(act)
+    assert demos.actions.tolist() == actions == demos.expert.tolist()
+    assert env.world is not None and demos.users == env.world.distinct_users
+    # the look-ahead planner labels otherwise (on this episode)
+    other = _collect(teams=[4], noise=0.0, episodes=1, scenario="families/mixed")
+    assert other.expert.tolist() != actions
+    with pytest.raises(ValueError, match=r"^demo_expert: expected one of lookahead, coordinated"):
+        _collect(expert="oracle")
+    with pytest.raises(ValueError, match=r"^demo_expert: "):
+        preset("generalist", demo_expert="greedy")
+
+
+def test_a_budget_in_transitions_stops_each_team_size_once_reached() -> None:
+    # 12 slots: 12 rows an episode with 1 UAV, 24 with 2; 30 rows -> 3 and 2 episodes
+    demos = _collect(episodes=10, transitions=30)
+    assert demos.episodes == 3 + 2 and len(demos) == 3 * 12 + 2 * 24
+    whole = _collect(episodes=3, teams=[1])
+    assert np.array_equal(demos.obs[: 3 * 12], whole.obs)  # the same episodes, cut after
+    assert _collect(episodes=2, transitions=10_000).episodes == 4  # at most ``episodes``
+    with pytest.raises(ValueError, match=r"^demo_transitions: expected a number >= 0"):
+        preset("default", demo_transitions=-1)
+
+
+def test_copies_spread_over_a_wide_team_range_and_cycle_a_narrow_one() -> None:
+    city = preset("generalist", scenario="families/city")
+    assert copy_teams(city) == [4, 8, 12, 16, 20, 24, 28, 32]
+    assert copy_teams(replace(city, n_envs=3)) == [4, 18, 32]
+    assert copy_teams(replace(city, n_envs=1)) == [4]
+    assert copy_teams(preset("generalist", scenario="families/mixed")) == [1, 2, 3, 4] * 2

@@ -216,3 +216,24 @@ def test_a_tiny_generalist_run_on_the_demand_observation(tmp_path: Path) -> None
     policy = make_policy("dqn", model=str(out.run / "model.zip"))
     policy.reset(env, 1)
     assert set(policy.act(env, obs)) == {"uav_0"}
+
+
+def test_on_a_family_whose_lattice_varies_the_generalist_takes_its_own_values() -> None:
+    from uavmulti.rl.config import PRESETS, VARYING_LATTICE, lattice_varies
+
+    assert lattice_varies("families/city") and not lattice_varies("families/mixed")
+    assert not lattice_varies("city/metro_6km_k32") and not lattice_varies("no/such/thing")
+    city = preset("generalist", scenario="families/city")
+    mixed = preset("generalist", scenario="families/mixed")
+    for name, value in VARYING_LATTICE["generalist"].items():
+        assert getattr(city, name) == value, name
+    assert (city.demo_expert, city.obs) == ("coordinated", "demand_pyramid")
+    # what the preset does not change there, and everything on a fixed lattice, as before
+    for name, value in PRESETS["generalist"].items():
+        if name not in VARYING_LATTICE["generalist"]:
+            assert getattr(city, name) == value, name
+        assert getattr(mixed, name) == value, name
+    assert (mixed.demo_expert, mixed.demo_transitions) == ("lookahead", 0)
+    # values given win; other presets take none of it
+    assert preset("generalist", scenario="families/city", demo_episodes=3).demo_episodes == 3
+    assert preset("default", scenario="families/city").demo_expert == "lookahead"

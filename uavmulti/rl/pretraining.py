@@ -117,7 +117,8 @@ def demonstrations_of_a_resumed_run(
     its pre-trained weights)."""
     if cfg.dagger_rounds:
         model = scratch()
-        return model.demos, learn_from_demonstrations(cfg, model, teams)
+        info = learn_from_demonstrations(cfg, model, teams)  # first: it sets model.demos
+        return model.demos, info
     t0 = time.perf_counter()
     collected = _collected(cfg, teams)
     if collected is None:
