@@ -10,7 +10,8 @@ Presets: ``default`` (ours, chosen by measurement: an MLP, lr decaying 1e-3 -> 1
 4 env copies, the best weights of periodic deterministic probes kept), ``paper`` (the
 paper's Table V CNN, γ 0.9, Adam lr 1e-4, Huber loss, 500 episodes, as published) and
 ``generalist`` (an informed DQN on the ``demand`` observation, meant to be trained once on many
-scenarios; see :data:`PRESETS`).
+scenarios; see :data:`PRESETS`; on a family whose lattice varies it takes
+:data:`VARYING_LATTICE`'s values too, :func:`preset`).
 
 How often SB3 learns: one call of ``gradient_steps`` gradient steps every ``train_freq`` *vector*
 steps, and a vector step holds ``n_envs × n_uavs`` transitions, so a run takes one gradient step
@@ -161,10 +162,10 @@ class TrainConfig:
     equally), the probes take them in turn, the demonstrations cover each. Otherwise (a
     scenario, ``n_uavs`` given, or False): ``n_uavs`` UAVs everywhere."""
     demo_episodes: int = 0
-    """Look-ahead planner episodes per team size to learn from first (0: none;
-    :mod:`uavmulti.rl.demonstrations`)."""
+    """Planner episodes per team size to learn from first (0: none;
+    :mod:`uavmulti.rl.demonstrations`; the planner: ``demo_expert``)."""
     demo_horizon: int = 2
-    """The demonstrating planner's horizon h."""
+    """The look-ahead planner's horizon h when it demonstrates (``demo_expert`` lookahead)."""
     demo_noise: float = 0.2
     """Probability of a random action per UAV and slot in every other demonstration episode."""
     pretrain_steps: int = 0

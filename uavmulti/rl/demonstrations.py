@@ -1,8 +1,10 @@
-"""Demonstrations from the look-ahead planner, for a DQN that learns from them first (DQfD).
+"""Demonstrations from a planner, for a DQN that learns from them first (DQfD).
 
-The ``generalist`` preset does not start from random weights: it first collects episodes of the
-``lookahead`` planner (h = ``demo_horizon``, :mod:`uavmulti.planners.lookahead`) on the training
-scenario or family, for every team size the run will see, and pre-trains the Q-network on them
+The ``generalist`` preset does not start from random weights: it first collects episodes of a
+planner — ``demo_expert``: the ``lookahead`` planner (h = ``demo_horizon``,
+:mod:`uavmulti.planners.lookahead`) or the ``coordinated`` team planner
+(:mod:`uavmulti.planners.coordinated`) — on the training scenario or family, for every team size
+the run's env copies have, and pre-trains the Q-network on them
 (:meth:`uavmulti.rl.dqn.UavDQN.pretrain`); during the DQN's own training a minibatch of
 demonstrations joins every gradient step. This is Hester et al.'s *Deep Q-learning from
 Demonstrations* (AAAI 2018) without its prioritised replay: the loss on a demonstration is the
@@ -12,19 +14,22 @@ n-step double-Q TD error plus a large-margin term,
 
 which pushes the planner's action a_E at least ``m`` above every other action.
 
-**What is collected.** Team size K in ``teams``, episode e = 0 .. ``episodes`` − 1: the scenario
+**What is collected.** Team size K in ``teams``, episode e = 0 .. ``episodes`` − 1 (with a
+budget of ``transitions`` rows per team size: no more episodes once it is reached): the scenario
 (a family draws one) and users of seed :func:`demo_seed` (far from the training copies', the
 probes' and the evaluation's seeds). Every UAV's observation, the planner's action a_E, the action
 carried out and the training reward (the run's training env: its reward overrides and scale).
-Odd episodes carry out a uniform random action instead of a_E with probability ``noise`` per UAV
-and slot (a generator seeded by ``(seed, K)``), so the demonstrations also show the planner's
-choice from states it would not reach itself; the label stays a_E. Per UAV and slot the n-step
-return ``R = Σ_{i<k} γ^i r_{t+i}`` (k = min(n, slots left)), the row of the observation k slots
-later and ``γ^k`` (0 where the episode ended within the n slots).
+The actions carried out are the planner's, or in a DAgger round the learner's (``actor``); odd
+episodes replace each by a uniform random action with probability ``noise`` per UAV and slot (a
+generator seeded by ``(seed, K)``), so the demonstrations also show the planner's choice from
+states it would not reach itself; the label stays a_E. Per UAV and slot the n-step return
+``R = Σ_{i<k} γ^i r_{t+i}`` (k = min(n, slots left)), the row of the observation k slots later
+and ``γ^k`` (0 where the episode ended within the n slots).
 
-Collection is deterministic: the same arguments give the same arrays (a resumed run collects them
-again instead of storing them). Memory: ``M × F × 4`` bytes for M transitions of F floats (the
-demand observation: 733 floats, ≈ 2.9 kB a transition).
+Collection is deterministic: the same arguments give the same arrays (a run keeps them in its
+folder for a resume, :mod:`uavmulti.rl.demo_store`). Memory: ``M × F × 4`` bytes for M
+transitions of F floats (the demand observation: 733 floats, ≈ 2.9 kB a transition;
+``demand_pyramid``: 1,017 floats, ≈ 4.1 kB).
 """
 
 from __future__ import annotations
@@ -153,7 +158,7 @@ def collect_demonstrations(
     expert: str = "lookahead",
     transitions: int = 0,
 ) -> Demonstrations:
-    """Run the look-ahead planner ``episodes`` times per team size in ``teams`` and return the
+    """Run the planner ``expert`` ``episodes`` times per team size in ``teams`` and return the
     transitions (see the module docstring). ``overrides``: the training env's scenario overrides;
     ``reward_scale`` multiplies its rewards (the vector env's scale). ``progress(k)`` is called
     after each episode with the episodes done so far.
@@ -256,7 +261,7 @@ def demonstrations_for(
     round_: int = 0,
 ) -> Demonstrations | None:
     """The demonstrations a run of ``cfg`` learns from (None without ``demo_episodes``): the
-    planner on the training env (its reward overrides and scale, the run's γ and n) for every
+    planner ``cfg.demo_expert`` on the training env (its reward overrides and scale, the run's γ and n) for every
     team size in ``teams`` (:attr:`uavmulti.rl.training_run.TrainingRun.demo_teams`); DAgger round ``round_`` ≥ 1 with the
     learner's ``actor`` flying (episodes ``round_ · demo_episodes`` on)."""
     if not cfg.demo_episodes:

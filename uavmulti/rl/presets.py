@@ -89,20 +89,23 @@ MULTI_UAV_DEFAULTS: dict[str, Any] = {"batch_size": 128, "n_steps": 3}
 #: Preset name -> the fields it changes further (on top of :data:`PRESETS`) when the run's
 #: scenario is a family whose lattice varies (``family.cells_per_side``: the city family's
 #: 20–60 cells a side). The ``demand`` observation and the look-ahead expert belong to one
-#: lattice; there the generalist takes the lattice-independent ``demand_pyramid`` observation,
-#: learns from the ``coordinated`` team planner (the look-ahead leaves users behind at city
-#: scale), and its budgets are those of worlds of thousands of users and tens of UAVs: the
-#: demonstrations are counted in transitions (a 32-UAV episode of 150 slots holds 4,800),
-#: fewer and shorter probes, a smaller replay buffer (≤ 4 GB in all), and the evaluation after
-#: training beside the coordinated planner.
+#: lattice; there the generalist takes the lattice-independent ``demand_pyramid`` observation
+#: and learns from the ``coordinated`` team planner (the look-ahead leaves users behind at city
+#: scale). Its budgets are those of worlds of thousands of users and tens of UAVs on a 2-core
+#: CPU in about an hour and 4 GB: demonstrations counted in transitions (8,000 per team size and
+#: round; a 32-UAV episode of 150 slots holds 4,800, and a row of ``demand_pyramid`` is 4 kB),
+#: 10,000 pre-training steps per round, 300,000 DQN transitions, a replay buffer of 100,000,
+#: fewer and shorter probes, and the evaluation after training (20 episodes) beside the
+#: coordinated planner.
 VARYING_LATTICE: dict[str, dict[str, Any]] = {
     "generalist": {
         "obs": "demand_pyramid",
         "demo_expert": "coordinated",
         "demo_episodes": 60,
-        "demo_transitions": 20_000,
-        "pretrain_steps": 20_000,
-        "buffer_size": 150_000,
+        "demo_transitions": 8_000,
+        "pretrain_steps": 10_000,
+        "timesteps": 300_000,
+        "buffer_size": 100_000,
         "eval_every": 50_000,
         "probe_episodes": 16,
         "checkpoint_every": 100,

@@ -1,19 +1,22 @@
-"""Learning from the look-ahead planner before the DQN's own training: demonstrations,
-pre-training and DAgger rounds (:mod:`uavmulti.rl.demonstrations` collects, this module runs
-the steps in order and reports them).
+"""Learning from a planner before the DQN's own training: demonstrations, pre-training and
+DAgger rounds (:mod:`uavmulti.rl.demonstrations` collects, this module runs the steps in order
+and reports them).
 
-1. Collect ``demo_episodes`` planner episodes per team size; the model keeps them
-   (:meth:`~uavmulti.rl.dqn.UavDQN.use_demonstrations`) for every later gradient step.
+1. Collect ``demo_episodes`` planner episodes per team size (``demo_expert``'s labels); the
+   model keeps them (:meth:`~uavmulti.rl.dqn.UavDQN.use_demonstrations`) for every later
+   gradient step.
 2. Pre-train ``pretrain_steps`` gradient steps on them alone.
 3. ``dagger_rounds`` times: the pre-trained network flies ``demo_episodes`` more episodes per team
-   size (every other one with the ε noise), the planner labels every state it visits (Ross et
-   al.'s DAgger, AISTATS 2011: the learner's own mistakes become training states), the rows join
-   the demonstrations, and ``pretrain_steps`` more steps run on all of them.
+   size (every other one with the ε noise on its own actions), the planner labels every state it
+   visits (Ross et al.'s DAgger, AISTATS 2011: the learner's own mistakes become training
+   states), the rows join the demonstrations, and ``pretrain_steps`` more steps run on all of
+   them.
 
 Everything is deterministic for a given configuration and seed. A resumed run needs the same
-demonstrations but not the weights (its checkpoint has them): without DAgger it collects them
-again; with DAgger the rounds depend on the pre-trained weights, so it replays steps 1–3 on a
-scratch model built from the same seed (:func:`demonstrations_of_a_resumed_run`).
+demonstrations but not the weights (its checkpoint has them): it reads them from its folder
+(:mod:`uavmulti.rl.demo_store`); where it cannot, without DAgger it collects them again; with
+DAgger the rounds depend on the pre-trained weights, so it replays steps 1–3 on a scratch model
+built from the same seed (:func:`demonstrations_of_a_resumed_run`).
 """
 
 from __future__ import annotations

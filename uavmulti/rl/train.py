@@ -12,15 +12,16 @@ scenario as it is. ``cfg.device`` picks the torch device (:mod:`uavmulti.rl.devi
 
 A run folder (``runs/<scenario>__dqn-<net>__<seed>/`` or ``out``) gets ``model.zip`` (with
 ``uavmulti.json``, see :mod:`uavmulti.rl.artifacts`), ``checkpoints/``
-(:mod:`uavmulti.rl.checkpoints`), ``learning_curve.csv``, ``train_info.json`` and ``tb/``
-(TensorBoard, when installed). :func:`train_run` does not evaluate: its caller writes the figures
+(:mod:`uavmulti.rl.checkpoints`), ``learning_curve.csv``, ``train_info.json``, ``tb/``
+(TensorBoard, when installed) and, for a run that learns from a planner, ``demonstrations.npz``
+(:mod:`uavmulti.rl.demo_store`: what a resume reads instead of planning again). :func:`train_run` does not evaluate: its caller writes the figures
 and the report (``uavmulti train`` and the ``train/`` scripts call
 :func:`uavmulti.cli.train_args.train_and_report`).
 
 A run is resolved once (:func:`uavmulti.rl.training_run.resolve_run`: scenario, team sizes,
 budget, device, folder, probe envs) and then goes through four phases that read it: resume (the
-checkpoint, or the end of a finished run), demonstrations (collected, pre-trained on, or rebuilt
-for a resumed run), learning (SB3's loop under the Ctrl-C handler) and finishing (the last probe,
+checkpoint, or the end of a finished run), demonstrations (collected, pre-trained on and kept in
+the folder, or read back by a resumed run), learning (SB3's loop under the Ctrl-C handler) and finishing (the last probe,
 the kept weights, ``model.zip``, the curve, ``train_info.json``).
 
 Ctrl-C during training stops at the end of the current episode with a checkpoint (a second
