@@ -166,20 +166,8 @@ class DemandObservation:
         self.n_nodes = lattice.n_nodes
         #: normalised altitude per level, or None without altitude levels (no altitude parts)
         self._alt = altitude_fractions(scenario) or None
-        self.layout = lay = demand_layout(n, levels=self._alt is not None)
-        self.n_features = max(v.stop for v in lay.values())
-        high = np.ones(self.n_features, dtype=np.float32)
-        high[lay["demand_window"]] = DEMAND_CAP
-        high[lay["demand_block_sum"]] = BLOCK * BLOCK * DEMAND_CAP
-        high[lay["demand_block_max"]] = DEMAND_CAP
-        high[lay["team_window"]] = TEAM_CAP
-        high[lay["team_block_sum"]] = BLOCK * BLOCK * TEAM_CAP
-        high[lay["scalars"].stop - 1] = DEMAND_CAP
-        if self._alt is not None:
-            high[lay["altitude_scalars"].start + 1 : lay["altitude_scalars"].stop] = DEMAND_CAP
-        self.space = spaces.Box(0.0, high, dtype=np.float32)
-        index_tables(n)  # built once per lattice size; looked up, not stored (cheap copies)
-        block_groups(n)
+        self._init_layout(n)
+        lay = self.layout
         self._slices = {k: (v.start, v.stop) for k, v in lay.items()}
         self._scale_xy = lattice.half / lattice.side
         # one counter per altitude level (one without levels), each with that level's radius
@@ -201,10 +189,28 @@ class DemandObservation:
         self._scaled: list[np.ndarray] = [np.zeros(0, dtype=np.float32)] * n_lv
         self._max = [0.0] * n_lv
         self._cache: list[dict[int, np.ndarray]] = [{} for _ in range(n_lv)]
-        self._de = lay["demand_block_max"].stop
         self._in0, self._vis0 = lay["inside_window"].start, lay["visited_window"].start
         self._sc0, self._sc1 = lay["scalars"].start, lay["scalars"].stop
         self._rank = lay["team_rank"].start
+
+    def _init_layout(self, n: int) -> None:
+        """Set ``layout``, ``n_features`` and ``space`` for largest half-cell coordinate n (and
+        build the lattice's shared tables); a mode with another layout overrides this."""
+        self.layout = lay = demand_layout(n, levels=self._alt is not None)
+        self.n_features = max(v.stop for v in lay.values())
+        high = np.ones(self.n_features, dtype=np.float32)
+        high[lay["demand_window"]] = DEMAND_CAP
+        high[lay["demand_block_sum"]] = BLOCK * BLOCK * DEMAND_CAP
+        high[lay["demand_block_max"]] = DEMAND_CAP
+        high[lay["team_window"]] = TEAM_CAP
+        high[lay["team_block_sum"]] = BLOCK * BLOCK * TEAM_CAP
+        high[lay["scalars"].stop - 1] = DEMAND_CAP
+        if self._alt is not None:
+            high[lay["altitude_scalars"].start + 1 : lay["altitude_scalars"].stop] = DEMAND_CAP
+        self.space = spaces.Box(0.0, high, dtype=np.float32)
+        index_tables(n)  # built once per lattice size; looked up, not stored (cheap copies)
+        block_groups(n)
+        self._de = lay["demand_block_max"].stop
 
     # ------------------------------------------------------------------ demand maps
     def _levels(self, state: WorldState) -> list[int]:
@@ -369,17 +375,22 @@ class DemandObservation:
                 self._claims(out, state, counts)
             self._teammates(out, state)
             self._team_altitudes(out, state)
+        self._altitude_scalars(out, state)
+        out.flags.writeable = False
+        return out
+
+    def _altitude_scalars(self, out: np.ndarray, state: WorldState) -> None:
+        """``altitude_scalars`` of every UAV: its normalised altitude, the team-wide demand at its
+        node one level up and one level down (0 at the top / bottom); maps up to date."""
         alt, top = self._alt, len(self._counters) - 1
         assert alt is not None
         a0 = self._slices["altitude_scalars"][0]
-        for i, (p, lv) in enumerate(zip(nodes, levels, strict=True)):
+        for i, (p, lv) in enumerate(zip(state.nodes, state.level, strict=True)):
             out[i, a0] = alt[lv]
             if lv < top:
                 out[i, a0 + 1] = self._scaled[lv + 1][p]
             if lv > 0:
                 out[i, a0 + 2] = self._scaled[lv - 1][p]
-        out.flags.writeable = False
-        return out
 
     def _team_altitudes(self, out: np.ndarray, state: WorldState) -> None:
         """Teammates' altitude window of K ≥ 2 UAVs: for UAV i, per node the highest normalised
@@ -400,11 +411,9 @@ class DemandObservation:
 
     def _claims(self, out: np.ndarray, state: WorldState, counts: list[np.ndarray]) -> None:
         """Rewrite the demand window of each UAV whose nearby teammates claim users."""
-        pos, reach = state.pos, self._reach
-        near = [
-            [j for j, (qx, qy) in enumerate(pos) if abs(qx - px) <= reach and abs(qy - py) <= reach]
-            for px, py in pos
-        ]
+        xy = np.array(state.pos, dtype=np.int64)
+        close = (np.abs(xy[None, :, :] - xy[:, None, :]) <= self._reach).all(axis=2)
+        near = [np.flatnonzero(row).tolist() for row in close]
         if all(len(g) == 1 for g in near):
             return
         counter = self._counter

@@ -38,7 +38,7 @@ this UAV's altitude; ``team`` rows gain this UAV's altitude and then the K−1 t
 order of their relative positions), ``5 + 2·(K−1) + 1 + K`` features; ``map`` gains two planes
 after the others, this UAV's altitude (a constant plane) and the teammates' altitudes (per node
 the sum of the normalised altitudes of the OTHER UAVs there, / K, like channel 1); ``demand``:
-:mod:`uavmulti.envs.demand`. With one altitude (or the disk model) nothing is added.
+:mod:`uavmulti.envs.demand`; ``demand_pyramid``: :mod:`uavmulti.envs.demand_pyramid`. With one altitude (or the disk model) nothing is added.
 """
 
 from __future__ import annotations
@@ -57,6 +57,7 @@ from ..sim.rewards import credit_new_users
 from ..sim.state import WorldState
 from .altitudes import altitude_fractions
 from .demand import DemandObservation
+from .demand_pyramid import DemandPyramidObservation
 
 __all__ = [
     "ObservationMode",
@@ -355,6 +356,7 @@ OBSERVATION_MODES: dict[str, type[ObservationMode]] = {
     "team": TeamObservation,
     "map": MapObservation,
     "demand": DemandObservation,  # type: ignore[dict-item]  # same interface, no base class
+    "demand_pyramid": DemandPyramidObservation,  # type: ignore[dict-item]  # likewise
 }
 
 

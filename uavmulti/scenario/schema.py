@@ -184,7 +184,7 @@ class RewardConfig(_Model):
 
 
 class ObservationConfig(_Model):
-    mode: Literal["paper", "team", "map", "demand"] = "paper"
+    mode: Literal["paper", "team", "map", "demand", "demand_pyramid"] = "paper"
     history: Count = 10
     """H: rows of the paper observation window."""
     hotspot_prior: StrictBool = False

@@ -1,0 +1,349 @@
+"""The ``demand_pyramid`` observation: the informed ``demand`` observation
+(:mod:`uavmulti.envs.demand`) with a shape that depends on nothing about the world, so one
+network can be trained on worlds of every size and run on any other.
+
+``observation.mode: demand_pyramid``. It reads the same privileged knowledge as ``demand`` (the
+users not covered so far, where they will be in the next slot: the demand map ``d(p)`` of
+:class:`uavmulti.envs.demand_counts.DemandCounter` on the (n+1)×(n+1) half-cell grid) and keeps
+its egocentric windows; the lattice-sized block grid of ``demand`` is replaced by a fixed
+*pyramid* of coarse blocks centred on the UAV. Reports must say that a DQN trained on it is
+*informed*.
+
+**Windows** (as ``demand``, ``W = 5``): the (2W+1)² nodes at offsets −W..W from the UAV's node,
+row-major (x offset, then y offset); nodes outside the grid hold 0. The demand window leaves out
+the users the UAV's teammates claim (``demand``'s rule, ``exclude_teammates``).
+
+**Pyramid.** ``LEVELS = 4`` levels l = 0..3; level l is a ``GRID × GRID`` = 5×5 grid of square
+blocks of side ``b_l = 5·3^l`` nodes (5, 15, 45, 135 nodes: 250 m to 6.75 km on the 50 m
+half-cell grid of 100 m cells), centred on the UAV's node: block (gx, gy), gx, gy ∈ 0..4, holds
+the nodes at x offsets ``(gx − 2)·b_l − (b_l − 1)/2 .. (gx − 2)·b_l + (b_l − 1)/2`` (and so for
+y). Level 3 reaches ±337 nodes, more than the largest bundled world's ±120 (6 km in 100 m cells)
+from any node. Nodes outside the grid count 0. Entry ``l·25 + gx·5 + gy`` of each pyramid part:
+
+- ``pyramid_sum``: ``Σ min(d, 100) · 0.1 / 9^l`` over the block's nodes (team-wide map), the sum
+  in level-0 block units, in [0, 250] at every level;
+- ``pyramid_max``: ``max min(d, 100) · 0.1`` over the block's nodes, in [0, 10];
+- ``pyramid_team``: the OTHER UAVs in the block, ``min(count, 8)``;
+- ``pyramid_inside``: the fraction of the block's b_l² nodes inside the grid, in [0, 1].
+
+Sums come from an integral image (``np.cumsum``) of the clipped counts, maxima from a 2-D sparse
+table (``max`` over 2^a × 2^b squares), both O(1) per block and built once per change of the
+counts.
+
+**Layout** (a flat float32 ``Box`` of F = 1017 floats, whatever the scenario):
+
+==========  ===================================================================  ========
+index       content                                                              range
+==========  ===================================================================  ========
+0–120       demand window, ``min(d/10, 10)`` (teammates' claimed users left out)  [0, 10]
+121–241     teammates window: OTHER UAVs at each node, ``min(count, 4)``          [0, 4]
+242–362     inside window: 1 for nodes inside the area                           {0, 1}
+363–483     visited window: 1 where any UAV hovered in a slot so far             {0, 1}
+484–604     teammates' altitude window (``demand``'s; 0 without altitude levels)  [0, 1]
+605–704     pyramid_sum                                                          [0, 250]
+705–804     pyramid_max                                                          [0, 10]
+805–904     pyramid_team                                                         [0, 8]
+905–1004    pyramid_inside                                                       [0, 1]
+1005–1012   remaining slots / T; ``min(remaining slots, 100) / 100``;            [0, 1]
+            uncovered users / N; max of the team-wide demand map;                [0, 10]
+            distance in nodes to the west, east, south, north edge,              [0, 1]
+            ``min(d, 120) / 120``
+1013–1015   altitude scalars (``demand``'s; 0 without altitude levels)           [0, 10]
+1016        rank at the node: lower-indexed UAVs on this UAV's node, ``min(r, 4)/4``  [0, 1]
+==========  ===================================================================  ========
+
+:func:`pyramid_layout` gives the ranges by name. There is no x / L: a position as a fraction of
+the side means another place on every lattice; the edge distances are counted in nodes (50 m on
+every bundled lattice), so they mean the same distance everywhere, capped at the largest world's
+half-width.
+
+**Bounds and exactness** as ``demand``: a node's count is clipped at 100 users; a window value
+is ``float32(min(d, 100) · 0.1)``, a block sum ``float32(S · (0.1 / 9^l))`` of the exact integer
+sum S, a block maximum ``float32(M · 0.1)``, so no figure depends on how it was added up.
+
+**Altitude levels** (``uavs.altitudes``) as ``demand``: each UAV's windows and pyramid show the
+map of its own level; the teammates' altitude window and the altitude scalars are filled in. They
+are always part of the vector (zeros without levels), so the shape is the same with and without.
+
+**What the shape depends on.** Nothing: not the area side or the lattice (the pyramid is fixed),
+not K (teammates are counts per node and block), not T (remaining energy as a fraction and as a
+capped count), not N (clipped counts). Each slot builds a fresh read-only (K, F) array.
+"""
+
+from __future__ import annotations
+
+import functools
+from typing import ClassVar
+
+import numpy as np
+from gymnasium import spaces
+
+from ..sim.state import WorldState
+from .demand import (
+    ALTITUDE_SCALARS,
+    DEMAND_CAP,
+    HORIZON,
+    SCALE,
+    TEAM_CAP,
+    USER_CAP,
+    DemandObservation,
+)
+from .demand_grid import WINDOW, index_tables
+
+__all__ = ["GRID", "LEVELS", "PYRAMID_SCALARS", "DemandPyramidObservation", "pyramid_layout"]
+
+#: Levels of the pyramid; level l has blocks of ``BASE · FACTOR^l`` nodes a side.
+LEVELS = 4
+BASE = 5
+FACTOR = 3
+#: Blocks per side of each level (odd: the UAV's node is the centre of the middle block).
+GRID = 5
+#: Teammates per pyramid block are clipped at this count.
+TEAM_BLOCK_CAP = 8
+#: The edge distances are ``min(d, EDGE) / EDGE`` in nodes.
+EDGE = 120
+PYRAMID_SCALARS = (
+    "remaining",
+    "remaining_abs",
+    "uncovered",
+    "max_demand",
+    "edge_west",
+    "edge_east",
+    "edge_south",
+    "edge_north",
+)
+_SIDES = np.array([BASE * FACTOR**lv for lv in range(LEVELS)], dtype=np.int64)
+#: Per level, the block sum's factor 0.1 / 9^l (float64; the product is rounded once to float32).
+_SUM_SCALE = SCALE / (_SIDES.astype(np.float64) ** 2 / BASE**2)
+
+
+def pyramid_layout() -> dict[str, slice]:
+    """The named index ranges of the vector (module docstring)."""
+    w2, p = (2 * WINDOW + 1) ** 2, LEVELS * GRID * GRID
+    sizes = [
+        ("demand_window", w2),
+        ("team_window", w2),
+        ("inside_window", w2),
+        ("visited_window", w2),
+        ("team_altitude_window", w2),
+        ("pyramid_sum", p),
+        ("pyramid_max", p),
+        ("pyramid_team", p),
+        ("pyramid_inside", p),
+        ("scalars", len(PYRAMID_SCALARS)),
+        ("altitude_scalars", len(ALTITUDE_SCALARS)),
+        ("team_rank", 1),
+    ]
+    out, i = {}, 0
+    for name, size in sizes:
+        out[name] = slice(i, i + size)
+        i += size
+    return out
+
+
+@functools.cache
+def block_edges() -> tuple[np.ndarray, np.ndarray]:
+    """(LEVELS, GRID) int64 offsets from the UAV's node of each block's first node and of the
+    node after its last (the same along x and y)."""
+    g = np.arange(GRID) - GRID // 2
+    lo = g[None, :] * _SIDES[:, None] - (_SIDES[:, None] - 1) // 2
+    hi = lo + _SIDES[:, None]
+    lo.setflags(write=False)
+    hi.setflags(write=False)
+    return lo, hi
+
+
+@functools.lru_cache(maxsize=8)
+def _floor_log2(n1: int) -> np.ndarray:
+    """floor(log2(m)) for m = 0..n1 (0 for m = 0)."""
+    out = np.zeros(n1 + 1, dtype=np.int64)
+    for m in range(2, n1 + 1):
+        out[m] = out[m // 2] + 1
+    out.setflags(write=False)
+    return out
+
+
+def _max_rows(a: np.ndarray, k: int) -> None:
+    """In place, along the rows (axis −2) of ``a`` (k+1, …, s, s): level j of axis 0 (j = 1..k)
+    becomes the maximum of 2^j consecutive rows of level 0 (where it fits)."""
+    s = a.shape[-2]
+    for j in range(1, k + 1):
+        h, m = 1 << (j - 1), s - (1 << j) + 1
+        np.maximum(a[j - 1, ..., :m, :], a[j - 1, ..., h : h + m, :], out=a[j, ..., :m, :])
+
+
+def integral_image(grid: np.ndarray) -> np.ndarray:
+    """(a+1, b+1) int64 ``I`` for an (a, b) grid of integers: ``I[x, y]`` is the sum of
+    ``grid[:x, :y]`` (``np.cumsum`` along both axes)."""
+    out = np.zeros((grid.shape[0] + 1, grid.shape[1] + 1), dtype=np.int64)
+    np.cumsum(grid, axis=0, dtype=np.int64, out=out[1:, 1:])
+    np.cumsum(out[1:, 1:], axis=1, out=out[1:, 1:])
+    return out
+
+
+def sparse_table(grid: np.ndarray) -> np.ndarray:
+    """(k+1, k+1, s, s) of ``grid``'s dtype, k = floor(log2 s), for a square (s, s) grid:
+    ``T[b, a, x, y]`` is the maximum of ``grid[x : x + 2^a, y : y + 2^b]`` (where it fits)."""
+    s = grid.shape[0]
+    k = int(_floor_log2(s)[s])
+    cols = np.zeros((k + 1, s, s), dtype=grid.dtype)  # cols[b, y, x]: along y as whole rows
+    cols[0] = grid.T
+    _max_rows(cols, k)
+    t = np.zeros((k + 1, k + 1, s, s), dtype=grid.dtype)
+    t[:, 0] = cols.transpose(0, 2, 1)
+    _max_rows(t.transpose(1, 0, 2, 3), k)  # along x, every b at once
+    return t
+
+
+def _corner_codes(h: np.ndarray, n1: int) -> tuple[np.ndarray, ...]:
+    """For half-cell coordinates h ((K,) int) along one axis, each (K, LEVELS, GRID): the blocks'
+    first node and the node after their last, clipped to the grid, their node count, and the
+    sparse-table level and the start of the second 2^a run of each block's range."""
+    lo, hi = block_edges()
+    e0 = np.minimum(np.maximum(h[:, None, None] + lo, 0), n1)
+    e1 = np.minimum(np.maximum(h[:, None, None] + hi, 0), n1)
+    length = e1 - e0
+    a = _floor_log2(n1)[length]
+    return e0, e1, length, a, np.maximum(e1 - (1 << a), 0)
+
+
+def block_queries(
+    integral: np.ndarray, table: np.ndarray, hx: np.ndarray, hy: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """For UAVs at nodes (hx, hy) ((K,) int), each (K, LEVELS, GRID, GRID): the exact integer sum
+    (int64) and maximum (the table's dtype) of the grid over every pyramid block, and the
+    number of grid nodes in it. Blocks outside the grid give 0."""
+    n1 = table.shape[-1]
+    k1 = table.shape[0]
+    x0, x1, lx, ax, bx = _corner_codes(hx, n1)
+    y0, y1, ly, ay, by = _corner_codes(hy, n1)
+    # flat indices: the integral image's (x, y) is x·(n1 + 1) + y; the table's (b, a, x, y) is
+    # (b·k1 + a)·n1² + x·n1 + y, a sum of an x part and a y part
+    xs, ys = [v[..., :, None] for v in (x0, x1)], [v[..., None, :] for v in (y0, y1)]
+    m = n1 + 1
+    flat = integral.reshape(-1)
+    sums = (
+        flat[xs[1] * m + ys[1]]
+        - flat[xs[0] * m + ys[1]]
+        - flat[xs[1] * m + ys[0]]
+        + flat[xs[0] * m + ys[0]]
+    )
+    sq = n1 * n1
+    px = [(ax * sq + np.minimum(v, n1 - 1) * n1)[..., :, None] for v in (x0, bx)]
+    py = [(ay * (k1 * sq) + np.minimum(v, n1 - 1))[..., None, :] for v in (y0, by)]
+    t = table.reshape(-1)
+    mx = np.maximum(
+        np.maximum(t[px[0] + py[0]], t[px[1] + py[0]]),
+        np.maximum(t[px[0] + py[1]], t[px[1] + py[1]]),
+    )
+    nodes = lx[..., :, None] * ly[..., None, :]
+    mx[nodes == 0] = 0
+    return sums, mx, nodes
+
+
+class DemandPyramidObservation(DemandObservation):
+    """The ``demand_pyramid`` mode (module docstring): ``Box(0, high, (1017,), float32)`` on
+    every scenario. Reuses :class:`~uavmulti.envs.demand.DemandObservation`'s demand maps,
+    teammates' claims, visited nodes and altitude parts; builds its own vector."""
+
+    name: ClassVar[str] = "demand_pyramid"
+
+    def _init_layout(self, n: int) -> None:
+        self.layout = lay = pyramid_layout()
+        self.n_features = max(v.stop for v in lay.values())
+        high = np.ones(self.n_features, dtype=np.float32)
+        high[lay["demand_window"]] = DEMAND_CAP
+        high[lay["team_window"]] = TEAM_CAP
+        high[lay["pyramid_sum"]] = BASE * BASE * DEMAND_CAP
+        high[lay["pyramid_max"]] = DEMAND_CAP
+        high[lay["pyramid_team"]] = TEAM_BLOCK_CAP
+        high[lay["scalars"].start + PYRAMID_SCALARS.index("max_demand")] = DEMAND_CAP
+        high[lay["altitude_scalars"].start + 1 : lay["altitude_scalars"].stop] = DEMAND_CAP
+        self.space = spaces.Box(0.0, high, dtype=np.float32)
+        index_tables(n)
+        #: per altitude level: the counter version the tables were built for, the integral
+        #: image and the sparse table of the clipped counts
+        self._pyr_version: dict[int, int] = {}
+        self._pyr: dict[int, tuple[np.ndarray, np.ndarray]] = {}
+
+    def _tables(self, level: int) -> tuple[np.ndarray, np.ndarray]:
+        """The integral image and sparse table of altitude level ``level``'s clipped counts
+        (maps up to date), rebuilt when the counts changed."""
+        version = self._version[level]
+        if self._pyr_version.get(level) != version:
+            n1 = self._n + 1
+            grid = self._clipped[level][:-1].reshape(n1, n1).astype(np.uint8)  # ≤ USER_CAP
+            self._pyr[level] = (integral_image(grid), sparse_table(grid))
+            self._pyr_version[level] = version
+        return self._pyr[level]
+
+    def _build(self, state: WorldState) -> np.ndarray:
+        k, nodes, n = state.n_uavs, state.nodes, self._n
+        levels = self._levels(state)
+        counts = [self._update_maps(state, lv) for lv in range(len(self._counters))]
+        lay = self._slices
+        win, inside = index_tables(n)
+        out = np.zeros((k, self.n_features), dtype=np.float32)
+        pos = np.array(state.pos, dtype=np.int64).reshape(k, 2)
+        a, b = lay["demand_window"]
+        ps, pm, pi = lay["pyramid_sum"][0], lay["pyramid_max"][0], lay["pyramid_inside"][0]
+        p = LEVELS * GRID * GRID
+        for lv in sorted(set(levels)):
+            who = [i for i, x in enumerate(levels) if x == lv]
+            out[who, a:b] = self._scaled[lv][win[[nodes[i] for i in who]]]
+            sums, mx, inn = block_queries(*self._tables(lv), pos[who, 0], pos[who, 1])
+            out[who, ps : ps + p] = (sums * _SUM_SCALE[None, :, None, None]).reshape(len(who), p)
+            out[who, pm : pm + p] = (mx * np.float64(SCALE)).reshape(len(who), p)
+            out[who, pi : pi + p] = (inn / _SIDES[None, :, None, None] ** 2).reshape(len(who), p)
+        a, b = lay["inside_window"]
+        out[:, a:b] = inside[nodes]
+        a, b = lay["visited_window"]
+        out[:, a:b] = self._visited[win[nodes]]
+        left = state.slots - state.t
+        s0 = lay["scalars"][0]
+        out[:, s0] = left / state.slots
+        out[:, s0 + 1] = min(left, HORIZON) / HORIZON
+        out[:, s0 + 2] = 1.0 - state.tally.covered.bit_count() / state.n_users
+        out[:, s0 + 3] = [self._max[lv] for lv in levels]
+        edges = np.concatenate([pos[:, :1], n - pos[:, :1], pos[:, 1:], n - pos[:, 1:]], axis=1)
+        out[:, s0 + 4 : s0 + 8] = np.minimum(edges, EDGE) / EDGE
+        if k > 1:
+            if self.exclude_teammates:
+                self._claims(out, state, counts)
+            self._team_parts(out, pos)
+            if self._alt is not None:
+                self._team_altitudes(out, state)
+        if self._alt is not None:
+            self._altitude_scalars(out, state)
+        out.flags.writeable = False
+        return out
+
+    def _team_parts(self, out: np.ndarray, pos: np.ndarray) -> None:
+        """Teammates window, pyramid teammates and rank of K ≥ 2 UAVs at half-cell ``pos``."""
+        k = pos.shape[0]
+        lay = self._slices
+        d = pos[None, :, :] - pos[:, None, :]  # d[i, j] = position of j − position of i
+        others = ~np.eye(k, dtype=bool)
+        i_of = np.nonzero(others)[0]  # every (i, j ≠ i), i major
+        dx, dy = d[..., 0][others], d[..., 1][others]
+        w = (np.abs(dx) <= WINDOW) & (np.abs(dy) <= WINDOW)
+        side = 2 * WINDOW + 1
+        cells = i_of[w] * side * side + (dx[w] + WINDOW) * side + dy[w] + WINDOW
+        win = np.bincount(cells, minlength=k * side * side).reshape(k, -1)
+        a, b = lay["team_window"]
+        out[:, a:b] = np.minimum(win, TEAM_CAP)
+        base = GRID // 2 * _SIDES + (_SIDES - 1) // 2  # offset -> block: (offset + base) // side
+        gx = (dx[:, None] + base) // _SIDES  # (pairs, L)
+        gy = (dy[:, None] + base) // _SIDES
+        ok = (gx >= 0) & (gx < GRID) & (gy >= 0) & (gy < GRID)
+        lv = np.broadcast_to(np.arange(LEVELS), gx.shape)
+        code = ((i_of[:, None] * LEVELS + lv) * GRID + gx) * GRID + gy
+        p = LEVELS * GRID * GRID
+        team = np.bincount(code[ok], minlength=k * p).reshape(k, p)
+        pt = lay["pyramid_team"][0]
+        out[:, pt : pt + p] = np.minimum(team, TEAM_BLOCK_CAP)
+        same = (d[..., 0] == 0) & (d[..., 1] == 0) & np.tri(k, k, -1, dtype=bool)
+        out[:, lay["team_rank"][0]] = np.minimum(same.sum(axis=1), TEAM_CAP) / TEAM_CAP
+
+
+assert USER_CAP < 256  # the sparse table holds clipped counts as uint8
