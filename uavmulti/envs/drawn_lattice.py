@@ -5,7 +5,7 @@ lattice are hover points of the family's largest one at the same half-cell coord
 spaces stay those of the largest draw: the global state's hover-point flags are laid out in the
 largest lattice's point order (a smaller area leaves the flags outside it 0), and the observation
 mode is rebuilt for the drawn lattice, which must give the same space (``paper`` and ``team``
-do; the family refuses ``map`` and ``demand`` when it loads).
+and ``demand_pyramid`` do; the family refuses ``map`` and ``demand`` when it loads).
 """
 
 from __future__ import annotations

@@ -228,7 +228,8 @@ class ScenarioFamily(_Model):
         if cells is not None and self.observation.mode in ("map", "demand"):
             raise FieldRuleError(
                 f"observation.mode: {self.observation.mode!r} has a shape that depends on the "
-                f"lattice, which this family draws (family.cells_per_side): use paper or team"
+                f"lattice, which this family draws (family.cells_per_side): use paper, team or "
+                f"demand_pyramid"
             )
         side = self.smallest_side
         for axis, (lo, hi) in zip("xy", self.mean_box_in(side), strict=True):
@@ -241,7 +242,8 @@ class ScenarioFamily(_Model):
         if obs.mode == "team" and not k.fixed:
             raise FieldRuleError(
                 f"observation.mode: 'team' has a shape that depends on the team size, which this "
-                f"family draws ({k.describe()}): fix family.uavs or use paper, map or demand"
+                f"family draws ({k.describe()}): fix family.uavs or use paper, map, demand or "
+                f"demand_pyramid"
             )
         if obs.mode == "map" and obs.hotspot_prior:
             raise FieldRuleError(
