@@ -413,9 +413,13 @@ class DemandObservation:
         """Rewrite the demand window of each UAV whose nearby teammates claim users."""
         xy = np.array(state.pos, dtype=np.int64)
         close = (np.abs(xy[None, :, :] - xy[:, None, :]) <= self._reach).all(axis=2)
-        near = [np.flatnonzero(row).tolist() for row in close]
-        if all(len(g) == 1 for g in near):
+        rows, cols = np.nonzero(close)  # row-major: each UAV's teammates in index order
+        if len(rows) == len(close):  # each UAV alone
             return
+        flat, near, i = cols.tolist(), [], 0
+        for c in np.bincount(rows, minlength=len(close)).tolist():
+            near.append(flat[i : i + c])
+            i += c
         counter = self._counter
         ex = counter.excluded(state, state.nodes, counter.slot_of(state), near)
         who = [i for i, e in enumerate(ex) if e]

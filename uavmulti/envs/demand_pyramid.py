@@ -115,6 +115,10 @@ PYRAMID_SCALARS = (
 _SIDES = np.array([BASE * FACTOR**lv for lv in range(LEVELS)], dtype=np.int64)
 #: Per level, the block sum's factor 0.1 / 9^l (float64; the product is rounded once to float32).
 _SUM_SCALE = SCALE / (_SIDES.astype(np.float64) ** 2 / BASE**2)
+#: An offset o from the UAV's node lies in block (o + _BLOCK_BASE) // side of its level.
+_BLOCK_BASE = GRID // 2 * _SIDES + (_SIDES - 1) // 2
+#: Nodes per block of each level, (LEVELS, 1, 1) for the inside fractions.
+_AREAS = (_SIDES**2)[:, None, None]
 
 
 def pyramid_layout() -> dict[str, slice]:
@@ -196,12 +200,12 @@ def sparse_table(grid: np.ndarray) -> np.ndarray:
 
 
 def _corner_codes(h: np.ndarray, n1: int) -> tuple[np.ndarray, ...]:
-    """For half-cell coordinates h ((K,) int) along one axis, each (K, LEVELS, GRID): the blocks'
-    first node and the node after their last, clipped to the grid, their node count, and the
-    sparse-table level and the start of the second 2^a run of each block's range."""
+    """For half-cell coordinates h ((m,) int) along one axis, each (m, LEVELS, GRID): the blocks'
+    first node clipped to the grid, the node after their last clipped, their node count, the
+    sparse-table level a = floor(log2 count) and the start of the range's last 2^a nodes."""
     lo, hi = block_edges()
-    e0 = np.minimum(np.maximum(h[:, None, None] + lo, 0), n1)
-    e1 = np.minimum(np.maximum(h[:, None, None] + hi, 0), n1)
+    e0 = np.clip(h[:, None, None] + lo, 0, n1)
+    e1 = np.clip(h[:, None, None] + hi, 0, n1)
     length = e1 - e0
     a = _floor_log2(n1)[length]
     return e0, e1, length, a, np.maximum(e1 - (1 << a), 0)
@@ -213,32 +217,34 @@ def block_queries(
     """For UAVs at nodes (hx, hy) ((K,) int), each (K, LEVELS, GRID, GRID): the exact integer sum
     (int64) and maximum (the table's dtype) of the grid over every pyramid block, and the
     number of grid nodes in it. Blocks outside the grid give 0."""
-    n1 = table.shape[-1]
-    k1 = table.shape[0]
-    x0, x1, lx, ax, bx = _corner_codes(hx, n1)
-    y0, y1, ly, ay, by = _corner_codes(hy, n1)
+    n1, k1, k = table.shape[-1], table.shape[0], len(hx)
+    e0, e1, length, a, last = _corner_codes(np.concatenate([hx, hy]), n1)
     # flat indices: the integral image's (x, y) is x·(n1 + 1) + y; the table's (b, a, x, y) is
-    # (b·k1 + a)·n1² + x·n1 + y, a sum of an x part and a y part
-    xs, ys = [v[..., :, None] for v in (x0, x1)], [v[..., None, :] for v in (y0, y1)]
-    m = n1 + 1
-    flat = integral.reshape(-1)
-    sums = (
-        flat[xs[1] * m + ys[1]]
-        - flat[xs[0] * m + ys[1]]
-        - flat[xs[1] * m + ys[0]]
-        + flat[xs[0] * m + ys[0]]
-    )
-    sq = n1 * n1
-    px = [(ax * sq + np.minimum(v, n1 - 1) * n1)[..., :, None] for v in (x0, bx)]
-    py = [(ay * (k1 * sq) + np.minimum(v, n1 - 1))[..., None, :] for v in (y0, by)]
-    t = table.reshape(-1)
-    mx = np.maximum(
-        np.maximum(t[px[0] + py[0]], t[px[1] + py[0]]),
-        np.maximum(t[px[0] + py[1]], t[px[1] + py[1]]),
-    )
-    nodes = lx[..., :, None] * ly[..., None, :]
+    # (b·k1 + a)·n1² + x·n1 + y: a sum of an x part (first K rows) and a y part (last K)
+    m, sq = n1 + 1, n1 * n1
+    ix = np.stack([e0[:k], e1[:k]]) * m  # (2, K, L, G)
+    iy = np.stack([e0[k:], e1[k:]])
+    c = ix[:, None, ..., :, None] + iy[None, :, ..., None, :]  # (2, 2, K, L, G, G)
+    sums = integral.reshape(-1)[c]
+    sums = sums[1, 1] - sums[0, 1] - sums[1, 0] + sums[0, 0]
+    first = np.minimum(e0, n1 - 1)
+    tx = a[:k] * sq + np.stack([first[:k], last[:k]]) * n1
+    ty = a[k:] * (k1 * sq) + np.stack([first[k:], last[k:]])
+    mx = table.reshape(-1)[tx[:, None, ..., :, None] + ty[None, :, ..., None, :]]
+    mx = mx.reshape(4, *mx.shape[2:]).max(axis=0)
+    nodes = length[:k, ..., :, None] * length[k:, ..., None, :]
     mx[nodes == 0] = 0
     return sums, mx, nodes
+
+
+@functools.lru_cache(maxsize=64)
+def _pairs(k: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Every ordered pair (i, j ≠ i) of K UAVs, i major, and (K, K) ``j < i``."""
+    i_of, j_of = np.nonzero(~np.eye(k, dtype=bool))
+    below = np.tri(k, k, -1, dtype=bool)
+    for v in (i_of, j_of, below):
+        v.setflags(write=False)
+    return i_of, j_of, below
 
 
 class DemandPyramidObservation(DemandObservation):
@@ -277,6 +283,23 @@ class DemandPyramidObservation(DemandObservation):
             self._pyr_version[level] = version
         return self._pyr[level]
 
+    def _rows(self, out: np.ndarray, who: slice | list[int], level: int, pos: np.ndarray) -> None:
+        """Demand window and pyramid of the UAVs ``who`` (at ``pos``), all at altitude level
+        ``level``."""
+        lay = self._slices
+        a, b = lay["demand_window"]
+        nodes = pos[:, 0] * (self._n + 1) + pos[:, 1]
+        out[who, a:b] = self._scaled[level][index_tables(self._n)[0][nodes]]
+        sums, mx, inn = block_queries(*self._tables(level), pos[:, 0], pos[:, 1])
+        m, p = len(pos), LEVELS * GRID * GRID
+        for part, v in (
+            ("pyramid_sum", sums * _SUM_SCALE[:, None, None]),
+            ("pyramid_max", mx * np.float64(SCALE)),
+            ("pyramid_inside", inn / _AREAS),
+        ):
+            a = lay[part][0]
+            out[who, a : a + p] = v.reshape(m, p)
+
     def _build(self, state: WorldState) -> np.ndarray:
         k, nodes, n = state.n_uavs, state.nodes, self._n
         levels = self._levels(state)
@@ -285,27 +308,27 @@ class DemandPyramidObservation(DemandObservation):
         win, inside = index_tables(n)
         out = np.zeros((k, self.n_features), dtype=np.float32)
         pos = np.array(state.pos, dtype=np.int64).reshape(k, 2)
-        a, b = lay["demand_window"]
-        ps, pm, pi = lay["pyramid_sum"][0], lay["pyramid_max"][0], lay["pyramid_inside"][0]
-        p = LEVELS * GRID * GRID
-        for lv in sorted(set(levels)):
-            who = [i for i, x in enumerate(levels) if x == lv]
-            out[who, a:b] = self._scaled[lv][win[[nodes[i] for i in who]]]
-            sums, mx, inn = block_queries(*self._tables(lv), pos[who, 0], pos[who, 1])
-            out[who, ps : ps + p] = (sums * _SUM_SCALE[None, :, None, None]).reshape(len(who), p)
-            out[who, pm : pm + p] = (mx * np.float64(SCALE)).reshape(len(who), p)
-            out[who, pi : pi + p] = (inn / _SIDES[None, :, None, None] ** 2).reshape(len(who), p)
+        if self._alt is None:
+            self._rows(out, slice(None), 0, pos)
+        else:
+            for lv in sorted(set(levels)):
+                who = [i for i, x in enumerate(levels) if x == lv]
+                self._rows(out, who, lv, pos[who])
         a, b = lay["inside_window"]
         out[:, a:b] = inside[nodes]
         a, b = lay["visited_window"]
         out[:, a:b] = self._visited[win[nodes]]
         left = state.slots - state.t
         s0 = lay["scalars"][0]
-        out[:, s0] = left / state.slots
-        out[:, s0 + 1] = min(left, HORIZON) / HORIZON
-        out[:, s0 + 2] = 1.0 - state.tally.covered.bit_count() / state.n_users
-        out[:, s0 + 3] = [self._max[lv] for lv in levels]
-        edges = np.concatenate([pos[:, :1], n - pos[:, :1], pos[:, 1:], n - pos[:, 1:]], axis=1)
+        out[:, s0 : s0 + 3] = (
+            left / state.slots,
+            min(left, HORIZON) / HORIZON,
+            1.0 - state.tally.covered.bit_count() / state.n_users,
+        )
+        out[:, s0 + 3] = self._max[0] if self._alt is None else [self._max[lv] for lv in levels]
+        edges = np.empty((k, 4), dtype=np.int64)  # west x, east n − x, south y, north n − y
+        edges[:, 0::2] = pos
+        edges[:, 1::2] = n - pos
         out[:, s0 + 4 : s0 + 8] = np.minimum(edges, EDGE) / EDGE
         if k > 1:
             if self.exclude_teammates:
@@ -322,27 +345,24 @@ class DemandPyramidObservation(DemandObservation):
         """Teammates window, pyramid teammates and rank of K ≥ 2 UAVs at half-cell ``pos``."""
         k = pos.shape[0]
         lay = self._slices
-        d = pos[None, :, :] - pos[:, None, :]  # d[i, j] = position of j − position of i
-        others = ~np.eye(k, dtype=bool)
-        i_of = np.nonzero(others)[0]  # every (i, j ≠ i), i major
-        dx, dy = d[..., 0][others], d[..., 1][others]
+        i_of, j_of, below = _pairs(k)
+        d = pos[j_of] - pos[i_of]  # (pairs, 2): where j stands seen from i
+        dx, dy = d[:, 0], d[:, 1]
         w = (np.abs(dx) <= WINDOW) & (np.abs(dy) <= WINDOW)
         side = 2 * WINDOW + 1
         cells = i_of[w] * side * side + (dx[w] + WINDOW) * side + dy[w] + WINDOW
-        win = np.bincount(cells, minlength=k * side * side).reshape(k, -1)
         a, b = lay["team_window"]
-        out[:, a:b] = np.minimum(win, TEAM_CAP)
-        base = GRID // 2 * _SIDES + (_SIDES - 1) // 2  # offset -> block: (offset + base) // side
-        gx = (dx[:, None] + base) // _SIDES  # (pairs, L)
-        gy = (dy[:, None] + base) // _SIDES
-        ok = (gx >= 0) & (gx < GRID) & (gy >= 0) & (gy < GRID)
-        lv = np.broadcast_to(np.arange(LEVELS), gx.shape)
-        code = ((i_of[:, None] * LEVELS + lv) * GRID + gx) * GRID + gy
+        out[:, a:b] = np.minimum(np.bincount(cells, minlength=k * side * side), TEAM_CAP).reshape(
+            k, -1
+        )
+        g = (d[:, :, None] + _BLOCK_BASE) // _SIDES  # (pairs, 2, L): offset -> block
+        ok = ((g >= 0) & (g < GRID)).all(axis=1)
+        code = (i_of[:, None] * LEVELS + np.arange(LEVELS)) * GRID * GRID + g[:, 0] * GRID + g[:, 1]
         p = LEVELS * GRID * GRID
         team = np.bincount(code[ok], minlength=k * p).reshape(k, p)
         pt = lay["pyramid_team"][0]
         out[:, pt : pt + p] = np.minimum(team, TEAM_BLOCK_CAP)
-        same = (d[..., 0] == 0) & (d[..., 1] == 0) & np.tri(k, k, -1, dtype=bool)
+        same = (pos[None, :, :] == pos[:, None, :]).all(axis=2) & below
         out[:, lay["team_rank"][0]] = np.minimum(same.sum(axis=1), TEAM_CAP) / TEAM_CAP
 
 
