@@ -88,7 +88,7 @@ from .demand import (
     USER_CAP,
     DemandObservation,
 )
-from .demand_grid import WINDOW, index_tables
+from .demand_grid import WINDOW, index_tables, offset_tables
 
 __all__ = ["GRID", "LEVELS", "PYRAMID_SCALARS", "DemandPyramidObservation", "pyramid_layout"]
 
@@ -186,10 +186,11 @@ def integral_image(grid: np.ndarray) -> np.ndarray:
 
 
 def sparse_table(grid: np.ndarray) -> np.ndarray:
-    """(k+1, k+1, s, s) of ``grid``'s dtype, k = floor(log2 s), for a square (s, s) grid:
-    ``T[b, a, x, y]`` is the maximum of ``grid[x : x + 2^a, y : y + 2^b]`` (where it fits)."""
+    """(k+1, k+1, s, s) of ``grid``'s dtype, k = max(floor(log2 s), 1), for a square (s, s)
+    grid: ``T[b, a, x, y]`` is the maximum of ``grid[x : x + 2^a, y : y + 2^b]`` where that fits
+    and 0 where it does not (so ``T[k, k, s − 1, ·]`` and ``T[k, ·, ·, s − 1]`` are 0)."""
     s = grid.shape[0]
-    k = int(_floor_log2(s)[s])
+    k = _table_levels(s)
     cols = np.zeros((k + 1, s, s), dtype=grid.dtype)  # cols[b, y, x]: along y as whole rows
     cols[0] = grid.T
     _max_rows(cols, k)
@@ -199,52 +200,53 @@ def sparse_table(grid: np.ndarray) -> np.ndarray:
     return t
 
 
-def _corner_codes(h: np.ndarray, n1: int) -> tuple[np.ndarray, ...]:
-    """For half-cell coordinates h ((m,) int) along one axis, each (m, LEVELS, GRID): the blocks'
-    first node clipped to the grid, the node after their last clipped, their node count, the
-    sparse-table level a = floor(log2 count) and the start of the range's last 2^a nodes."""
+def _table_levels(s: int) -> int:
+    """k of :func:`sparse_table` for an (s, s) grid."""
+    return max(int(_floor_log2(s)[s]), 1)
+
+
+@functools.lru_cache(maxsize=8)
+def _axis_codes(n1: int) -> tuple[np.ndarray, ...]:
+    """Per half-cell coordinate h = 0..n1−1 along one axis (read-only, per grid side n1), the
+    parts of the flat indices :func:`block_queries` reads, the x part and the y part apart:
+    the block edges clipped to the grid times (n1 + 1) and as they are ((n1, LEVELS, GRID+1),
+    the integral image), the sparse-table entries of each block's first and last 2^a nodes
+    ((n1, 2, LEVELS, GRID); an empty range points at an entry that is 0), the node counts
+    ((n1, LEVELS, GRID))."""
     lo, hi = block_edges()
-    e0 = np.clip(h[:, None, None] + lo, 0, n1)
-    e1 = np.clip(h[:, None, None] + hi, 0, n1)
-    length = e1 - e0
-    a = _floor_log2(n1)[length]
-    return e0, e1, length, a, np.maximum(e1 - (1 << a), 0)
+    h = np.arange(n1)[:, None, None]
+    e = np.clip(h + np.concatenate([lo, hi[:, -1:]], axis=1), 0, n1)
+    length = e[..., 1:] - e[..., :-1]
+    k, empty = _table_levels(n1), length == 0
+    a = np.where(empty, k, _floor_log2(n1)[length])
+    first = np.where(empty, n1 - 1, np.minimum(e[..., :-1], n1 - 1))
+    last = np.where(empty, n1 - 1, np.maximum(e[..., 1:] - (1 << a), 0))
+    sq = n1 * n1
+    x_max = np.stack([a * sq + first * n1, a * sq + last * n1], axis=1)
+    y_max = np.stack([a * (k + 1) * sq + first, a * (k + 1) * sq + last], axis=1)
+    out = (e * (n1 + 1), e, x_max, y_max, length)
+    for v in out:
+        v.setflags(write=False)
+    return out
 
 
 def block_queries(
     integral: np.ndarray, table: np.ndarray, hx: np.ndarray, hy: np.ndarray
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """For UAVs at nodes (hx, hy) ((K,) int), each (K, LEVELS, GRID, GRID): the exact integer sum
-    (int64) and maximum (the table's dtype) of the grid over every pyramid block, and the
-    number of grid nodes in it. Blocks outside the grid give 0."""
-    n1, k1, k = table.shape[-1], table.shape[0], len(hx)
-    e0, e1, length, a, last = _corner_codes(np.concatenate([hx, hy]), n1)
-    # flat indices: the integral image's (x, y) is x·(n1 + 1) + y; the table's (b, a, x, y) is
-    # (b·k1 + a)·n1² + x·n1 + y: a sum of an x part (first K rows) and a y part (last K)
-    m, sq = n1 + 1, n1 * n1
-    ix = np.stack([e0[:k], e1[:k]]) * m  # (2, K, L, G)
-    iy = np.stack([e0[k:], e1[k:]])
-    c = ix[:, None, ..., :, None] + iy[None, :, ..., None, :]  # (2, 2, K, L, G, G)
-    sums = integral.reshape(-1)[c]
-    sums = sums[1, 1] - sums[0, 1] - sums[1, 0] + sums[0, 0]
-    first = np.minimum(e0, n1 - 1)
-    tx = a[:k] * sq + np.stack([first[:k], last[:k]]) * n1
-    ty = a[k:] * (k1 * sq) + np.stack([first[k:], last[k:]])
-    mx = table.reshape(-1)[tx[:, None, ..., :, None] + ty[None, :, ..., None, :]]
-    mx = mx.reshape(4, *mx.shape[2:]).max(axis=0)
-    nodes = length[:k, ..., :, None] * length[k:, ..., None, :]
-    mx[nodes == 0] = 0
+    """For UAVs at nodes (hx, hy) ((K,) int) of a square grid, with its :func:`integral_image`
+    and :func:`sparse_table`, each (K, LEVELS, GRID, GRID): the exact sum (int64) and maximum
+    (the table's dtype) of the grid over every pyramid block, and the number of grid nodes in
+    it. Blocks outside the grid give 0."""
+    xs, ys, xm, ym, length = _axis_codes(table.shape[-1])
+    k = len(hx)
+    # the integral image at every block corner (neighbouring blocks share theirs)
+    c = integral.reshape(-1)[xs[hx][..., :, None] + ys[hy][..., None, :]]
+    sums = c[..., 1:, 1:] - c[..., :-1, 1:] - c[..., 1:, :-1] + c[..., :-1, :-1]
+    # each block's maximum: of four 2^a × 2^b squares that cover it
+    mx = table.reshape(-1)[xm[hx][:, :, None, :, :, None] + ym[hy][:, None, :, :, None, :]]
+    mx = mx.reshape(k, 4, LEVELS, GRID, GRID).max(axis=1)
+    nodes = length[hx][..., :, None] * length[hy][..., None, :]
     return sums, mx, nodes
-
-
-@functools.lru_cache(maxsize=64)
-def _pairs(k: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Every ordered pair (i, j ≠ i) of K UAVs, i major, and (K, K) ``j < i``."""
-    i_of, j_of = np.nonzero(~np.eye(k, dtype=bool))
-    below = np.tri(k, k, -1, dtype=bool)
-    for v in (i_of, j_of, below):
-        v.setflags(write=False)
-    return i_of, j_of, below
 
 
 class DemandPyramidObservation(DemandObservation):
@@ -342,28 +344,58 @@ class DemandPyramidObservation(DemandObservation):
         return out
 
     def _team_parts(self, out: np.ndarray, pos: np.ndarray) -> None:
-        """Teammates window, pyramid teammates and rank of K ≥ 2 UAVs at half-cell ``pos``."""
-        k = pos.shape[0]
+        """Teammates window, pyramid teammates and rank of K ≥ 2 UAVs at half-cell ``pos``:
+        every pair (i, j), each UAV itself included and then taken out of its own node (the
+        middle of its window and of every level)."""
+        k, n = pos.shape[0], self._n
         lay = self._slices
-        i_of, j_of, below = _pairs(k)
-        d = pos[j_of] - pos[i_of]  # (pairs, 2): where j stands seen from i
-        dx, dy = d[:, 0], d[:, 1]
-        w = (np.abs(dx) <= WINDOW) & (np.abs(dy) <= WINDOW)
-        side = 2 * WINDOW + 1
-        cells = i_of[w] * side * side + (dx[w] + WINDOW) * side + dy[w] + WINDOW
+        dx = pos[None, :, 0] - pos[:, None, 0] + n  # (K, K): where j stands seen from i, + n
+        dy = pos[None, :, 1] - pos[:, None, 1] + n
+        code = dx * (2 * n + 1) + dy
+        side2 = (2 * WINDOW + 1) ** 2
+        cell = offset_tables(n)[0][code]
+        rows = np.arange(k)[:, None]
+        win = np.bincount((cell + rows * side2)[cell >= 0], minlength=k * side2).reshape(k, -1)
+        win[:, side2 // 2] -= 1
         a, b = lay["team_window"]
-        out[:, a:b] = np.minimum(np.bincount(cells, minlength=k * side * side), TEAM_CAP).reshape(
-            k, -1
-        )
-        g = (d[:, :, None] + _BLOCK_BASE) // _SIDES  # (pairs, 2, L): offset -> block
-        ok = ((g >= 0) & (g < GRID)).all(axis=1)
-        code = (i_of[:, None] * LEVELS + np.arange(LEVELS)) * GRID * GRID + g[:, 0] * GRID + g[:, 1]
+        out[:, a:b] = np.minimum(win, TEAM_CAP)
+        tx, ty = _block_codes(n)
+        c = tx[dx] + ty[dy]  # (K, K, LEVELS): a block of i's pyramid, or < 0 outside it
         p = LEVELS * GRID * GRID
-        team = np.bincount(code[ok], minlength=k * p).reshape(k, p)
-        pt = lay["pyramid_team"][0]
-        out[:, pt : pt + p] = np.minimum(team, TEAM_BLOCK_CAP)
-        same = (pos[None, :, :] == pos[:, None, :]).all(axis=2) & below
-        out[:, lay["team_rank"][0]] = np.minimum(same.sum(axis=1), TEAM_CAP) / TEAM_CAP
+        team = np.bincount((c + rows[..., None] * p)[c >= 0], minlength=k * p).reshape(k, p)
+        team[:, _MIDDLES] -= 1
+        a = lay["pyramid_team"][0]
+        out[:, a : a + p] = np.minimum(team, TEAM_BLOCK_CAP)
+        lower = ((code == n * (2 * n + 2)) & _below(k)).sum(axis=1)  # same node, lower index
+        out[:, lay["team_rank"][0]] = np.minimum(lower, TEAM_CAP) / TEAM_CAP
+
+
+@functools.lru_cache(maxsize=8)
+def _block_codes(n: int) -> tuple[np.ndarray, np.ndarray]:
+    """For an offset o + n (o ∈ [−n, n]) along x and along y, per level ((2n+1, LEVELS), int64,
+    read-only): the x part ``l·GRID² + gx·GRID`` and the y part ``gy`` of the pyramid entry
+    of the block holding it, a large negative number where o is outside the level."""
+    o = np.arange(-n, n + 1)[:, None]
+    g = (o + _BLOCK_BASE) // _SIDES
+    outside = (g < 0) | (g >= GRID)
+    far = -(10 * GRID**2 * LEVELS + 10)
+    tx = np.where(outside, far, np.arange(LEVELS) * GRID * GRID + g * GRID)
+    ty = np.where(outside, far, g)
+    tx.setflags(write=False)
+    ty.setflags(write=False)
+    return tx, ty
+
+
+@functools.lru_cache(maxsize=64)
+def _below(k: int) -> np.ndarray:
+    """(K, K) bool, read-only: ``j < i``."""
+    out = np.tri(k, k, -1, dtype=bool)
+    out.setflags(write=False)
+    return out
+
+
+#: The pyramid entry of the UAV's own node at every level (the middle block).
+_MIDDLES = np.arange(LEVELS) * GRID * GRID + (GRID // 2) * (GRID + 1)
 
 
 assert USER_CAP < 256  # the sparse table holds clipped counts as uint8
