@@ -177,11 +177,11 @@ def _max_rows(a: np.ndarray, k: int) -> None:
 
 
 def integral_image(grid: np.ndarray) -> np.ndarray:
-    """(a+1, b+1) int64 ``I`` for an (a, b) grid of integers: ``I[x, y]`` is the sum of
-    ``grid[:x, :y]`` (``np.cumsum`` along both axes)."""
-    out = np.zeros((grid.shape[0] + 1, grid.shape[1] + 1), dtype=np.int64)
-    np.cumsum(grid, axis=0, dtype=np.int64, out=out[1:, 1:])
-    np.cumsum(out[1:, 1:], axis=1, out=out[1:, 1:])
+    """(a+1, b+1) int32 ``I`` for an (a, b) grid of non-negative integers whose sum is below
+    2^31: ``I[x, y]`` is the sum of ``grid[:x, :y]`` (``np.cumsum`` along both axes)."""
+    out = np.zeros((grid.shape[0] + 1, grid.shape[1] + 1), dtype=np.int32)
+    np.cumsum(grid, axis=1, dtype=np.int32, out=out[1:, 1:])
+    np.cumsum(out[1:, 1:], axis=0, out=out[1:, 1:])
     return out
 
 
@@ -353,19 +353,19 @@ class DemandPyramidObservation(DemandObservation):
         dy = pos[None, :, 1] - pos[:, None, 1] + n
         code = dx * (2 * n + 1) + dy
         side2 = (2 * WINDOW + 1) ** 2
-        cell = offset_tables(n)[0][code]
-        rows = np.arange(k)[:, None]
-        win = np.bincount((cell + rows * side2)[cell >= 0], minlength=k * side2).reshape(k, -1)
-        win[:, side2 // 2] -= 1
-        a, b = lay["team_window"]
-        out[:, a:b] = np.minimum(win, TEAM_CAP)
+        # one count per (UAV i, entry): its window cells, then its pyramid entries
+        p, f = LEVELS * GRID * GRID, side2 + LEVELS * GRID * GRID
+        cell = offset_tables(n)[0][code]  # (K, K): a cell of i's window, or −1
         tx, ty = _block_codes(n)
-        c = tx[dx] + ty[dy]  # (K, K, LEVELS): a block of i's pyramid, or < 0 outside it
-        p = LEVELS * GRID * GRID
-        team = np.bincount((c + rows[..., None] * p)[c >= 0], minlength=k * p).reshape(k, p)
-        team[:, _MIDDLES] -= 1
+        c = tx[dx] + ty[dy] + side2  # (K, K, LEVELS): an entry of i's pyramid, or < 0
+        rows = np.arange(k)[:, None] * f
+        hits = np.concatenate([(cell + rows)[cell >= 0], (c + rows[..., None])[c >= 0]])
+        both = np.bincount(hits, minlength=k * f).reshape(k, f)
+        both[:, _SELF] -= 1
+        a, b = lay["team_window"]
+        out[:, a:b] = np.minimum(both[:, :side2], TEAM_CAP)
         a = lay["pyramid_team"][0]
-        out[:, a : a + p] = np.minimum(team, TEAM_BLOCK_CAP)
+        out[:, a : a + p] = np.minimum(both[:, side2:], TEAM_BLOCK_CAP)
         lower = ((code == n * (2 * n + 2)) & _below(k)).sum(axis=1)  # same node, lower index
         out[:, lay["team_rank"][0]] = np.minimum(lower, TEAM_CAP) / TEAM_CAP
 
@@ -394,8 +394,14 @@ def _below(k: int) -> np.ndarray:
     return out
 
 
-#: The pyramid entry of the UAV's own node at every level (the middle block).
-_MIDDLES = np.arange(LEVELS) * GRID * GRID + (GRID // 2) * (GRID + 1)
+#: A UAV's own node among its teammate counts: the middle of its window, then the middle block
+#: of every level (the pyramid entries follow the window's).
+_SELF = np.concatenate(
+    [
+        [(2 * WINDOW + 1) ** 2 // 2],
+        (2 * WINDOW + 1) ** 2 + np.arange(LEVELS) * GRID * GRID + (GRID // 2) * (GRID + 1),
+    ]
+)
 
 
 assert USER_CAP < 256  # the sparse table holds clipped counts as uint8
