@@ -190,14 +190,15 @@ def test_vector_equals_brute_force_on_a_hand_world(k, start):
     env = CoverageParallelEnv(scn)
     rng = np.random.default_rng(k)
     plan = [1, 1, 0, 8, 6, 6, 5, 2, 3]  # uav_0 goes up onto the cluster at (500, 600), then around
-    obs, _ = env.reset(seed=0)
-    check(env, obs)
-    t = 0
-    while env.agents:
-        acts = [plan[t % len(plan)]] + rng.integers(0, 9, size=k - 1).tolist()
-        obs, *_ = env.step(dict(zip(env.agents, acts, strict=True)))
+    for seed in (0, 1):  # a second episode: nothing kept from the first
+        obs, _ = env.reset(seed=seed)
         check(env, obs)
-        t += 1
+        t = 0
+        while env.agents:
+            acts = [plan[t % len(plan)]] + rng.integers(0, 9, size=k - 1).tolist()
+            obs, *_ = env.step(dict(zip(env.agents, acts, strict=True)))
+            check(env, obs)
+            t += 1
     assert env.world.tally.covered  # users were covered: the maps changed on the way
 
 

@@ -185,16 +185,18 @@ def integral_image(grid: np.ndarray) -> np.ndarray:
     return out
 
 
-def sparse_table(grid: np.ndarray) -> np.ndarray:
+def sparse_table(grid: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
     """(k+1, k+1, s, s) of ``grid``'s dtype, k = max(floor(log2 s), 1), for a square (s, s)
     grid: ``T[b, a, x, y]`` is the maximum of ``grid[x : x + 2^a, y : y + 2^b]`` where that fits
-    and 0 where it does not (so ``T[k, k, s − 1, ·]`` and ``T[k, ·, ·, s − 1]`` are 0)."""
+    and 0 where it does not (so ``T[k, k, s − 1, ·]`` and ``T[k, ·, ·, s − 1]`` are 0). ``out``:
+    a table this function returned for a grid of the same shape and dtype, filled again (its
+    entries that do not fit stay 0)."""
     s = grid.shape[0]
     k = _table_levels(s)
     cols = np.zeros((k + 1, s, s), dtype=grid.dtype)  # cols[b, y, x]: along y as whole rows
     cols[0] = grid.T
     _max_rows(cols, k)
-    t = np.zeros((k + 1, k + 1, s, s), dtype=grid.dtype)
+    t = np.zeros((k + 1, k + 1, s, s), dtype=grid.dtype) if out is None else out
     t[:, 0] = cols.transpose(0, 2, 1)
     _max_rows(t.transpose(1, 0, 2, 3), k)  # along x, every b at once
     return t
@@ -269,20 +271,22 @@ class DemandPyramidObservation(DemandObservation):
         high[lay["altitude_scalars"].start + 1 : lay["altitude_scalars"].stop] = DEMAND_CAP
         self.space = spaces.Box(0.0, high, dtype=np.float32)
         index_tables(n)
-        #: per altitude level: the counter version the tables were built for, the integral
-        #: image and the sparse table of the clipped counts
-        self._pyr_version: dict[int, int] = {}
+        #: per altitude level: the clipped counts the tables were built from, the integral
+        #: image and the sparse table of them
+        self._pyr_of: dict[int, np.ndarray] = {}
         self._pyr: dict[int, tuple[np.ndarray, np.ndarray]] = {}
 
     def _tables(self, level: int) -> tuple[np.ndarray, np.ndarray]:
         """The integral image and sparse table of altitude level ``level``'s clipped counts
-        (maps up to date), rebuilt when the counts changed."""
-        version = self._version[level]
-        if self._pyr_version.get(level) != version:
+        (maps up to date), rebuilt when the maps were (a new clipped array)."""
+        clipped = self._clipped[level]
+        if self._pyr_of.get(level) is not clipped:
             n1 = self._n + 1
-            grid = self._clipped[level][:-1].reshape(n1, n1).astype(np.uint8)  # ≤ USER_CAP
-            self._pyr[level] = (integral_image(grid), sparse_table(grid))
-            self._pyr_version[level] = version
+            grid = clipped[:-1].reshape(n1, n1).astype(np.uint8)  # ≤ USER_CAP
+            old = self._pyr.get(level)
+            reuse = old[1] if old is not None and old[1].shape[-1] == n1 else None
+            self._pyr[level] = (integral_image(grid), sparse_table(grid, reuse))
+            self._pyr_of[level] = clipped
         return self._pyr[level]
 
     def _rows(self, out: np.ndarray, who: slice | list[int], level: int, pos: np.ndarray) -> None:
