@@ -176,7 +176,7 @@ def check(env: CoverageParallelEnv, obs: dict[str, np.ndarray]) -> None:
     [
         (1, "center"),
         (3, [[500, 500], [500, 500], [550, 450]]),
-        (5, [[0, 0], [1000, 1000], [500, 500], [500, 500], [0, 1000]]),
+        (5, [[500, 500], [0, 0], [1000, 1000], [500, 500], [0, 1000]]),
     ],
 )
 def test_vector_equals_brute_force_on_a_hand_world(k, start):
@@ -190,6 +190,7 @@ def test_vector_equals_brute_force_on_a_hand_world(k, start):
     env = CoverageParallelEnv(scn)
     rng = np.random.default_rng(k)
     plan = [1, 1, 0, 8, 6, 6, 5, 2, 3]  # uav_0 goes up onto the cluster at (500, 600), then around
+    covered = []
     for seed in (0, 1):  # a second episode: nothing kept from the first
         obs, _ = env.reset(seed=seed)
         check(env, obs)
@@ -199,7 +200,8 @@ def test_vector_equals_brute_force_on_a_hand_world(k, start):
             obs, *_ = env.step(dict(zip(env.agents, acts, strict=True)))
             check(env, obs)
             t += 1
-    assert env.world.tally.covered  # users were covered: the maps changed on the way
+        covered.append(env.world.tally.covered)
+    assert all(covered)  # users were covered in each episode: the maps changed on the way
 
 
 @pytest.mark.parametrize("name", ["city/corners_4km_k8", "radio/urban_levels"])
