@@ -165,7 +165,7 @@ def check(env: CoverageParallelEnv, obs: dict[str, np.ndarray]) -> None:
     want = brute_vector(env)
     lay = pyramid_layout()
     for part in PARTS:
-        np.testing.assert_allclose(got[:, lay[part]], want[:, lay[part]], rtol=1e-6, err_msg=part)
+        np.testing.assert_array_equal(got[:, lay[part]], want[:, lay[part]], err_msg=part)
     if env.obs_mode._alt is None:
         assert not got[:, lay["team_altitude_window"]].any()
         assert not got[:, lay["altitude_scalars"]].any()
