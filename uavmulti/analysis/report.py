@@ -50,6 +50,7 @@ LOOKAHEAD_HORIZON = 2
 #: (where those still unserved are); *blind*: it shows the UAV's own trajectory and coverage.
 OBSERVATION_KINDS: dict[str, tuple[str, str]] = {
     "demand": ("informed", "where the users not yet covered are"),
+    "demand_pyramid": ("informed", "where the users not yet covered are, near and far"),
     "paper": ("blind", "its own positions and the users it covered, not where users are"),
     "team": ("blind", "its own and its teammates' positions and coverage, not where users are"),
     "map": ("blind", "maps of where it and its team have been and covered, not where users are"),
