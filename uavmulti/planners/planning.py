@@ -16,8 +16,9 @@ few numpy operations; with levels, a slot's array stacks the levels' tables
 (``env.world.coverages``), level 0 first. One exception: for users that jitter the episode has no
 table and answers each slot with the all-pairs test, about 13 times slower for a whole grid; there
 the view calls :func:`uavmulti.sim.coverage.coverage_table` on the users of the slot (the same
-bitsets, testing only the nodes near each user). The moves are the lattice's move table
-(:func:`uavmulti.lattice.move_table`) as an index array, indexed by the lattice's node ids
+bitsets, testing only the nodes near each user). The moves are the slot's move table
+(:func:`uavmulti.sim.legality.legal_move_table`: the lattice's moves with the env's refusal
+rule) as an index array, indexed by the lattice's node ids
 (:func:`uavmulti.lattice.node_id`), stacked per level.
 
 With a capacity (``capacity``: at most C users served by one UAV in a slot), :meth:`PlanningView.serve`
@@ -33,9 +34,9 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from ..lattice import move_table
 from ..oracle.instance import serve_words
 from ..sim.coverage import coverage_table
+from ..sim.legality import legal_move_table
 from ..sim.slot import level_move_targets
 
 if TYPE_CHECKING:
@@ -78,9 +79,9 @@ def unpack_users(w: np.ndarray, n_users: int) -> np.ndarray:
 
 @functools.lru_cache(maxsize=8)
 def move_targets(n: int) -> np.ndarray:
-    """(n+1)² × 9 int64, read-only: ``move_table(n).target`` as an array for fancy indexing (the
-    node each action leads to from each grid node, the env's move rule)."""
-    table = np.array(move_table(n).target, dtype=np.int64)
+    """(n+1)² × 9 int64, read-only: ``legal_move_table(n).target`` as an array for fancy
+    indexing (the node each action leads to from each grid node, the env's move rule)."""
+    table = np.array(legal_move_table(n).target, dtype=np.int64)
     table.setflags(write=False)
     return table
 

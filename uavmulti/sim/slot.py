@@ -9,7 +9,8 @@ fields declared here. A slot, for K valid actions:
    descends one level (actions :data:`CLIMB` 9 and :data:`DESCEND` 10). A climb or a descent
    keeps the ground node, so it is no new hover point (V_t is that of a stay) and two UAVs
    overlap when they share a ground node, at any levels. A move out of the area, a climb at the
-   top level and a descent at the bottom one are refused: the UAV stays, the penalty P applies.
+   top level and a descent at the bottom one are refused (the rule of
+   :mod:`uavmulti.sim.legality`, read from its tables): the UAV stays, the penalty P applies.
 2. **cover** (:meth:`SlotRule._cover`): the users each UAV covers in slot t (they are where
    the episode's draw puts them in slot t), with its level's coverage ``world.coverages[level]``
    (one per line-of-sight draw too, with ``los: random``).
@@ -32,6 +33,7 @@ import numpy as np
 
 from ..lattice import ACTION_NAMES, N_ACTIONS, Lattice, MoveTable
 from .capacity import serve
+from .legality import level_legal
 from .rewards import (
     RewardCoefficients,
     SlotRewards,
@@ -53,16 +55,18 @@ def level_move_targets(planar: np.ndarray, n_levels: int) -> np.ndarray:
     lattice's moves ``planar`` (P, 9) between P points (numbered any way): the nine moves keep
     the level, then :data:`CLIMB` and :data:`DESCEND` keep the point and change the level; a
     climb at the top and a descent at the bottom are refused (the UAV stays), as in
-    :meth:`SlotRule.move`. What the planners and the oracle search over."""
+    :meth:`SlotRule.move` (both by :func:`uavmulti.sim.legality.level_legal`). What the planners
+    and the oracle search over."""
     planar = np.asarray(planar, dtype=np.int64)
     n_p = planar.shape[0]
     here = np.arange(n_p, dtype=np.int64)
     blocks = []
     for lv in range(n_levels):
+        climb, descend = level_legal(np.int64(lv), n_levels)
         block = np.empty((n_p, N_ACTIONS + 2), dtype=np.int64)
         block[:, :N_ACTIONS] = planar + lv * n_p
-        block[:, CLIMB] = here + min(lv + 1, n_levels - 1) * n_p
-        block[:, DESCEND] = here + max(lv - 1, 0) * n_p
+        block[:, CLIMB] = here + (lv + 1 if climb else lv) * n_p
+        block[:, DESCEND] = here + (lv - 1 if descend else lv) * n_p
         blocks.append(block)
     return np.concatenate(blocks)
 
@@ -81,6 +85,8 @@ class SlotRule:
     n_actions: int  # 9, or 11 with altitude levels
     n_levels: int
     capacity: int | None  # users one UAV serves in a slot at most (None: no limit)
+    #: ``refusals[level][node][action]`` (:func:`uavmulti.sim.legality.refusal_table`)
+    refusals: tuple[tuple[tuple[bool, ...], ...], ...]
 
     # ------------------------------------------------------------------ one slot
     def step(self, world: WorldState, actions: Sequence[int]) -> SlotRewards:
@@ -101,16 +107,14 @@ class SlotRule:
 
     def move(self, node: int, level: int, action: int) -> tuple[int, int, bool]:
         """(ground node, level, refused) after ``action`` from ``node`` at ``level``: a move of
-        the lattice, or a climb / descent (refused beyond the top or the bottom level)."""
-        if action < N_ACTIONS:
-            mv = self.moves
-            return mv.target[node][action], level, mv.refused[node][action]
-        if action >= self.n_actions:
+        the lattice, or a climb / descent; a refused action (:attr:`refusals`) keeps both."""
+        if not 0 <= action < self.n_actions:
             raise ValueError(f"action {action}: expected 0..{self.n_actions - 1}")
-        to = level + 1 if action == CLIMB else level - 1
-        if 0 <= to < self.n_levels:
-            return node, to, False
-        return node, level, True
+        if self.refusals[level][node][action]:
+            return node, level, True
+        if action < N_ACTIONS:
+            return self.moves.target[node][action], level, False
+        return node, level + 1 if action == CLIMB else level - 1, False
 
     def _move(
         self, world: WorldState, actions: Sequence[int]
@@ -291,13 +295,11 @@ class SlotRule:
             return nodes, out, cov
         covs, lv = world.coverages, world.level[k]
         cov = covs[lv].nodes(nodes, t)
-        nodes, out = list(nodes), list(out)
-        for to in (lv + 1, lv - 1):  # CLIMB, DESCEND
+        nodes, refused = list(nodes), self.refusals[lv][node]
+        out = list(refused[:N_ACTIONS])
+        for a, to in ((CLIMB, lv + 1), (DESCEND, lv - 1)):
             nodes.append(node)
-            if 0 <= to < self.n_levels:
-                out.append(False)
-                cov.append(covs[to].nodes((node,), t)[0])
-            else:  # refused: stays, covers what a stay covers
-                out.append(True)
-                cov.append(cov[0])
+            out.append(refused[a])
+            # a refused one stays and covers what a stay covers
+            cov.append(cov[0] if refused[a] else covs[to].nodes((node,), t)[0])
         return nodes, out, cov

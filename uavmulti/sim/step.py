@@ -17,15 +17,16 @@ record), and the look-ahead :meth:`WorldRules.action_rewards` are those of
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any, NamedTuple
 
 import numpy as np
 
 from ..channel import Channel, los_distance, path_loss_db
-from ..lattice import N_ACTIONS, Lattice, MoveTable, move_table, node_id
+from ..lattice import N_ACTIONS, Lattice, MoveTable, node_id
 from ..scenario import Scenario
 from .coverage import EpisodeCoverage, coverage_tables
+from .legality import legal_move_table, mask_table, refusal_table
 from .mobility import draw_track
 from .rewards import RewardCoefficients, Tally
 from .slot import CLIMB, DESCEND, SlotRule, action_names
@@ -106,8 +107,11 @@ class WorldRules(SlotRule):
     channel: Channel | None = None  # the air-to-ground channel (None: disk)
     los_radii: tuple[tuple[float, float], ...] | None = None  # ``los: random``: (R_LoS, R_NLoS)
     track_mobility: Any = None  # ``users.mobility`` of a track model (random waypoint, ...)
+    #: set from the lattice and the levels (:func:`uavmulti.sim.legality.refusal_table`)
+    refusals: tuple[tuple[tuple[bool, ...], ...], ...] = field(default=(), init=False)
 
     def __post_init__(self) -> None:
+        object.__setattr__(self, "refusals", refusal_table(self.lattice.n, self.n_levels))
         if not self.radii:
             object.__setattr__(self, "radii", (self.radius,))
         if len(self.radii) != self.n_levels:
@@ -123,7 +127,7 @@ class WorldRules(SlotRule):
         if shared is None:
             lattice = Lattice(scenario.area.side, scenario.area.cells_per_side)
             points_halfcell = tuple((int(x), int(y)) for x, y in lattice.points())
-            moves = move_table(lattice.n)
+            moves = legal_move_table(lattice.n)
         else:
             lattice, points_halfcell, moves = shared.lattice, shared.points_halfcell, shared.moves
         k = scenario.uavs.count
@@ -158,6 +162,11 @@ class WorldRules(SlotRule):
         lat = self.lattice
         same = (scenario.area.side, scenario.area.cells_per_side) == (lat.side, lat.cells)
         return WorldRules.from_scenario(scenario, shared=self if same else None)
+
+    def action_masks(self, world: WorldState) -> np.ndarray:
+        """(K, n_actions) int8, a fresh array: each UAV's legal actions in ``world`` (1 =
+        legal; :func:`uavmulti.sim.legality.mask_table`, the rule the slot refuses by)."""
+        return mask_table(self.lattice.n, self.n_levels)[world.level, world.nodes]
 
     # ------------------------------------------------------------------ episode start
     def reset(self, rng: np.random.Generator) -> WorldState:
