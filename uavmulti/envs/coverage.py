@@ -9,7 +9,7 @@ setting). The model, term by term, is in ``docs/model.md``; this docstring is th
 |---|---|
 | Agents | ``uav_0`` … ``uav_{K-1}`` (K = ``uavs.count`` or ``n_uavs``) |
 | Action space | ``Discrete(9)``: 0 stay, 1 N (0,+l), 2 NE (+l/2,+l/2), 3 E (+l,0), 4 SE, 5 S, 6 SW, 7 W, 8 NW; with ``uavs.altitudes`` (A > 1 levels) ``Discrete(11)``: also 9 climb (one level up), 10 descend (one level down) |
-| Observation space | ``paper`` (default): ``Box(0, 1, (H, 5), float32)``; ``team``: ``Box(-1, 1, (H, 6 + 2(K-1)))`` (low -1 on the relative positions); ``map``: ``Box(0, 1, (5 or 6, n+1, n+1))``; one object shared by every UAV; with A > 1 levels each mode also shows altitudes (below) |
+| Observation space | ``paper`` (default): ``Box(0, 1, (H, 5), float32)``; ``team``: ``Box(-1, 1, (H, 6 + 2(K-1)))`` (low -1 on the relative positions); ``map``: ``Box(0, 1, (5 or 6, n+1, n+1))``; one object shared by every UAV; with A > 1 levels each mode also shows altitudes (below); with ``observation.action_mask`` a ``Dict`` of ``observation`` and ``action_mask`` (below) |
 | State space | ``Box(0, 1, (2K + 2 + P,), float32)``, ``(2K + 2 + P + K,)`` with A > 1 levels (below) |
 | Parallel API | yes; ``uavmulti.env(...)`` is the AEC version |
 | Import | ``uavmulti.parallel_env(scenario, n_uavs=None, render_mode=None, **overrides)`` |
@@ -31,6 +31,11 @@ per user and slot, :mod:`uavmulti.sim`). The *normalised altitude* shown to agen
 h / max(altitudes) ∈ (0, 1] (0 never means a level, so it can also mark "no UAV"). With one
 altitude (or the disk model) there are 9 actions and every space, value and ``info`` is exactly
 that of a scenario without altitudes.
+
+## Action masks (``observation.action_mask: true``)
+Observations are ``{"observation": <the mode's array>, "action_mask": <int8 (n_actions,)>}`` (one
+``Dict`` space) and each ``info`` holds the mask, 1 = legal: the rule the slot refuses by
+(:mod:`uavmulti.envs.action_masks`). Off by default; :meth:`action_mask` works either way.
 
 ## Observation (per UAV, ``paper`` mode)
 H rows (``observation.history``, default 10), newest last:
@@ -106,6 +111,8 @@ altitude levels than the family's largest draw is refused (``ValueError``, one l
 - v0 (demand rank): the ``demand`` observation gains a last entry, the UAV's rank among the UAVs
   on its node (734 floats on the paper's lattice); models trained on the 733-float vector are
   refused in one line (another observation shape).
+- v0 (action masks): ``observation.action_mask: true`` gives dict observations and ``info``
+  ``action_mask``; :meth:`CoverageParallelEnv.action_mask`; off by default (nothing changes).
 """
 
 from __future__ import annotations
@@ -122,6 +129,7 @@ from ..scenario import Scenario, ScenarioFamily, family_rng, load_scenario
 from ..sim.rewards import TERM_NAMES
 from ..sim.state import WorldState
 from ..sim.step import WorldRules
+from .action_masks import add_masks, masked_space
 from .altitudes import altitude_fractions, radio_setup, setup_text
 from .drawn_lattice import adopt_lattice, point_of_node
 from .observations import ObservationMode, make_observation_mode
@@ -170,8 +178,10 @@ class CoverageParallelEnv(ParallelEnv):
         self.agents: list[str] = []
         self._index = {a: i for i, a in enumerate(self.possible_agents)}
         self.obs_mode: ObservationMode = make_observation_mode(scn, self.n_uavs, lat)
-        self._obs_space = self.obs_mode.space
         self.n_actions = rules.n_actions
+        self.masked = scn.observation.action_mask  # module docstring, Action masks
+        space = self.obs_mode.space
+        self._obs_space = masked_space(space, self.n_actions) if self.masked else space
         self._n_levels = rules.n_levels
         self._act_space = spaces.Discrete(self.n_actions)
         self.observation_spaces = {a: self._obs_space for a in self.possible_agents}
@@ -228,7 +238,7 @@ class CoverageParallelEnv(ParallelEnv):
         self._use_rules(scn, rules)
         if rules.lattice != self.lattice:  # a family that draws its lattice
             self.lattice = lat = rules.lattice
-            k, space = len(self.possible_agents), self._obs_space
+            k, space = len(self.possible_agents), self.obs_mode.space
             self._point_of_node, self.obs_mode = adopt_lattice(*self._template, scn, k, lat, space)
 
     def episode_info(self) -> dict[str, Any]:
@@ -272,7 +282,11 @@ class CoverageParallelEnv(ParallelEnv):
         self.world = self.rules.reset(self._rng)
         self.agents = self.possible_agents[: self.n_uavs]
         obs = self.obs_mode.reset(self.world)
-        return {a: obs[i] for i, a in enumerate(self.agents)}, {a: {} for a in self.agents}
+        observations = {a: obs[i] for i, a in enumerate(self.agents)}
+        infos: dict[str, dict[str, Any]] = {a: {} for a in self.agents}
+        if self.masked:
+            add_masks(self.agents, observations, infos, self.rules.action_masks(self.world))
+        return observations, infos
 
     def _actions_list(self, actions: Mapping[str, Any]) -> list[int]:
         out: list[int] = []
@@ -331,6 +345,8 @@ class CoverageParallelEnv(ParallelEnv):
             infos = {a: {name: term[i] for name, term in terms} for i, a in enumerate(agents)}
         if self._extra:
             self._extra_info(st, infos)
+        if self.masked:
+            add_masks(agents, observations, infos, self.rules.action_masks(st))
         if done:
             self.agents = []
         return observations, rewards, terminations, truncations, infos
@@ -344,6 +360,11 @@ class CoverageParallelEnv(ParallelEnv):
                 info["altitude"] = levels[st.level[i]]
             if served:
                 info["served"] = st.last_cov[i].bit_count()
+
+    def action_mask(self, agent: int | str) -> np.ndarray:
+        """UAV ``agent``'s legal actions now: int8 (n_actions,), 1 = legal (module docstring)."""
+        k = self._index[agent] if isinstance(agent, str) else int(agent)
+        return self.rules.action_masks(self._require_state())[k]
 
     def state(self) -> np.ndarray:
         """The global state (module docstring): a fresh float32 array in ``state_space``."""

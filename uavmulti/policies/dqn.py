@@ -15,10 +15,14 @@ one line naming what is outside. The family is the metadata's ``family`` (the fa
 definition, as the training run used it) or, where that is absent, the bundled family named by
 ``scenario`` with the recorded ``overrides``. On an env of a family every episode's drawn
 scenario is checked.
-The policy sees only the observations: one batched forward pass over the UAVs per slot. It
-leaves torch's global settings alone: the thread count is the caller's (a conv network's
-Q-values for a batch of several UAVs can differ in the last bits between thread counts, so
-scripts that compare runs bit for bit fix it, as the CLI does).
+The policy sees only the observations: with ``observation.action_mask: true`` (dict
+observations, :mod:`uavmulti.envs.action_masks`) it feeds the network the ``observation`` part
+and takes the argmax over the legal actions (ε-exploration draws among them too); the option is
+the observation's format, not the model's scenario, so it is never a reason to refuse a model.
+Without masks its actions are exactly those of the plain argmax. One batched forward pass over
+the UAVs per slot. It leaves torch's global settings alone: the thread count is the caller's (a
+conv network's Q-values for a batch of several UAVs can differ in the last bits between thread
+counts, so scripts that compare runs bit for bit fix it, as the CLI does).
 """
 
 from __future__ import annotations
@@ -29,6 +33,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from ..envs.action_masks import MASK_KEY, OBS_KEY
 from ..scenario import (
     Scenario,
     ScenarioError,
@@ -47,9 +52,11 @@ __all__ = ["DQNPolicy", "check_compatible", "scenario_difference", "trained_fami
 
 # fields that may differ between training and evaluation: the description is prose; the team
 # size is checked on its own (a shared network can fly another team when its observation does
-# not depend on the team size), and a start list follows the team size
+# not depend on the team size), and a start list follows the team size; action masks change
+# only the observation's format
 _FREE_FIELDS = ("description",)
 _TEAM_FIELDS = (("uavs", "count"), ("uavs", "start"))
+_FORMAT_FIELDS = (("observation", "action_mask"),)
 
 
 def _trained_scenario(meta: dict[str, Any]) -> dict[str, Any] | None:
@@ -130,11 +137,11 @@ def scenario_difference(meta: dict[str, Any], env: CoverageParallelEnv) -> str |
         if type(meta.get("slots")) is int:
             trained["uavs"]["slots"] = meta["slots"]
     trained = json.loads(json.dumps(trained))
-    if meta.get("n_uavs") != env.n_uavs:
-        for section, field in _TEAM_FIELDS:
-            for data in (trained, env_data):
-                if isinstance(data.get(section), dict):
-                    data[section].pop(field, None)
+    free = _FORMAT_FIELDS + (_TEAM_FIELDS if meta.get("n_uavs") != env.n_uavs else ())
+    for section, field in free:
+        for data in (trained, env_data):
+            if isinstance(data.get(section), dict):
+                data[section].pop(field, None)
     diff = _first_difference(trained, env_data)
     if diff is None:
         return None
@@ -170,7 +177,7 @@ def check_compatible(
             f"model {path}: made for scenario {meta.get('scenario')!r}, the env is "
             f"{env.scenario.name!r} (pass --allow-other-scenario to evaluate it there anyway)"
         )
-    space = env.observation_space(agent)
+    space = env.obs_mode.space  # the mode's own space (inside the dict with action masks)
     mode = env.scenario.observation.mode
     shape = [int(s) for s in space.shape]
     n_act = int(env.action_space(agent).n)
@@ -256,12 +263,20 @@ class DQNPolicy(Policy):
         from ..rl.greedy import greedy_actions
 
         agents = list(observations)
-        acts = greedy_actions(self.q_net, np.stack([observations[a] for a in agents]), self.device)
+        if not env.masked:
+            obs, masks = np.stack([observations[a] for a in agents]), None
+        else:
+            obs = np.stack([observations[a][OBS_KEY] for a in agents])
+            masks = np.stack([observations[a][MASK_KEY] for a in agents])
+        acts = greedy_actions(self.q_net, obs, self.device, masks)
         if not self.deterministic:
             explore = self.rng.random(len(agents)) < self.epsilon
-            acts = np.where(
-                explore, self.rng.integers(0, self.meta["n_actions"], len(agents)), acts
-            )
+            if masks is None:
+                drawn = self.rng.integers(0, self.meta["n_actions"], len(agents))
+            else:  # a uniform legal action: the k-th 1 of each row, k drawn
+                k = self.rng.integers(0, masks.sum(axis=1))
+                drawn = np.array([np.flatnonzero(m)[i] for m, i in zip(masks, k, strict=True)])
+            acts = np.where(explore, drawn, acts)
         return {a: int(x) for a, x in zip(agents, acts, strict=True)}
 
     def describe(self) -> dict[str, Any]:

@@ -36,6 +36,7 @@ OVERRIDE_ALIASES: dict[str, tuple[str, ...]] = {
     "obs": ("observation", "mode"),
     "history": ("observation", "history"),
     "hotspot_prior": ("observation", "hotspot_prior"),
+    "action_mask": ("observation", "action_mask"),
 }
 
 

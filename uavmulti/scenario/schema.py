@@ -189,6 +189,9 @@ class ObservationConfig(_Model):
     """H: rows of the paper observation window."""
     hotspot_prior: StrictBool = False
     """``map`` mode: add a channel with the scenario's user density (the GMM) on the lattice."""
+    action_mask: StrictBool = False
+    """Observations as ``{"observation": ..., "action_mask": ...}`` dicts and the mask in every
+    ``info`` too (PettingZoo's convention; 1 = legal action); off: plain observations."""
 
 
 class Scenario(_Model):
