@@ -27,13 +27,18 @@ SCENARIOS = [
 
 
 # ----------------------------------------------------------------------------- API conformance
+@pytest.mark.parametrize("masks", [False, True])
 @pytest.mark.parametrize("n_uavs", [1, 3])
 @pytest.mark.parametrize("name", SCENARIOS)
-def test_parallel_api_and_seed(name, n_uavs):
+def test_parallel_api_and_seed(name, n_uavs, masks):
+    """Also with action masks (dict observations, ``info`` masks: the tests sample legal
+    actions from them)."""
     slots = load_slots(name)
-    env = uavmulti.parallel_env(name, n_uavs=n_uavs)
+    env = uavmulti.parallel_env(name, n_uavs=n_uavs, action_mask=masks)
     parallel_api_test(env, num_cycles=slots + 2)  # two full episodes (the test resets twice)
-    parallel_seed_test(lambda: uavmulti.parallel_env(name, n_uavs=n_uavs), num_cycles=slots)
+    parallel_seed_test(
+        lambda: uavmulti.parallel_env(name, n_uavs=n_uavs, action_mask=masks), num_cycles=slots
+    )
 
 
 def load_slots(name: str) -> int:

@@ -226,3 +226,68 @@ def test_a_fresh_model_gives_what_sb3_gives(tmp_path: Path, capsys) -> None:
     ev = ["evaluate", SCENARIO, "--policy", "dqn", "--model", str(model), "--out", str(out)]
     assert main([*ev, "--episodes", "1", "--no-progress"]) == 2
     assert "uavs.slots: trained with 20, the env has 67" in capsys.readouterr().err
+
+
+# ----------------------------------------------------------------------------- action masks
+def test_the_masked_argmax_is_the_best_legal_action() -> None:
+    from uavmulti.rl.greedy import greedy_actions
+
+    q_values = torch.tensor([[5.0, 1.0, 9.0, 2.0], [0.0, 3.0, 3.0, 7.0], [4.0, 4.0, 4.0, 4.0]])
+
+    def q_net(_obs: torch.Tensor) -> torch.Tensor:
+        return q_values
+
+    obs = np.zeros((3, 2), dtype=np.float32)
+    masks = np.array([[1, 1, 0, 1], [1, 0, 1, 0], [0, 1, 1, 1]], dtype=np.int8)
+    assert greedy_actions(q_net, obs, "cpu").tolist() == [2, 3, 0]
+    assert greedy_actions(q_net, obs, "cpu", masks).tolist() == [0, 2, 1]  # ties: lowest legal
+    assert greedy_actions(q_net, obs, "cpu", np.ones((3, 4), np.int8)).tolist() == [2, 3, 0]
+
+
+@pytest.mark.parametrize("deterministic", [True, False])
+def test_the_masked_dqn_never_picks_a_masked_action(deterministic: bool) -> None:
+    """With ``observation.action_mask`` on (random starts, so that UAVs meet the edges): every
+    action is legal, and where the plain argmax is legal it is the masked one too. Exploring
+    with ε = 1 draws among the legal actions only (and draws many of them)."""
+    model = str(DATA / "legacy_mlp_v1.zip")
+    policy = make_policy("dqn", model=model, deterministic=deterministic, allow_other_scenario=True)
+    plain = make_policy("dqn", model=model, allow_other_scenario=True)
+    if not deterministic:
+        policy.epsilon = 1.0
+    env = CoverageParallelEnv(SCENARIO, n_uavs=3, action_mask=True, start="random", slots=15)
+    drawn: set[int] = set()
+    masked_off = 0
+    for seed in range(3):
+        obs, _ = env.reset(seed=seed)
+        policy.reset(env, seed)
+        plain.reset(env, seed)
+        while env.agents:
+            acts = policy.act(env, obs)
+            bare = plain.act(env, {a: o["observation"] for a, o in obs.items()})
+            for a, act in acts.items():
+                mask = obs[a]["action_mask"]
+                assert mask[act] == 1, (seed, a, act)
+                masked_off += int(mask.sum() < len(mask))
+                if deterministic and mask[bare[a]]:
+                    assert act == bare[a]
+            drawn.update(acts.values())
+            obs, *_ = env.step(acts)
+    assert masked_off > 0  # UAVs stood where some actions were masked off
+    if not deterministic:
+        assert len(drawn) == 9
+
+
+def test_a_model_is_accepted_with_action_masks_on(tmp_path: Path) -> None:
+    """The option is the observation's format: the model's scenario check leaves it out, and
+    the observation inside the dict has the shape the model was trained on."""
+    from uavmulti.policies.dqn import check_compatible
+
+    policy = make_policy("dqn", model=str(DATA / "legacy_mlp_v1.zip"))
+    check_compatible(policy.meta, CoverageParallelEnv(SCENARIO, action_mask=True), "m.zip")
+    with pytest.raises(ValueError, match="uavs.slots"):  # other settings are still refused
+        check_compatible(policy.meta, CoverageParallelEnv(SCENARIO, action_mask=True, slots=9), "m")
+    out = tmp_path / "masked.json"
+    argv = ["evaluate", SCENARIO, "--policy", "dqn", "--model", str(DATA / "legacy_mlp_v1.zip")]
+    argv += ["--episodes", "1", "--set", "action_mask=true", "--out", str(out)]
+    assert main(argv) == 0
+    assert json.loads(out.read_text())["per_episode"]["distinct_users"][0] > 0

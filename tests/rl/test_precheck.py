@@ -50,3 +50,9 @@ def test_training_is_refused_before_its_run_folder_exists(tmp_path: Path) -> Non
     with pytest.raises(ValueError, match="^buffer_size: "):
         train_run(preset("default", buffer_size=10**11, out=str(out), progress=False))
     assert not out.exists()
+
+
+def test_training_with_action_masks_is_refused_in_one_line() -> None:
+    """Dict observations are no input for the DQN's network: refused before any work."""
+    with pytest.raises(ValueError, match=r"^observation.action_mask: the DQN trains on plain"):
+        check_config(preset("default", overrides={"action_mask": True}))

@@ -263,7 +263,7 @@ class DQNPolicy(Policy):
         from ..rl.greedy import greedy_actions
 
         agents = list(observations)
-        if not env.masked:
+        if not agents or not isinstance(observations[agents[0]], dict):  # no masks
             obs, masks = np.stack([observations[a] for a in agents]), None
         else:
             obs = np.stack([observations[a][OBS_KEY] for a in agents])

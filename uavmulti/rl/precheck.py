@@ -39,7 +39,7 @@ def check_config(
 ) -> TrainConfig:
     """Everything about ``cfg`` that can be checked before training starts, with a one-line
     ValueError naming the field: :func:`validate_config`, a scenario family whose team size
-    varies without ``n_uavs`` or ``all_teams``, ``device: cuda`` without a CUDA GPU, and a replay
+    varies without ``n_uavs`` or ``all_teams``, ``observation.action_mask: true``, ``device: cuda`` without a CUDA GPU, and a replay
     buffer that would not fit in this machine's memory (:func:`replay_memory_bytes` with the
     scenario's observation; a run that shares the machine can still run short). ``scenario``:
     ``cfg.scenario`` already loaded (None: loaded here)."""
@@ -55,6 +55,11 @@ def check_config(
     teams = copy_teams(cfg, scenario) or [cfg.n_uavs]
     largest = max(teams, key=lambda k: -1 if k is None else k)
     env = CoverageParallelEnv(scenario or cfg.scenario, n_uavs=largest, **scenario_overrides(cfg))
+    if env.masked:  # dict observations: the DQN's network reads plain arrays
+        raise ValueError(
+            "observation.action_mask: the DQN trains on plain observations; set it false "
+            "(a model trained without masks is evaluated with them, masked)"
+        )
     space = env.observation_space(env.possible_agents[0])
     need = replay_memory_bytes(cfg, int(space.dtype.itemsize) * math.prod(space.shape))
     have = _physical_memory()
