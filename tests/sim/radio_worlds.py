@@ -74,3 +74,16 @@ def hand_world(
     world.levels_trajectory = [world.level]
     world.last_revisit = [False] * len(pos)
     return world
+
+
+#: Three altitude levels (metres) of the level tests.
+LEVELS = [60, 100, 140]
+
+
+def level_rules(**extra: Any) -> WorldRules:
+    """The rules of an air-to-ground scenario with :data:`LEVELS` (start at 100 m); ``extra``
+    sections are merged into it (``uavs={"count": 2}``)."""
+    sections = a2g("mean", altitudes=LEVELS, altitude=100)
+    for key, value in extra.items():
+        sections.setdefault(key, {}).update(value)
+    return WorldRules.from_scenario(radio_scenario(**sections))

@@ -10,20 +10,11 @@ import numpy as np
 import pytest
 from hypothesis import given
 from hypothesis import strategies as st
-from radio_worlds import a2g, radio_scenario
+from radio_worlds import LEVELS, a2g, level_rules, radio_scenario
 
 from uavmulti.sim.slot import level_move_targets
 from uavmulti.sim.state import WorldState
 from uavmulti.sim.step import CLIMB, DESCEND, WorldRules, action_names
-
-LEVELS = [60, 100, 140]
-
-
-def level_rules(**extra) -> WorldRules:
-    sections = a2g("mean", altitudes=LEVELS, altitude=100)
-    for key, value in extra.items():
-        sections.setdefault(key, {}).update(value)
-    return WorldRules.from_scenario(radio_scenario(**sections))
 
 
 @pytest.mark.parametrize("sections", [{}, a2g("mean", altitude=100)])

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 from hypothesis import given
 from hypothesis import strategies as st
-from radio_worlds import a2g, radio_scenario
+from radio_worlds import level_rules, radio_scenario
 
 from uavmulti.lattice import N_ACTIONS, move_table, node_id
 from uavmulti.sim.legality import (
@@ -112,16 +112,6 @@ def test_the_searchers_level_table_stays_exactly_where_the_mask_is_0():
             mask = mask_table(n, levels)[lv, p]
             for a in range(1, 11):  # every action but stay: it moves iff it is legal
                 assert (succ[lv * g + p, a] != lv * g + p) == bool(mask[a]), (lv, p, a)
-
-
-LEVELS = [60, 100, 140]
-
-
-def level_rules(**extra) -> WorldRules:
-    sections = a2g("mean", altitudes=LEVELS, altitude=100)
-    for key, value in extra.items():
-        sections.setdefault(key, {}).update(value)
-    return WorldRules.from_scenario(radio_scenario(**sections))
 
 
 RULES = {
