@@ -183,3 +183,25 @@ def test_greedy_seq_equals_greedy_for_one_uav():
     assert run_actions("greedy", 9, "paper/mobile_k4") == run_actions(
         "greedy-seq", 9, "paper/mobile_k4"
     )
+
+
+@pytest.mark.parametrize("name", ["greedy", "greedy-seq", "lookahead"])
+@pytest.mark.parametrize("scenario", ["paper/large_var_k4", "radio/urban_levels"])
+def test_the_planners_never_take_a_masked_action(name: str, scenario: str) -> None:
+    """From random starts (edges, corners, the top and bottom levels): greedy scores a refused
+    action with the penalty P < 0, and lookahead's refused action ties with stay, whose lower
+    index wins; so neither takes an action its mask has off."""
+    env = CoverageParallelEnv(scenario, n_uavs=3, start="random", slots=12, action_mask=True)
+    policy = make_policy(name)
+    met = 0
+    for seed in range(3):
+        obs, _ = env.reset(seed=seed)
+        policy.reset(env, seed)
+        while env.agents:
+            acts = policy.act(env, obs)
+            for a, act in acts.items():
+                mask = obs[a]["action_mask"]
+                assert mask[act] == 1, (seed, a, act)
+                met += int(mask.min() == 0)
+            obs, *_ = env.step(acts)
+    assert met > 0
