@@ -184,11 +184,14 @@ class RewardConfig(_Model):
 
 
 class ObservationConfig(_Model):
-    mode: Literal["paper", "team", "map", "demand"] = "paper"
+    mode: Literal["paper", "team", "map", "demand", "demand_pyramid"] = "paper"
     history: Count = 10
     """H: rows of the paper observation window."""
     hotspot_prior: StrictBool = False
     """``map`` mode: add a channel with the scenario's user density (the GMM) on the lattice."""
+    action_mask: StrictBool = False
+    """Observations as ``{"observation": ..., "action_mask": ...}`` dicts and the mask in every
+    ``info`` too (PettingZoo's convention; 1 = legal action); off: plain observations."""
 
 
 class Scenario(_Model):
