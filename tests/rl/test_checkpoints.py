@@ -21,9 +21,10 @@ import torch
 from uavmulti.analysis.evaluation import evaluate
 from uavmulti.cli.app import main
 from uavmulti.envs.coverage import CoverageParallelEnv
-from uavmulti.rl import callbacks, vec_env
+from uavmulti.rl import callbacks, demonstrations, vec_env
 from uavmulti.rl import train as rl_train
 from uavmulti.rl.config import TrainConfig, training_only
+from uavmulti.rl.demo_store import DEMOS_NAME, load_demonstrations
 from uavmulti.rl.train import train, train_run
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -277,9 +278,9 @@ def test_a_run_on_a_scenario_family_resumes_exactly(tmp_path: Path, monkeypatch)
 def test_a_run_that_learns_from_demonstrations_on_every_team_size_resumes_exactly(
     tmp_path: Path, monkeypatch
 ) -> None:
-    # copies of 1-4 UAVs, pre-training, a DAgger round, then a demonstration minibatch in every
-    # gradient step: the resumed run rebuilds the same demonstrations (replaying the round on a
-    # scratch model) and keeps its checkpoint's weights
+    # copies of 1-4 UAVs, pre-training, then a demonstration minibatch in every gradient step:
+    # the resumed run reads the same demonstrations from the run folder and keeps its
+    # checkpoint's weights
     changes = dict(
         scenario="families/mixed",
         overrides={"obs": "demand"},
@@ -307,9 +308,62 @@ def test_a_run_that_learns_from_demonstrations_on_every_team_size_resumes_exactl
     resumed = train_run(replace(cfg, resume=True))
     assert resumed.status == "finished"
     again = json.loads((out.run / "train_info.json").read_text())
-    # the resumed run rebuilt the same demonstrations (the DAgger round on a scratch model)
+    # the resumed run had the same demonstrations
     assert again["demonstrations"]["transitions"] == info["demonstrations"]["transitions"]
     _assert_same_run(whole, out.run, "families/mixed", overrides={"obs": "demand"}, n_uavs=2)
+
+
+@pytest.mark.slow
+def test_a_dagger_run_resumes_from_its_demonstrations_file_or_rebuilds_them_exactly(
+    tmp_path: Path, monkeypatch, capsys
+) -> None:
+    # a DAgger round: the demonstrations depend on the pre-trained weights
+    changes = dict(
+        scenario="families/mixed",
+        overrides={"obs": "demand"},
+        all_teams=True,
+        n_envs=4,
+        timesteps=600,
+        demo_episodes=2,
+        pretrain_steps=30,
+        dagger_rounds=1,
+        demo_batch=8,
+    )
+    whole = train(tiny(tmp_path / "whole", **changes))
+    assert (whole / DEMOS_NAME).is_file()
+    real_probe = callbacks.probe_policy
+    _ctrl_c_at_probe(monkeypatch, 4)
+    cfg = tiny(tmp_path / "run", **changes)
+    assert train_run(cfg).status == "interrupted"
+    monkeypatch.setattr(callbacks, "probe_policy", real_probe)
+    shutil.copytree(tmp_path / "run", tmp_path / "damaged")
+
+    # read from the file: the planner is never asked again, no scratch model replays the round
+    def no_planner(*args, **kwargs):
+        raise AssertionError("the planner was called on resume")
+
+    with monkeypatch.context() as m:
+        m.setattr(demonstrations, "_expert", no_planner)
+        m.setattr(rl_train, "_scratch", no_planner)
+        capsys.readouterr()
+        assert train_run(replace(cfg, resume=True)).status == "finished"
+    assert "resume: demonstrations read from" in capsys.readouterr().err
+    _assert_same_run(
+        whole, tmp_path / "run", "families/mixed", overrides={"obs": "demand"}, n_uavs=2
+    )
+
+    # a damaged file: said in one line, rebuilt (the round replayed on a scratch model), the
+    # same end, and the rebuilt ones kept for the next time
+    stored = tmp_path / "damaged" / DEMOS_NAME
+    stored.write_bytes(stored.read_bytes()[:-100])
+    again = replace(cfg, out=str(tmp_path / "damaged"), resume=True)
+    assert train_run(again).status == "finished"
+    err = capsys.readouterr().err
+    assert f"resume: {stored}: unreadable" in err and "collecting the demonstrations again" in err
+    _assert_same_run(
+        whole, tmp_path / "damaged", "families/mixed", overrides={"obs": "demand"}, n_uavs=2
+    )
+    assert load_demonstrations(tmp_path / "damaged", again) is not None
 
 
 @pytest.mark.slow

@@ -1,24 +1,17 @@
 """The demonstrations kept in a run folder: written once, read back bit for bit, refused in one
-line when damaged, foreign or of other settings (never unpickled); a resumed run reads them
-instead of planning again and ends as an uninterrupted run."""
+line when damaged, foreign or of other settings (never unpickled). (A resumed run that reads
+them: tests/rl/test_checkpoints.py.)"""
 
 from __future__ import annotations
 
-import io
-import json
 import re
-import shutil
-import zipfile
 from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
 import pytest
-import torch
 
-from uavmulti.rl import callbacks, demonstrations
-from uavmulti.rl import train as rl_train
-from uavmulti.rl.config import preset, training_only
+from uavmulti.rl.config import preset
 from uavmulti.rl.demo_store import (
     DEMOS_NAME,
     DemonstrationFileError,
@@ -26,7 +19,6 @@ from uavmulti.rl.demo_store import (
     save_demonstrations,
 )
 from uavmulti.rl.demonstrations import collect_demonstrations
-from uavmulti.rl.train import train, train_run
 
 SMALL = {"slots": 12, "obs": "demand"}
 NAMES = ("obs", "actions", "expert", "returns", "next_index", "discounts")
@@ -122,86 +114,3 @@ def test_a_damaged_or_foreign_file_is_refused_in_one_line(
         load_demonstrations(tmp_path, CFG)
     text = str(err.value)
     assert "\n" not in text and text.startswith(str(path)) and re.search(message, text)
-
-
-TINY = dict(
-    scenario="families/mixed",
-    overrides={"obs": "demand"},
-    all_teams=True,
-    n_envs=4,
-    timesteps=600,
-    learning_starts=30,
-    target_update_interval=20,
-    exploration_fraction=0.8,
-    eval_every=30,
-    probe_episodes=2,
-    eval_episodes=0,
-    checkpoint_every=4,
-    n_steps=2,
-    batch_size=16,
-    demo_episodes=2,
-    pretrain_steps=30,
-    dagger_rounds=1,
-    demo_batch=8,
-)
-
-
-def _weights(run: Path) -> dict[str, torch.Tensor]:
-    with zipfile.ZipFile(run / "model.zip") as zf:
-        return torch.load(io.BytesIO(zf.read("policy.pth")), weights_only=True)
-
-
-def _assert_same_run(a: Path, b: Path) -> None:
-    wa, wb = _weights(a), _weights(b)
-    assert wa.keys() == wb.keys() and all(torch.equal(wa[k], wb[k]) for k in wa)
-    assert (a / "learning_curve.csv").read_text() == (b / "learning_curve.csv").read_text()
-    ia, ib = (json.loads((r / "train_info.json").read_text()) for r in (a, b))
-    for key in ("probes", "best_probe", "final_probe", "timesteps", "episodes_done"):
-        assert ia[key] == ib[key], key
-    assert ia["demonstrations"]["transitions"] == ib["demonstrations"]["transitions"]
-
-
-@pytest.mark.slow
-def test_a_resumed_run_reads_its_demonstrations_and_ends_as_an_uninterrupted_one(
-    tmp_path: Path, monkeypatch, capsys
-) -> None:
-    whole = train(training_only(**{**TINY, "out": str(tmp_path / "whole")}))
-    assert (whole / DEMOS_NAME).is_file()
-    real_probe = callbacks.RunCallback.probe
-    calls = {"n": 0}
-
-    def stop_at_the_fourth_probe(cb: callbacks.RunCallback) -> None:
-        # what Ctrl-C does (a stop at the next clean point, with a checkpoint), without a signal
-        calls["n"] += 1
-        if calls["n"] == 4:
-            cb.request_stop()
-        real_probe(cb)
-
-    monkeypatch.setattr(callbacks.RunCallback, "probe", stop_at_the_fourth_probe)
-    cfg = training_only(**{**TINY, "out": str(tmp_path / "run")})
-    assert train_run(cfg).status == "interrupted"
-    monkeypatch.setattr(callbacks.RunCallback, "probe", real_probe)
-    shutil.copytree(tmp_path / "run", tmp_path / "damaged")
-
-    # the planner is never asked again, and no scratch model replays the DAgger round
-    def no_planner(*args, **kwargs):
-        raise AssertionError("the planner was called on resume")
-
-    with monkeypatch.context() as m:
-        m.setattr(demonstrations, "_expert", no_planner)
-        m.setattr(rl_train, "_scratch", no_planner)
-        capsys.readouterr()
-        assert train_run(replace(cfg, resume=True)).status == "finished"
-    assert "resume: demonstrations read from" in capsys.readouterr().err
-    _assert_same_run(whole, tmp_path / "run")
-
-    # a damaged file: said in one line, collected again (the round replayed), the same end
-    stored = tmp_path / "damaged" / DEMOS_NAME
-    stored.write_bytes(stored.read_bytes()[:-100])
-    out = train_run(replace(cfg, out=str(tmp_path / "damaged"), resume=True))
-    assert out.status == "finished"
-    err = capsys.readouterr().err
-    assert f"resume: {stored}: unreadable" in err and "collecting the demonstrations again" in err
-    _assert_same_run(whole, tmp_path / "damaged")
-    # and it kept the rebuilt ones for the next time
-    assert load_demonstrations(tmp_path / "damaged", replace(cfg, resume=True)) is not None

@@ -73,11 +73,11 @@ def test_rows_are_the_planners_episodes_with_the_envs_observations() -> None:
     assert demos.episodes == 4
 
 
-def test_clean_episodes_are_the_lookahead_policys_episodes() -> None:
-    demos = _collect(teams=[2], noise=0.0, episodes=1)
-    env = CoverageParallelEnv("multi/k4_two_uavs", n_uavs=2, **SMALL)
-    pol = LookaheadPolicy(horizon=2)
-    seed = demo_seed(5, 2, 0)
+def _policy_episode(pol, scenario: str, team: int) -> tuple[list[int], int]:
+    """The actions (slot-major) and distinct users of ``pol``'s episode on demonstration seed
+    ``demo_seed(5, team, 0)``."""
+    env = CoverageParallelEnv(scenario, n_uavs=team, **SMALL)
+    seed = demo_seed(5, team, 0)
     obs, _ = env.reset(seed=seed)
     pol.reset(env, seed)
     actions = []
@@ -85,8 +85,15 @@ def test_clean_episodes_are_the_lookahead_policys_episodes() -> None:
         act = pol.act(env, obs)
         actions += [act[a] for a in env.agents]
         obs, *_ = env.step(act)
+    assert env.world is not None
+    return actions, env.world.distinct_users
+
+
+def test_clean_episodes_are_the_lookahead_policys_episodes() -> None:
+    demos = _collect(teams=[2], noise=0.0, episodes=1)
+    actions, users = _policy_episode(LookaheadPolicy(horizon=2), "multi/k4_two_uavs", 2)
     assert demos.actions.tolist() == actions == demos.expert.tolist()
-    assert env.world is not None and demos.users == env.world.distinct_users
+    assert demos.users == users
 
 
 def test_collection_is_deterministic() -> None:
@@ -304,18 +311,9 @@ def test_seeds_of_large_teams_are_apart_and_small_teams_keep_theirs() -> None:
 def test_coordinated_labels_are_the_coordinated_policys_episode() -> None:
     demos = _collect(teams=[4], noise=0.0, episodes=1, expert="coordinated",
                      scenario="families/mixed")  # fmt: skip
-    env = CoverageParallelEnv("families/mixed", n_uavs=4, **SMALL)
-    pol = CoordinatedPolicy()
-    seed = demo_seed(5, 4, 0)
-    obs, _ = env.reset(seed=seed)
-    pol.reset(env, seed)
-    actions = []
-    while env.agents:
-        act = pol.act(env, obs)
-        actions += [act[a] for a in env.agents]
-        obs, *_ = env.step(act)
+    actions, users = _policy_episode(CoordinatedPolicy(), "families/mixed", 4)
     assert demos.actions.tolist() == actions == demos.expert.tolist()
-    assert env.world is not None and demos.users == env.world.distinct_users
+    assert demos.users == users
     # the look-ahead planner labels otherwise (on this episode)
     other = _collect(teams=[4], noise=0.0, episodes=1, scenario="families/mixed")
     assert other.expert.tolist() != actions
