@@ -274,6 +274,19 @@ def test_a_run_on_a_scenario_family_resumes_exactly(tmp_path: Path, monkeypatch)
     assert "scenario_config" not in meta
 
 
+#: Copies of 1-4 UAVs that learn from demonstrations first.
+DEMOS = dict(
+    scenario="families/mixed",
+    overrides={"obs": "demand"},
+    all_teams=True,
+    n_envs=4,
+    timesteps=600,
+    demo_episodes=2,
+    pretrain_steps=30,
+    demo_batch=8,
+)
+
+
 @pytest.mark.slow
 def test_a_run_that_learns_from_demonstrations_on_every_team_size_resumes_exactly(
     tmp_path: Path, monkeypatch
@@ -281,16 +294,7 @@ def test_a_run_that_learns_from_demonstrations_on_every_team_size_resumes_exactl
     # copies of 1-4 UAVs, pre-training, then a demonstration minibatch in every gradient step:
     # the resumed run reads the same demonstrations from the run folder and keeps its
     # checkpoint's weights
-    changes = dict(
-        scenario="families/mixed",
-        overrides={"obs": "demand"},
-        all_teams=True,
-        n_envs=4,
-        timesteps=600,
-        demo_episodes=2,
-        pretrain_steps=30,
-        demo_batch=8,
-    )
+    changes = DEMOS
     whole = train(tiny(tmp_path / "whole", **changes))
     info = json.loads((whole / "train_info.json").read_text())
     assert (
@@ -318,17 +322,7 @@ def test_a_dagger_run_resumes_from_its_demonstrations_file_or_rebuilds_them_exac
     tmp_path: Path, monkeypatch, capsys
 ) -> None:
     # a DAgger round: the demonstrations depend on the pre-trained weights
-    changes = dict(
-        scenario="families/mixed",
-        overrides={"obs": "demand"},
-        all_teams=True,
-        n_envs=4,
-        timesteps=600,
-        demo_episodes=2,
-        pretrain_steps=30,
-        dagger_rounds=1,
-        demo_batch=8,
-    )
+    changes = {**DEMOS, "dagger_rounds": 1}
     whole = train(tiny(tmp_path / "whole", **changes))
     assert (whole / DEMOS_NAME).is_file()
     real_probe = callbacks.probe_policy
