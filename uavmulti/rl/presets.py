@@ -94,7 +94,7 @@ MULTI_UAV_DEFAULTS: dict[str, Any] = {"batch_size": 128, "n_steps": 3}
 #: scale). Its budgets are those of worlds of thousands of users and tens of UAVs on a 2-core
 #: CPU in about an hour and 4 GB: demonstrations counted in transitions (8,000 per team size and
 #: round; a 32-UAV episode of 150 slots holds 4,800, and a row of ``demand_pyramid`` is 4 kB),
-#: 10,000 pre-training steps per round, 300,000 DQN transitions, a replay buffer of 100,000,
+#: 10,000 pre-training steps per round, 1,000,000 DQN transitions, a replay buffer of 100,000,
 #: fewer and shorter probes, and the evaluation after training (20 episodes) beside the
 #: coordinated planner.
 VARYING_LATTICE: dict[str, dict[str, Any]] = {
@@ -104,7 +104,7 @@ VARYING_LATTICE: dict[str, dict[str, Any]] = {
         "demo_episodes": 60,
         "demo_transitions": 8_000,
         "pretrain_steps": 10_000,
-        "timesteps": 300_000,
+        "timesteps": 1_000_000,
         "buffer_size": 100_000,
         "eval_every": 50_000,
         "probe_episodes": 16,
