@@ -28,7 +28,7 @@ from ..io import atomic_path
 from ..scenario import Scenario, ScenarioFamily, load_scenario
 from .config import TrainConfig, scenario_overrides
 from .loader import read_metadata
-from .model_zip import METADATA_FORMAT, METADATA_NAME
+from .model_zip import METADATA_FORMAT, METADATA_NAME, MODEL_KINDS
 from .networks import network_record
 from .training_reward import training_reward
 
@@ -77,7 +77,7 @@ def model_metadata(
     depends = tuple(other.observation_space(other.possible_agents[0]).shape) != tuple(space.shape)
     return {
         "format": METADATA_FORMAT,
-        "kind": "uavmulti-dqn",
+        "kind": MODEL_KINDS[cfg.algo],
         "uavmulti_version": __version__,
         "scenario": env.scenario.name,
         "n_uavs": env.n_uavs,

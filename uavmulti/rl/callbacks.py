@@ -142,7 +142,7 @@ class RunCallback(BaseCallback):
                 total=cfg.timesteps if in_steps else cfg.episodes,
                 initial=int(self.model.num_timesteps) if in_steps else len(self.curve),
                 unit="transition" if in_steps else "episode",
-                desc=f"dqn-{cfg.net}",
+                desc=f"{cfg.algo}-{cfg.net}",
             )
 
     def _on_training_end(self) -> None:

@@ -27,6 +27,7 @@ from typing import Any
 
 from ..scenario import Scenario, ScenarioFamily, load_scenario
 from .device import check_device_name
+from .learners import LearnerSettings, check_learner
 from .training_reward import training_reward
 
 __all__ = [
@@ -51,8 +52,9 @@ __all__ = [
 
 
 @dataclass
-class TrainConfig:
-    """Every hyperparameter of a DQN run. Counts in "transitions" are over all UAVs and env copies."""
+class TrainConfig(LearnerSettings):
+    """Every hyperparameter of a run (the learner and PPO's: :class:`LearnerSettings`). Counts in
+    "transitions" are over all UAVs and env copies."""
 
     scenario: str = "paper/large_var_k4"
     """Bundled scenario name or YAML path."""
@@ -400,6 +402,7 @@ def validate_config(cfg: TrainConfig) -> TrainConfig:
         raise ValueError("dagger_rounds: needs pre-training (pretrain_steps > 0)")
     check_device_name(cfg.device)
     training_reward(cfg.reward)
+    check_learner(cfg)
     return cfg
 
 
@@ -448,12 +451,12 @@ def training_budget(cfg: TrainConfig, slots: int, n_uavs: int) -> int:
 
 
 def run_dir_for(cfg: TrainConfig, scenario: Scenario | ScenarioFamily | None = None) -> Path:
-    """The run folder of ``cfg``: ``out`` or ``runs_dir/<scenario, / -> _>__dqn-<net>__<seed>``
+    """The run folder of ``cfg``: ``out`` or ``runs_dir/<scenario, / -> _>__<algo>-<net>__<seed>``
     (``scenario``: ``cfg.scenario`` already loaded; None: loaded here)."""
     if cfg.out:
         return Path(cfg.out)
     name = load_scenario(scenario or cfg.scenario).name.replace("/", "_")
-    return Path(cfg.runs_dir) / f"{name}__dqn-{cfg.net}__{cfg.seed}"
+    return Path(cfg.runs_dir) / f"{name}__{cfg.algo}-{cfg.net}__{cfg.seed}"
 
 
 def _team_range(scenario: Scenario | ScenarioFamily) -> tuple[int, int] | None:

@@ -39,6 +39,7 @@ from .model_zip import (
     MAX_NETWORK_PARAMETERS,
     METADATA_FORMAT,
     METADATA_NAME,
+    MODEL_KINDS,
     MODEL_MEMBERS,
     WEIGHTS_NAME,
     ModelFileError,
@@ -51,6 +52,8 @@ __all__ = [
     "ModelFileError",
     "LoadedModel",
     "load_model",
+    "LoadedPPO",
+    "load_ppo_model",
     "read_metadata",
     "MAX_MODEL_BYTES",
     "MAX_METADATA_BYTES",
@@ -105,8 +108,8 @@ def _check_metadata(meta: Any, path: Path) -> dict[str, Any]:
 
     if not isinstance(meta, dict):
         raise fail(path, f"{METADATA_NAME}: expected a JSON object, got {type(meta).__name__}")
-    if meta.get("kind") != "uavmulti-dqn":
-        raise bad("kind", "'uavmulti-dqn'")
+    if meta.get("kind") not in MODEL_KINDS.values():
+        raise bad("kind", " or ".join(repr(k) for k in MODEL_KINDS.values()))
     if not _int(meta.get("format"), 1, METADATA_FORMAT):
         raise bad("format", f"a layout version from 1 to {METADATA_FORMAT}")
     if not isinstance(meta.get("scenario"), str) or not meta["scenario"]:
@@ -256,8 +259,12 @@ def declared_parameters(meta: dict[str, Any], path: Path) -> int:
         raise fail(
             path, f"{METADATA_NAME}: network.extractor_kwargs: sizes of an unexpected form"
         ) from None
-    sizes = [features, *pkw["net_arch"], meta["n_actions"]]
-    head = sum(_linear(a, b) for a, b in zip(sizes, sizes[1:], strict=False))
+    # a DQN's Q-head; a PPO model's actor and critic heads
+    outputs = [meta["n_actions"]] + ([1] if meta["kind"] == MODEL_KINDS["ppo"] else [])
+    head = 0
+    for out in outputs:
+        sizes = [features, *pkw["net_arch"], out]
+        head += sum(_linear(a, b) for a, b in zip(sizes, sizes[1:], strict=False))
     total = extractor + head
     if total > MAX_NETWORK_PARAMETERS:
         network = meta.get("network") or {}
@@ -392,12 +399,101 @@ def load_model(path: str | Path) -> LoadedModel:
     process's global state (torch threads, random generators) alone.
     """
     path = Path(path)
-    with open_model_zip(path) as zf:
-        meta = _parse_metadata(read_member(zf, METADATA_NAME, path), path)
-        raw = read_member(zf, WEIGHTS_NAME, path)
+    meta, raw = _read(path)
+    if meta["kind"] != MODEL_KINDS["dqn"]:
+        raise fail(path, f"a {meta['kind']} model, not a DQN (evaluate it with --policy learned)")
     q_net = _build_q_net(meta, path)
     tensors = _match(_load_tensors(raw, path), q_net, path)
     q_net = q_net.to_empty(device="cpu")
     q_net.load_state_dict(tensors, strict=True)
     q_net.train(False)
     return LoadedModel(path=path, meta=meta, q_net=q_net)
+
+
+def _read(path: Path) -> tuple[dict[str, Any], bytes]:
+    """The checked metadata and the raw weights member of model ``path``."""
+    with open_model_zip(path) as zf:
+        meta = _parse_metadata(read_member(zf, METADATA_NAME, path), path)
+        return meta, read_member(zf, WEIGHTS_NAME, path)
+
+
+# ---------------------------------------------------------------------------------- PPO
+
+
+@dataclass(frozen=True)
+class LoadedPPO:
+    """A PPO model read by :func:`load_ppo_model`: its metadata and its actor-critic (eval mode)."""
+
+    path: Path
+    meta: dict[str, Any]
+    net: Any
+    """:class:`uavmulti.rl.ppo.ActorCritic`: observations -> action logits (``net.value``: values)."""
+
+
+#: Copies of the feature extractor that SB3's PPO policy saves beside ``features_extractor``.
+_EXTRACTOR_COPIES = ("pi_features_extractor", "vf_features_extractor")
+
+
+def _build_actor_critic(meta: dict[str, Any], path: Path) -> Any:
+    """The recorded actor-critic on torch's ``meta`` device (shapes only, no memory, no RNG)."""
+    import gymnasium as gym
+    import numpy as np
+    import torch
+
+    from .ppo import build_actor_critic
+
+    space = gym.spaces.Box(-np.inf, np.inf, shape=tuple(meta["obs_shape"]), dtype=np.float32)
+    pkw = _policy_kwargs(meta, space, path)
+    try:
+        with torch.device("meta"):
+            extractor = pkw["features_extractor_class"](
+                space, **pkw.get("features_extractor_kwargs", {})
+            )
+            return build_actor_critic(extractor, pkw["net_arch"], meta["n_actions"], "meta")
+    except (ValueError, TypeError, RuntimeError) as exc:
+        raise fail(path, f"cannot build its network {meta['net']!r} ({exc})") from None
+
+
+def _match_ppo(state: dict[str, Any], net: Any, path: Path) -> dict[str, Any]:
+    """The tensors of ``state`` the actor-critic takes, checked against its names, shapes and
+    dtypes; SB3's copies of the extractor must be absent or equal to ``features_extractor``."""
+    import torch
+
+    expected = {k: (tuple(v.shape), v.dtype) for k, v in net.state_dict().items()}
+    own = {k: v for k, v in state.items() if k.partition(".")[0] not in _EXTRACTOR_COPIES}
+    for what, names in (
+        ("no tensor", set(expected) - set(own)),
+        ("unexpected tensor", set(own) - set(expected)),
+    ):
+        if names:
+            raise fail(path, f"{WEIGHTS_NAME}: {what} {min(names)} (not the recorded network)")
+    for key, (shape, dtype) in expected.items():
+        got = own[key]
+        if tuple(got.shape) != shape or got.dtype != dtype:
+            raise fail(
+                path,
+                f"{WEIGHTS_NAME}: {key} has shape {tuple(got.shape)} {got.dtype}, the recorded "
+                f"network needs {shape} {dtype}",
+            )
+        if not bool(torch.isfinite(got).all()):
+            raise fail(path, f"{WEIGHTS_NAME}: {key} holds NaN or infinite values")
+    for key in sorted(set(state) - set(own)):
+        twin = "features_extractor." + key.partition(".")[2]
+        if twin not in own or not torch.equal(state[key], own[twin]):
+            raise fail(path, f"{WEIGHTS_NAME}: {key} is not a copy of {twin}")
+    return own
+
+
+def load_ppo_model(path: str | Path) -> LoadedPPO:
+    """Read PPO model ``path`` safely (as :func:`load_model` reads a DQN): its metadata and its
+    actor-critic (CPU, eval mode); a one-line :class:`ModelFileError` otherwise."""
+    path = Path(path)
+    meta, raw = _read(path)
+    if meta["kind"] != MODEL_KINDS["ppo"]:
+        raise fail(path, f"a {meta['kind']} model, not a PPO one")
+    net = _build_actor_critic(meta, path)
+    tensors = _match_ppo(_load_tensors(raw, path), net, path)
+    net = net.to_empty(device="cpu")
+    net.load_state_dict(tensors, strict=True)
+    net.train(False)
+    return LoadedPPO(path=path, meta=meta, net=net)

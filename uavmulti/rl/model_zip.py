@@ -29,6 +29,7 @@ __all__ = [
     "MAX_MODEL_BYTES",
     "MAX_METADATA_BYTES",
     "MAX_NETWORK_PARAMETERS",
+    "MODEL_KINDS",
     "MODEL_MEMBERS",
     "WEIGHTS_NAME",
     "fail",
@@ -38,6 +39,8 @@ __all__ = [
 
 #: Name of the metadata file inside a model zip (written by :mod:`uavmulti.rl.artifacts`).
 METADATA_NAME = "uavmulti.json"
+#: The metadata's ``kind`` of a model by the learner that trained it (``TrainConfig.algo``).
+MODEL_KINDS = {"dqn": "uavmulti-dqn", "ppo": "uavmulti-ppo"}
 #: Version of the metadata layout (fields added later are optional: a reader must not need them).
 METADATA_FORMAT = 1
 #: Largest model file, largest decompressed member, largest sum of decompressed members.

@@ -1,4 +1,4 @@
-"""Training a DQN: :func:`train_run` (train or resume and say how it ended), :func:`train`
+"""Training a DQN or PPO: :func:`train_run` (train or resume and say how it ended), :func:`train`
 (the same, the run folder only) and :func:`build_model` (the vector env and the model).
 
 The path: ``uavmulti.parallel_env`` -> SuperSuit (:mod:`uavmulti.rl.vec_env`) -> SB3 ``DQN``
@@ -6,11 +6,13 @@ The path: ``uavmulti.parallel_env`` -> SuperSuit (:mod:`uavmulti.rl.vec_env`) ->
 UAV and env copy). SB3 counts ``learning_starts``, ``target_update_interval`` and ``eval_every``
 in transitions over all UAVs and copies; ``train_freq`` counts vector steps. The budget is
 ``cfg.timesteps`` transitions, or ``cfg.episodes`` episodes of the scenario's T
-(:func:`uavmulti.rl.config.training_budget`). The training env
+(:func:`uavmulti.rl.config.training_budget`). ``cfg.algo`` ``ppo`` trains SB3's PPO instead
+(:mod:`uavmulti.rl.ppo`) on the same vector env, with the same probes, checkpoints, resume and
+run folder (demonstrations are the DQN's only). The training env
 gets the run's training reward (:mod:`uavmulti.rl.training_reward`); the probes see the
 scenario as it is. ``cfg.device`` picks the torch device (:mod:`uavmulti.rl.device`).
 
-A run folder (``runs/<scenario>__dqn-<net>__<seed>/`` or ``out``) gets ``model.zip`` (with
+A run folder (``runs/<scenario>__<algo>-<net>__<seed>/`` or ``out``) gets ``model.zip`` (with
 ``uavmulti.json``, see :mod:`uavmulti.rl.artifacts`), ``checkpoints/``
 (:mod:`uavmulti.rl.checkpoints`), ``learning_curve.csv``, ``train_info.json`` and ``tb/``
 (TensorBoard, when installed). :func:`train_run` does not evaluate: its caller writes the figures
@@ -59,6 +61,7 @@ from .config import TrainConfig, training_overrides
 from .device import torch_threads
 from .dqn import UavDQN, new_dqn
 from .networks import policy_kwargs_for
+from .ppo import UavPPO, new_ppo
 from .pretraining import demonstrations_of_a_resumed_run, learn_from_demonstrations
 from .training_reward import training_reward
 from .training_run import TrainingRun, resolve_run
@@ -98,7 +101,8 @@ def build_model(
     checkpoint: dict[str, Any] | None = None,
     tensorboard_log: str | None = None,
 ) -> tuple[Any, Any]:
-    """The (new or checkpointed) DQN of a run and its vector env: ``(model, venv)``.
+    """The (new or checkpointed) model of a run (``cfg.algo``) and its vector env:
+    ``(model, venv)``.
 
     ``run``: a resolved run, or a configuration to resolve (:func:`resolve_run`). A new model:
     ``seed`` (default ``cfg.seed``) seeds the network, the replay sampling, ε-greedy and the env
@@ -124,6 +128,8 @@ def build_model(
         teams=list(run.teams) if run.teams else None,
     )
     set_random_seed(seed)
+    if cfg.algo == "ppo":
+        return _build_ppo(run, venv, pkw, seed, checkpoint, tensorboard_log), venv
     if checkpoint:
         with warnings.catch_warnings():
             # SB3 warns that n_steps is "ignored" on load: the saved replay_buffer_kwargs hold it
@@ -139,6 +145,26 @@ def build_model(
         model = new_dqn(cfg, venv, pkw, tensorboard_log, device=run.device)
         _seed_everything(model, seed)
     return model, venv
+
+
+def _build_ppo(
+    run: TrainingRun,
+    venv: Any,
+    pkw: dict[str, Any],
+    seed: int,
+    checkpoint: dict[str, Any] | None,
+    tensorboard_log: str | None,
+) -> UavPPO:
+    """:func:`build_model`'s PPO: new (seeded) or the checkpoint's with every generator."""
+    if checkpoint:
+        model = UavPPO.load(
+            checkpoint["model"], env=venv, device=run.device, tensorboard_log=tensorboard_log
+        )
+        checkpoints.restore_rng(model, checkpoint["rng"])
+        return model
+    model = new_ppo(run.cfg, venv, pkw, tensorboard_log, run.env.slots, device=run.device)
+    _seed_everything(model, seed)
+    return model
 
 
 def identical_observation_warning(run: TrainingRun | TrainConfig) -> str | None:
@@ -211,12 +237,12 @@ def _finished_model(folder: Path, total: int) -> dict[str, Any] | None:
 
 
 def train(cfg: TrainConfig) -> Path:
-    """Train a DQN per ``cfg``; the run folder (``model.zip`` inside). See :func:`train_run`."""
+    """Train a model per ``cfg``; the run folder (``model.zip`` inside). See :func:`train_run`."""
     return train_run(cfg).run
 
 
 def train_run(cfg: TrainConfig) -> TrainOutcome:
-    """Train (or resume) a DQN per ``cfg`` and say how it ended (:class:`TrainOutcome`).
+    """Train (or resume) a model per ``cfg`` and say how it ended (:class:`TrainOutcome`).
 
     Bad input (configuration, scenario, a resume folder that does not match its ``state.json``
     or whose settings differ) raises a one-line ValueError.
@@ -266,7 +292,7 @@ def _tensorboard_folder(run: TrainingRun) -> str | None:
 
 def _model_and_demonstrations(
     run: TrainingRun, state: dict[str, Any]
-) -> tuple[UavDQN, Any, dict[str, Any] | None]:
+) -> tuple[UavDQN | UavPPO, Any, dict[str, Any] | None]:
     """Phase 2: the model (new, or the checkpoint's ``state``) with its demonstrations: a fresh
     run learns from the planner; a resumed run gets the demonstrations it had, rebuilt before
     the checkpoint restores every generator. ``(model, venv, what the demonstrations did)``."""
@@ -285,7 +311,7 @@ def _model_and_demonstrations(
         )
     if demos is not None:
         model.use_demonstrations(demos, cfg.demo_batch, cfg.demo_margin, cfg.demo_weight)
-    elif not state:
+    elif not state and cfg.algo == "dqn":
         info = learn_from_demonstrations(cfg, model, run.demo_teams)
     return model, venv, info
 
@@ -298,7 +324,7 @@ def _scratch(run: TrainingRun) -> UavDQN:
     return model
 
 
-def _learn(run: TrainingRun, model: UavDQN, venv: Any, cb: RunCallback, fresh: bool) -> bool:
+def _learn(run: TrainingRun, model: UavDQN | UavPPO, venv: Any, cb: RunCallback, fresh: bool) -> bool:
     """Phase 3: SB3's loop until the budget is spent (True) or a stop request (False); a second
     Ctrl-C ends it at once (KeyboardInterrupt, the last checkpoint kept)."""
     remaining = max(run.budget - int(model.num_timesteps), 0)
@@ -310,7 +336,7 @@ def _learn(run: TrainingRun, model: UavDQN, venv: Any, cb: RunCallback, fresh: b
                     total_timesteps=remaining,
                     callback=cb,
                     log_interval=10,
-                    tb_log_name="dqn",
+                    tb_log_name=run.cfg.algo,
                     reset_num_timesteps=fresh,
                 )
             else:  # the checkpoint is the end of training: only the final steps are left
@@ -332,7 +358,7 @@ def _learn(run: TrainingRun, model: UavDQN, venv: Any, cb: RunCallback, fresh: b
 
 def _finish(
     run: TrainingRun,
-    model: UavDQN,
+    model: UavDQN | UavPPO,
     cb: RunCallback,
     meta: dict[str, Any],
     demo_info: dict[str, Any] | None,

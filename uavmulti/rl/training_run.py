@@ -57,8 +57,8 @@ class TrainingRun:
 
     @property
     def title(self) -> str:
-        """``<scenario>: dqn-<net>``, the title of the learning curve and the report."""
-        return f"{self.env.scenario.name}: dqn-{self.cfg.net}"
+        """``<scenario>: <algo>-<net>``, the title of the learning curve and the report."""
+        return f"{self.env.scenario.name}: {self.cfg.algo}-{self.cfg.net}"
 
     @property
     def demo_teams(self) -> list[int]:

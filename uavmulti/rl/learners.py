@@ -1,0 +1,130 @@
+"""Which learner trains a run, and PPO's settings: :class:`LearnerSettings`, :func:`check_learner`.
+
+:class:`~uavmulti.rl.config.TrainConfig` takes its ``algo`` field and the ``ppo_*`` fields from
+:class:`LearnerSettings` (their defaults live here, once). Learners by name (:data:`ALGOS`):
+``dqn`` (SB3's DQN, :mod:`uavmulti.rl.dqn`) and ``ppo`` (SB3's PPO, :mod:`uavmulti.rl.ppo`) are
+implemented, each with one network shared by every UAV; the other names are reserved
+(:data:`PLANNED`) and refused in one line.
+
+PPO counts like the DQN: ``timesteps`` are transitions over all UAVs and env copies; a rollout
+takes ``ppo_n_steps`` *vector* steps, ``ppo_n_steps × n_envs × n_uavs`` transitions. By default
+a rollout is :data:`ROLLOUT_EPISODES` whole episodes of every copy, so each rollout starts at
+an episode's end: a clean point for checkpoints, resume and Ctrl-C
+(:mod:`uavmulti.rl.callbacks`). ``gamma``, ``net``, ``net_arch``, ``n_envs``, the probes, the
+checkpoints, the reward and the device are shared with the DQN; the DQN's replay, ε and
+demonstration fields are unused by PPO (demonstrations are refused).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any
+
+__all__ = [
+    "ALGOS",
+    "PLANNED",
+    "ROLLOUT_EPISODES",
+    "LearnerSettings",
+    "check_algo",
+    "check_learner",
+    "ppo_batch_size",
+    "ppo_rollout_steps",
+]
+
+#: The learners that train today.
+ALGOS: tuple[str, ...] = ("dqn", "ppo")
+#: Names reserved for learners to come -> why they are not here yet.
+PLANNED: dict[str, str] = {
+    "maskable_ppo": "needs sb3-contrib (pip install 'sb3-contrib==2.9.2'), not installed with uavmulti",
+    "mappo": "not available yet (a centralised critic; use --algo ppo, one shared network)",
+    "ippo": "not available yet (use --algo ppo: PPO with one network shared by the UAVs)",
+    "qmix": "not available yet (use --algo dqn)",
+    "vdn": "not available yet (use --algo dqn)",
+    "iql": "not available yet (use --algo dqn: one Q-network shared by the UAVs)",
+}
+#: Episodes of every env copy in a PPO rollout when ``ppo_n_steps`` is None.
+ROLLOUT_EPISODES = 4
+
+
+@dataclass(kw_only=True)
+class LearnerSettings:
+    """The learner of a run and PPO's hyperparameters (fields of ``TrainConfig``)."""
+
+    algo: str = "dqn"
+    """Learner: ``dqn`` or ``ppo`` (one network shared by every UAV)."""
+    ppo_n_steps: int | None = None
+    """PPO: vector steps per rollout (None: ``ROLLOUT_EPISODES`` episodes of the scenario's T)."""
+    ppo_batch_size: int | None = None
+    """PPO: minibatch size in transitions (None: a quarter of the rollout)."""
+    ppo_epochs: int = 10
+    """PPO: passes over each rollout."""
+    ppo_lr: float = 3e-4
+    """PPO: Adam learning rate (constant)."""
+    gae_lambda: float = 0.95
+    """PPO: λ of the generalised advantage estimate."""
+    clip_range: float = 0.2
+    """PPO: clipping of the probability ratio."""
+    ent_coef: float = 0.01
+    """PPO: weight of the entropy bonus."""
+    vf_coef: float = 0.5
+    """PPO: weight of the value loss."""
+    ppo_max_grad_norm: float = 0.5
+    """PPO: gradient clipping."""
+
+
+def check_algo(name: Any, where: str = "algo") -> str:
+    """``name`` when it is a learner of :data:`ALGOS`; else a one-line ValueError
+    (``<where> mappo: not available yet ...``)."""
+    if name in ALGOS:
+        return str(name)
+    if name in PLANNED:
+        raise ValueError(f"{where} {name}: {PLANNED[name]}")
+    known = ", ".join([*ALGOS, *PLANNED])
+    raise ValueError(f"{where}: unknown learner {name!r} (known: {known})")
+
+
+def check_learner(cfg: Any) -> None:
+    """Check ``algo`` and the PPO fields of a configuration; a one-line ValueError naming the
+    field."""
+    check_algo(cfg.algo)
+    for name in ("ppo_n_steps", "ppo_batch_size"):
+        value = getattr(cfg, name)
+        if value is not None and (type(value) is not int or value < 1):
+            raise ValueError(f"{name}: expected a positive number or None, got {value!r}")
+    if cfg.ppo_batch_size == 1:
+        raise ValueError("ppo_batch_size: expected at least 2 (advantages are normalised)")
+    if type(cfg.ppo_epochs) is not int or cfg.ppo_epochs < 1:
+        raise ValueError(f"ppo_epochs: expected a positive number, got {cfg.ppo_epochs!r}")
+    ranges = {
+        "ppo_lr": (0.0, math.inf, False),
+        "gae_lambda": (0.0, 1.0, True),
+        "clip_range": (0.0, math.inf, False),
+        "ent_coef": (0.0, math.inf, True),
+        "vf_coef": (0.0, math.inf, False),
+        "ppo_max_grad_norm": (0.0, math.inf, False),
+    }
+    for name, (low, high, closed) in ranges.items():
+        value = getattr(cfg, name)
+        ok = isinstance(value, int | float) and not isinstance(value, bool)
+        ok = ok and math.isfinite(value) and value <= high
+        ok = ok and (value >= low if closed else value > low)
+        if not ok:
+            what = f"[{low:g}, {high:g}]" if high < math.inf else f"a finite number > {low:g}"
+            if closed and high == math.inf:
+                what = f"a finite number >= {low:g}"
+            raise ValueError(f"{name}: expected {what}, got {value!r}")
+    if cfg.algo != "dqn" and cfg.demo_episodes:
+        raise ValueError(
+            f"demo_episodes: learning from demonstrations is for --algo dqn, not {cfg.algo}"
+        )
+
+
+def ppo_rollout_steps(cfg: Any, slots: int) -> int:
+    """Vector steps per PPO rollout: ``ppo_n_steps``, or :data:`ROLLOUT_EPISODES` × ``slots``."""
+    return cfg.ppo_n_steps or ROLLOUT_EPISODES * slots
+
+
+def ppo_batch_size(cfg: Any, rollout_transitions: int) -> int:
+    """PPO's minibatch: ``ppo_batch_size``, or a quarter of the rollout (at least 2)."""
+    return cfg.ppo_batch_size or max(2, rollout_transitions // 4)
