@@ -265,7 +265,7 @@ def render_report(
     sizes, all_users = _sizes(cfg, any_res)
     first, e = any_res["seed"], any_res["episodes"]
     lines = [
-        f"# DQN on `{scn}` — dqn-{cfg.net}, preset `{cfg.preset}`, seed {cfg.seed}",
+        f"# DQN on `{scn}` — {cfg.algo}-{cfg.net}, preset `{cfg.preset}`, seed {cfg.seed}",
         "",
         f"{sizes[0].upper()}{sizes[1:]}. Evaluation: {plural(e, 'episode')}, "
         f"{f'seed {first}' if e == 1 else f'seeds {first}..{first + e - 1}'} "
@@ -308,9 +308,11 @@ def evaluate_and_report(run: Path, cfg: TrainConfig, train_wall_s: float | None 
         if name == "lookahead":
             kw = {"horizon": LOOKAHEAD_HORIZON}
         out = run / f"results_{name}.json"
+        # the run's model (a PPO one through ``learned``) in the row and file named dqn
+        policy = "learned" if name == "dqn" and cfg.algo != "dqn" else name
         results[name] = evaluate(
             cfg.scenario,
-            name,
+            policy,
             episodes=cfg.eval_episodes,
             seed=cfg.eval_seed,
             n_uavs=cfg.n_uavs,

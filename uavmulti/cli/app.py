@@ -258,7 +258,9 @@ def _episode_parser(
     p.add_argument(
         "--n-uavs", type=positive_int, default=None, metavar="K", help="override uavs.count"
     )
-    p.add_argument("--model", default=None, metavar="FILE", help="model file (policy dqn)")
+    p.add_argument(
+        "--model", default=None, metavar="FILE", help="model file (policy dqn or learned)"
+    )
     p.add_argument(
         "--allow-other-scenario",
         action="store_true",

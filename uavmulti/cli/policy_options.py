@@ -29,8 +29,11 @@ __all__ = [
 
 #: torch threads for running a ``dqn`` policy (training's default, ``TrainConfig.threads``).
 DQN_THREADS = 1
-#: The policies that run a network: ``dqn`` on a file, ``generalist`` on the bundled model.
-NETWORK_POLICIES = ("dqn", "generalist")
+#: The policies that run a network: ``dqn`` and ``learned`` on a file, ``generalist`` on the
+#: bundled model.
+NETWORK_POLICIES = ("dqn", "generalist", "learned")
+#: The policies that take ``--model``.
+MODEL_POLICIES = ("dqn", "learned")
 
 
 @contextlib.contextmanager
@@ -121,8 +124,8 @@ def flag_options(args: argparse.Namespace) -> dict[str, Any]:
     and ``--device`` give (each an error with a policy it is not for)."""
     kwargs: dict[str, Any] = {}
     if args.model is not None:
-        if args.policy != "dqn":
-            raise CLIError(f"--model is for --policy dqn, not {args.policy!r}")
+        if args.policy not in MODEL_POLICIES:
+            raise CLIError(f"--model is for --policy dqn or learned, not {args.policy!r}")
         kwargs["model"] = args.model
     if args.policy in NETWORK_POLICIES and getattr(args, "allow_other_scenario", False):
         kwargs["allow_other_scenario"] = True
@@ -130,7 +133,9 @@ def flag_options(args: argparse.Namespace) -> dict[str, Any]:
         kwargs["time_limit"] = args.oracle_time_limit
     if args.device is not None:
         if args.policy not in NETWORK_POLICIES:
-            raise CLIError(f"--device is for --policy dqn or generalist, not {args.policy!r}")
+            raise CLIError(
+                f"--device is for --policy dqn, learned or generalist, not {args.policy!r}"
+            )
         from ..rl.device import resolve_device
 
         resolve_device(args.device, "--device")  # `cuda` without a GPU: one line, before any work

@@ -17,7 +17,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from ..arg_types import non_negative_int, positive_float, positive_int
+from ..arg_types import non_negative_float, non_negative_int, positive_float, positive_int
 from ..rl.config import (
     PRESETS,
     TrainConfig,
@@ -28,6 +28,7 @@ from ..rl.config import (
     varying_team,
 )
 from ..rl.device import DEVICES
+from ..rl.learners import ALGOS, PLANNED, check_algo
 from ..rl.networks import NETWORKS
 from ..rl.train import TrainOutcome, train_run
 from ..scenario import parse_overrides
@@ -83,6 +84,9 @@ def preset_help_values() -> dict[str, Any]:
 #: default to them.
 _BASE = TrainConfig()
 
+#: What the ``--algo`` help quotes.
+_ALGO_HELP = {"done": " or ".join(ALGOS), "planned": ", ".join(PLANNED)}
+
 #: Field metadata of a help text that quotes the presets.
 _QUOTES = {"help_values": preset_help_values}
 
@@ -93,6 +97,8 @@ class TrainArgs:
 
     scenario: str = _BASE.scenario
     """bundled scenario name (paper/large_var_k4) or YAML file"""
+    algo: str = field(default=_BASE.algo, metadata={"help_values": lambda: _ALGO_HELP})
+    """learner, one network shared by every UAV: {done} ({planned}: not available yet, refused)"""
     preset: str = field(default=_BASE.preset, metadata={"choices": sorted(PRESETS), **_QUOTES})
     """hyperparameter preset: default (ours, measured), paper (the paper's CNN, lr {paper.lr:g}, {paper.episodes} episodes) or generalist (an informed DQN on the {generalist.obs} observation that learns from the look-ahead planner first: {generalist.demo_episodes} planner episodes per team size, {generalist.pretrain_steps:,} pre-training steps, {generalist.dagger_rounds} DAgger rounds; then {generalist.timesteps:,} transitions on every team size of a family)"""
     net: str | None = field(default=None, metadata={"choices": NET_CHOICES, **_QUOTES})
@@ -131,6 +137,14 @@ class TrainArgs:
     """gradient steps on the demonstrations alone before the DQN's own training, and again after each DAgger round (default: the preset's, {by.pretrain_steps})"""
     device: str = field(default=_BASE.device, metadata={"choices": list(DEVICES)})
     """torch device of training: auto (a CUDA GPU when torch sees one, else the CPU), cpu or cuda (an error without a GPU); results on the CPU are reproducible bit for bit on the same machine and library build"""
+    ppo_n_steps: int | None = field(default=None, metadata={"type": positive_int})
+    """PPO: vector steps per rollout (default: 4 episodes of the scenario's T, so every rollout starts at a clean point for checkpoints)"""
+    ppo_epochs: int = field(default=_BASE.ppo_epochs, metadata={"type": positive_int})
+    """PPO: passes over each rollout"""
+    ppo_lr: float = field(default=_BASE.ppo_lr, metadata={"type": positive_float})
+    """PPO: Adam learning rate (constant)"""
+    ent_coef: float = field(default=_BASE.ent_coef, metadata={"type": non_negative_float})
+    """PPO: weight of the entropy bonus"""
     bundled_table: bool | None = field(default=None, metadata=_QUOTES)
     """end the report with a table over every bundled scenario: the model beside greedy, greedy-seq, the look-ahead planner and the oracle (minutes of evaluation); default: on for a generalist run with the preset's full budget ({generalist.timesteps:,} transitions, {generalist.demo_episodes} planner episodes per team size, {generalist.pretrain_steps:,} pre-training steps), off for a smaller try and for the other presets"""
 
@@ -156,6 +170,11 @@ def config_from_args(
         args = from_namespace(TrainArgs, args)
     over = {**parse_overrides(args.set), **(overrides or {})}
     values: dict[str, Any] = {
+        "algo": check_algo(args.algo, "--algo"),
+        "ppo_n_steps": args.ppo_n_steps,
+        "ppo_epochs": args.ppo_epochs,
+        "ppo_lr": args.ppo_lr,
+        "ent_coef": args.ent_coef,
         "scenario": args.scenario,
         "net": args.net,
         "episodes": args.episodes,

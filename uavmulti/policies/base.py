@@ -80,6 +80,7 @@ POLICIES: dict[str, Callable[..., Policy]] = {}
 _LAZY = {
     "dqn": "uavmulti.policies.dqn",
     "generalist": "uavmulti.policies.generalist",
+    "learned": "uavmulti.policies.learned",
     "oracle": "uavmulti.policies.oracle",
 }
 

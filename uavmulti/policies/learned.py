@@ -1,0 +1,86 @@
+"""``learned``: any model the project trains (a DQN or a PPO), one network shared by all UAVs.
+
+``make_policy("learned", model="runs/x/model.zip")`` reads the model's ``uavmulti.json``
+(through the safe loader, :mod:`uavmulti.rl.loader`: nothing in the file is unpickled) and
+returns the policy of its learner: a DQN model gives :class:`~uavmulti.policies.dqn.DQNPolicy`
+(as ``dqn``), a PPO model :class:`PPOPolicy`. Both refuse, at ``reset``, an env the model was
+not trained for, with the same one-line rules (:func:`~uavmulti.policies.dqn.check_compatible`).
+
+:class:`PPOPolicy` acts with the actor's most probable action (``deterministic``, the default;
+ties: the lowest action index) or samples the actor's distribution with the policy's own
+generator (``deterministic=False``).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from .base import Policy, register_policy
+from .dqn import DQNPolicy
+
+if TYPE_CHECKING:
+    from ..envs.coverage import CoverageParallelEnv
+
+__all__ = ["PPOPolicy", "make_learned"]
+
+
+class PPOPolicy(DQNPolicy):
+    """A trained PPO model's actor: the argmax of its logits, or a sample of its distribution.
+    Scenario checks and observation overrides as :class:`~uavmulti.policies.dqn.DQNPolicy`'s."""
+
+    name = "ppo"
+
+    def __init__(
+        self,
+        model: str | Path | None = None,
+        deterministic: bool = True,
+        allow_other_scenario: bool = False,
+        device: str = "cpu",
+        **_: Any,
+    ) -> None:
+        if model is None:
+            raise ValueError("policy 'learned': needs a model file (--model runs/.../model.zip)")
+        from ..rl.device import resolve_device
+        from ..rl.loader import load_ppo_model
+
+        self.device = resolve_device(device)
+        loaded = load_ppo_model(model)  # tensors and JSON only
+        self.path = loaded.path
+        self.meta = loaded.meta
+        self.q_net = loaded.net.to(self.device)  # logits: its argmax is the greedy action
+        self.deterministic = bool(deterministic)
+        self.allow_other_scenario = bool(allow_other_scenario)
+        self.epsilon = 0.0
+        self._checked: Any = None
+
+    def probabilities(self, observations: np.ndarray) -> np.ndarray:
+        """The actor's action probabilities for a batch of observations ``(batch, n_actions)``."""
+        import torch
+
+        with torch.no_grad():
+            obs = torch.as_tensor(observations, dtype=torch.float32, device=self.device)
+            return self.q_net.probabilities(obs).cpu().numpy()
+
+    def act(self, env: CoverageParallelEnv, observations: dict[str, np.ndarray]) -> dict[str, int]:
+        if self.deterministic:
+            return super().act(env, observations)
+        agents = list(observations)
+        probs = self.probabilities(np.stack([observations[a] for a in agents])).astype(np.float64)
+        acts = [int(self.rng.choice(len(p), p=p / p.sum())) for p in probs]
+        return dict(zip(agents, acts, strict=True))
+
+
+@register_policy("learned")
+def make_learned(model: str | Path | None = None, deterministic: bool = True, **kwargs: Any) -> Policy:
+    """Factory registered as ``learned``: the policy of the model's learner (module docstring)."""
+    if model is None:
+        raise ValueError("policy 'learned': needs a model file (--model runs/.../model.zip)")
+    from ..rl.loader import read_metadata
+    from ..rl.model_zip import MODEL_KINDS
+
+    kind = read_metadata(model)["kind"]
+    cls = PPOPolicy if kind == MODEL_KINDS["ppo"] else DQNPolicy
+    return cls(model=model, deterministic=deterministic, **kwargs)
