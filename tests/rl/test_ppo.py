@@ -88,7 +88,14 @@ def test_ppo_kwargs_make_whole_episode_rollouts_and_quarter_minibatches() -> Non
 
 
 @pytest.mark.parametrize(
-    ("net", "obs"), [("mlp", None), ("cnn", None), ("rnn", None), ("map", "map"), ("mlp", "team")]
+    ("net", "obs"),
+    [
+        ("mlp", None),
+        pytest.param("cnn", None, marks=pytest.mark.slow),
+        pytest.param("rnn", None, marks=pytest.mark.slow),
+        pytest.param("map", "map", marks=pytest.mark.slow),
+        pytest.param("mlp", "team", marks=pytest.mark.slow),
+    ],
 )
 def test_the_safe_format_gives_exactly_sb3s_action_probabilities(
     tmp_path: Path, net: str, obs: str | None
@@ -193,7 +200,7 @@ def test_a_ppo_run_writes_the_run_folder_and_its_report(tmp_path: Path) -> None:
     for name in ("model.zip", "learning_curve.csv", "report.md", "train_info.json"):
         assert (out.run / name).is_file(), name
     results = json.loads((out.run / "results_dqn.json").read_text())
-    assert results["policy"]["name"] == "ppo"
+    assert results["policy"] == "ppo"
     info = json.loads((out.run / "train_info.json").read_text())
     assert info["kind"] == "uavmulti-ppo" and info["timesteps"] == 640
     assert info["config"]["algo"] == "ppo" and len(info["probes"]) == 7  # 100, 200, .. 600, end

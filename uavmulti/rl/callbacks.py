@@ -165,7 +165,7 @@ class RunCallback(BaseCallback):
         assert self.next_probe is not None
         if self.num_timesteps >= self.next_probe:
             self.next_probe += cfg.eval_every
-            if self.num_timesteps >= cfg.learning_starts:
+            if self.num_timesteps >= self.model.learning_starts:
                 self.probe()
         if len(self.curve) >= self.next_ckpt:
             self.next_ckpt += cfg.checkpoint_every

@@ -3,7 +3,8 @@
 :class:`UavPPO` is SB3's PPO (same updates) with what the run's callback and checkpoints read
 of a model: :attr:`UavPPO.q_net` (the network whose argmax is the greedy action: here the
 actor's logits, :class:`ActorCritic`), ``exploration_rate`` (0: PPO explores by sampling its
-policy) and ``replay_buffer`` (None: PPO keeps none between rollouts). :func:`new_ppo` builds
+policy), ``learning_starts`` (0: probes from the start) and ``replay_buffer`` (None: PPO keeps
+none between rollouts). :func:`new_ppo` builds
 one from a :class:`~uavmulti.rl.config.TrainConfig` (:func:`ppo_kwargs`: the SB3 arguments).
 
 The network: the run's feature extractor (:mod:`uavmulti.rl.networks`, shared by the actor
@@ -76,6 +77,7 @@ class UavPPO(PPO):
 
     exploration_rate: float = 0.0
     replay_buffer: Any = None
+    learning_starts: int = 0
 
     @property
     def q_net(self) -> ActorCritic:
