@@ -249,3 +249,18 @@ def test_a_checkpointed_ppo_loads_as_ppo(tmp_path: Path) -> None:
     venv.close()
     assert isinstance(model, UavPPO) and model.replay_buffer is None
     assert model.q_net(torch.zeros((1, 10, 5))).shape == (1, 9)
+
+
+@pytest.mark.slow
+def test_an_exported_ppo_policy_keeps_the_actor_and_critic_only(ppo_run: Path, tmp_path) -> None:
+    from uavmulti.rl.artifacts import export_policy
+
+    src = ppo_run / "model.zip"
+    a = export_policy(src, tmp_path / "a.zip")
+    assert a.read_bytes() == export_policy(src, tmp_path / "b.zip").read_bytes()
+    assert sorted(zipfile.ZipFile(a).namelist()) == sorted([METADATA_NAME, "policy.pth"])
+    assert not any(k.startswith(("pi_", "vf_")) for k in _tensors(a))
+    obs = torch.rand((12, 10, 5), generator=torch.Generator().manual_seed(0))
+    with torch.no_grad():
+        want = load_ppo_model(src).net.probabilities(obs)
+        assert torch.equal(load_ppo_model(a).net.probabilities(obs), want)

@@ -116,29 +116,36 @@ def save_model(model: Any, path: str | Path, meta: dict[str, Any]) -> Path:
 
 def export_policy(src: str | Path, dst: str | Path) -> Path:
     """Write to ``dst`` (atomically) the model ``src`` as evaluation reads it: ``uavmulti.json``
-    and the Q-network's tensors only, deflated. The target network, the optimizer state and
-    SB3's ``data`` are left out (a quarter of a training run's ``model.zip``: what ships with the
-    package). ``src`` is read through the safe loader; the metadata gains ``exported_from``
-    (the source's sha256). The same source gives the same bytes."""
+    and the network's tensors only, deflated: a DQN's Q-network, a PPO model's actor and critic
+    (its extractor once). The target network, the optimizer state and SB3's ``data`` are left
+    out (a quarter of a training run's ``model.zip``: what ships with the package). ``src`` is
+    read through the safe loader; the metadata gains ``exported_from`` (the source's sha256).
+    The same source gives the same bytes."""
     import hashlib
     import io
 
     import torch
 
-    from .loader import load_model
-    from .model_zip import WEIGHTS_NAME
+    from .loader import load_model, load_ppo_model
+    from .model_zip import MODEL_KINDS, WEIGHTS_NAME
 
     src, dst = Path(src), Path(dst)
-    loaded = load_model(src)
+    if read_metadata(src)["kind"] == MODEL_KINDS["ppo"]:
+        ppo = load_ppo_model(src)
+        loaded_meta, kept = ppo.meta, f"{WEIGHTS_NAME} (actor and critic)"
+        state = {k: v.detach().clone() for k, v in ppo.net.state_dict().items()}
+    else:
+        dqn = load_model(src)
+        loaded_meta, kept = dqn.meta, f"{WEIGHTS_NAME} (q_net only)"
+        state = {f"q_net.{k}": v.detach().clone() for k, v in dqn.q_net.state_dict().items()}
     meta = {
-        **loaded.meta,
+        **loaded_meta,
         "exported_from": {
             "sha256": hashlib.sha256(src.read_bytes()).hexdigest(),
-            "kept": [METADATA_NAME, f"{WEIGHTS_NAME} (q_net only)"],
+            "kept": [METADATA_NAME, kept],
         },
     }
     weights = io.BytesIO()
-    state = {f"q_net.{k}": v.detach().clone() for k, v in loaded.q_net.state_dict().items()}
     torch.save(state, weights)
     with atomic_path(dst, suffix=".zip") as tmp:
         with zipfile.ZipFile(tmp, "w") as zf:

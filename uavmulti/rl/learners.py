@@ -110,7 +110,7 @@ def check_learner(cfg: Any) -> None:
         ok = ok and math.isfinite(value) and value <= high
         ok = ok and (value >= low if closed else value > low)
         if not ok:
-            what = f"[{low:g}, {high:g}]" if high < math.inf else f"a finite number > {low:g}"
+            what = f"a number in [{low:g}, {high:g}]" if high < math.inf else f"a finite number > {low:g}"
             if closed and high == math.inf:
                 what = f"a finite number >= {low:g}"
             raise ValueError(f"{name}: expected {what}, got {value!r}")

@@ -1,0 +1,107 @@
+"""The learner and PPO's settings: the names that train, the ones refused in one line, the
+range of every PPO field, and the run folder named after the learner."""
+
+from __future__ import annotations
+
+import re
+from dataclasses import replace
+from pathlib import Path
+
+import pytest
+
+from uavmulti.cli.app import main
+from uavmulti.rl.config import TrainConfig, preset, run_dir_for, validate_config
+from uavmulti.rl.learners import ALGOS, PLANNED, LearnerSettings, check_algo
+
+
+def test_the_learners_that_train_and_the_reserved_names() -> None:
+    assert ALGOS == ("dqn", "ppo")
+    assert set(PLANNED) == {"maskable_ppo", "mappo", "ippo", "qmix", "vdn", "iql"}
+    for name in ALGOS:
+        assert check_algo(name) == name
+    with pytest.raises(ValueError, match=r"^--algo mappo: not available yet"):
+        check_algo("mappo", "--algo")
+    with pytest.raises(ValueError, match=r"^algo maskable_ppo: needs sb3-contrib"):
+        check_algo("maskable_ppo")
+    with pytest.raises(ValueError, match="unknown learner 'a2c'"):
+        check_algo("a2c")
+
+
+def test_the_default_is_the_dqn_and_its_folder_name_is_unchanged() -> None:
+    cfg = preset("default")
+    assert cfg.algo == "dqn"
+    assert run_dir_for(cfg) == Path("runs/paper_large_var_k4__dqn-mlp__0")
+    assert run_dir_for(replace(cfg, algo="ppo")) == Path("runs/paper_large_var_k4__ppo-mlp__0")
+
+
+def test_ppo_fields_have_their_defaults_once() -> None:
+    cfg, base = TrainConfig(), LearnerSettings()
+    for name in ("ppo_n_steps", "ppo_batch_size", "ppo_epochs", "ppo_lr", "gae_lambda"):
+        assert getattr(cfg, name) == getattr(base, name)
+    assert TrainConfig("paper/mobile_k4").scenario == "paper/mobile_k4"  # positional still works
+
+
+@pytest.mark.parametrize(
+    ("field", "value", "match"),
+    [
+        ("algo", "qmix", "algo qmix: not available yet"),
+        ("ppo_n_steps", 0, "ppo_n_steps: expected a positive number or None"),
+        ("ppo_batch_size", 1, "ppo_batch_size: expected at least 2"),
+        ("ppo_batch_size", 2.5, "ppo_batch_size: expected a positive number"),
+        ("ppo_epochs", 0, "ppo_epochs: expected a positive number"),
+        ("ppo_lr", 0.0, "ppo_lr: expected a finite number > 0"),
+        ("ppo_lr", float("inf"), "ppo_lr: expected a finite number > 0"),
+        ("gae_lambda", 1.5, "gae_lambda: expected a number in [0, 1]"),
+        ("gae_lambda", float("nan"), "gae_lambda: expected a number in [0, 1]"),
+        ("clip_range", 0, "clip_range: expected a finite number > 0"),
+        ("ent_coef", -0.1, "ent_coef: expected a finite number >= 0"),
+        ("vf_coef", True, "vf_coef: expected a finite number > 0"),
+        ("ppo_max_grad_norm", -1.0, "ppo_max_grad_norm: expected a finite number > 0"),
+    ],
+)
+def test_bad_ppo_settings_are_refused_naming_the_field(field: str, value, match: str) -> None:
+    with pytest.raises(ValueError, match=re.escape(match)):
+        validate_config(replace(TrainConfig(algo="ppo"), **{field: value}))
+
+
+def test_limits_are_accepted() -> None:
+    validate_config(TrainConfig(algo="ppo", gae_lambda=0.0, ent_coef=0.0, ppo_batch_size=2))
+    validate_config(TrainConfig(algo="ppo", gae_lambda=1.0))
+
+
+def test_demonstrations_are_for_the_dqn() -> None:
+    with pytest.raises(ValueError, match="demo_episodes: learning from demonstrations is for"):
+        preset("generalist", algo="ppo")
+    assert preset("generalist").demo_episodes > 0  # the DQN keeps them
+
+
+@pytest.mark.parametrize(
+    ("algo", "match"),
+    [
+        ("mappo", "uavmulti: error: --algo mappo: not available yet"),
+        ("iql", "uavmulti: error: --algo iql: not available yet"),
+        ("maskable_ppo", "uavmulti: error: --algo maskable_ppo: needs sb3-contrib"),
+        ("nope", "uavmulti: error: --algo: unknown learner 'nope'"),
+    ],
+)
+def test_algo_errors_are_one_line_exit_2(algo: str, match: str, tmp_path: Path, capsys) -> None:
+    argv = ["train", "paper/large_var_k4", "--algo", algo, "--timesteps", "10"]
+    assert main([*argv, "--out", str(tmp_path / "run")]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and err.startswith(match), err
+    assert not (tmp_path / "run").exists()
+
+
+def test_ppo_flags_reach_the_configuration() -> None:
+    from uavmulti.cli.train_args import config_from_args
+    from uavmulti.cli.dataclass_cli import parse_dataclass
+    from uavmulti.cli.train_args import TrainArgs
+
+    args = parse_dataclass(
+        TrainArgs,
+        ["--algo", "ppo", "--ppo-n-steps", "50", "--ppo-epochs", "3", "--ppo-lr", "1e-4", "--ent-coef", "0"],
+    )
+    cfg = config_from_args(args)
+    assert (cfg.algo, cfg.ppo_n_steps, cfg.ppo_epochs, cfg.ppo_lr, cfg.ent_coef) == (
+        "ppo", 50, 3, 1e-4, 0.0
+    )
