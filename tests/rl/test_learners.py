@@ -93,15 +93,10 @@ def test_algo_errors_are_one_line_exit_2(algo: str, match: str, tmp_path: Path, 
 
 
 def test_ppo_flags_reach_the_configuration() -> None:
-    from uavmulti.cli.train_args import config_from_args
     from uavmulti.cli.dataclass_cli import parse_dataclass
-    from uavmulti.cli.train_args import TrainArgs
+    from uavmulti.cli.train_args import TrainArgs, config_from_args
 
-    args = parse_dataclass(
-        TrainArgs,
-        ["--algo", "ppo", "--ppo-n-steps", "50", "--ppo-epochs", "3", "--ppo-lr", "1e-4", "--ent-coef", "0"],
-    )
-    cfg = config_from_args(args)
-    assert (cfg.algo, cfg.ppo_n_steps, cfg.ppo_epochs, cfg.ppo_lr, cfg.ent_coef) == (
-        "ppo", 50, 3, 1e-4, 0.0
-    )
+    argv = "--algo ppo --ppo-n-steps 50 --ppo-epochs 3 --ppo-lr 1e-4 --ent-coef 0".split()
+    cfg = config_from_args(parse_dataclass(TrainArgs, argv))
+    got = (cfg.algo, cfg.ppo_n_steps, cfg.ppo_epochs, cfg.ppo_lr, cfg.ent_coef)
+    assert got == ("ppo", 50, 3, 1e-4, 0.0)

@@ -167,7 +167,9 @@ def test_poisoned_or_mismatched_ppo_files_are_refused(ppo_run: Path, tmp_path: P
         load_ppo_model(bad)
     meta = json.loads(zipfile.ZipFile(model).read(METADATA_NAME))
     as_dqn = _rewrite(
-        model, tmp_path / "as_dqn.zip", **{METADATA_NAME: json.dumps({**meta, "kind": "uavmulti-dqn"}).encode()}
+        model,
+        tmp_path / "as_dqn.zip",
+        **{METADATA_NAME: json.dumps({**meta, "kind": "uavmulti-dqn"}).encode()},
     )
     with pytest.raises(ModelFileError, match="unexpected tensor"):
         load_model(as_dqn)  # PPO tensors under DQN metadata

@@ -74,7 +74,9 @@ class PPOPolicy(DQNPolicy):
 
 
 @register_policy("learned")
-def make_learned(model: str | Path | None = None, deterministic: bool = True, **kwargs: Any) -> Policy:
+def make_learned(
+    model: str | Path | None = None, deterministic: bool = True, **kwargs: Any
+) -> Policy:
     """Factory registered as ``learned``: the policy of the model's learner (module docstring)."""
     if model is None:
         raise ValueError("policy 'learned': needs a model file (--model runs/.../model.zip)")

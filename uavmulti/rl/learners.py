@@ -96,24 +96,15 @@ def check_learner(cfg: Any) -> None:
         raise ValueError("ppo_batch_size: expected at least 2 (advantages are normalised)")
     if type(cfg.ppo_epochs) is not int or cfg.ppo_epochs < 1:
         raise ValueError(f"ppo_epochs: expected a positive number, got {cfg.ppo_epochs!r}")
-    ranges = {
-        "ppo_lr": (0.0, math.inf, False),
-        "gae_lambda": (0.0, 1.0, True),
-        "clip_range": (0.0, math.inf, False),
-        "ent_coef": (0.0, math.inf, True),
-        "vf_coef": (0.0, math.inf, False),
-        "ppo_max_grad_norm": (0.0, math.inf, False),
-    }
-    for name, (low, high, closed) in ranges.items():
+    for name in ("ppo_lr", "clip_range", "vf_coef", "ppo_max_grad_norm", "ent_coef", "gae_lambda"):
         value = getattr(cfg, name)
-        ok = isinstance(value, int | float) and not isinstance(value, bool)
-        ok = ok and math.isfinite(value) and value <= high
-        ok = ok and (value >= low if closed else value > low)
-        if not ok:
-            what = f"a number in [{low:g}, {high:g}]" if high < math.inf else f"a finite number > {low:g}"
-            if closed and high == math.inf:
-                what = f"a finite number >= {low:g}"
-            raise ValueError(f"{name}: expected {what}, got {value!r}")
+        real = type(value) in (int, float) and math.isfinite(value)
+        if name == "gae_lambda" and not (real and 0 <= value <= 1):
+            raise ValueError(f"{name}: expected a number in [0, 1], got {value!r}")
+        if name == "ent_coef" and not (real and value >= 0):
+            raise ValueError(f"{name}: expected a finite number >= 0, got {value!r}")
+        if name not in ("gae_lambda", "ent_coef") and not (real and value > 0):
+            raise ValueError(f"{name}: expected a finite number > 0, got {value!r}")
     if cfg.algo != "dqn" and cfg.demo_episodes:
         raise ValueError(
             f"demo_episodes: learning from demonstrations is for --algo dqn, not {cfg.algo}"

@@ -324,7 +324,9 @@ def _scratch(run: TrainingRun) -> UavDQN:
     return model
 
 
-def _learn(run: TrainingRun, model: UavDQN | UavPPO, venv: Any, cb: RunCallback, fresh: bool) -> bool:
+def _learn(
+    run: TrainingRun, model: UavDQN | UavPPO, venv: Any, cb: RunCallback, fresh: bool
+) -> bool:
     """Phase 3: SB3's loop until the budget is spent (True) or a stop request (False); a second
     Ctrl-C ends it at once (KeyboardInterrupt, the last checkpoint kept)."""
     remaining = max(run.budget - int(model.num_timesteps), 0)
