@@ -217,8 +217,13 @@ def test_the_same_seed_gives_the_same_weights(ppo_run: Path, tmp_path: Path) -> 
 
 
 @pytest.mark.slow
-def test_ctrl_c_then_resume_equals_an_uninterrupted_run(tmp_path: Path, monkeypatch) -> None:
-    whole = train(tiny(tmp_path / "whole", keep_best=False))
+@pytest.mark.parametrize(("n_steps", "at"), [(None, 320), (15, 210)])
+def test_ctrl_c_then_resume_equals_an_uninterrupted_run(
+    tmp_path: Path, monkeypatch, n_steps: int | None, at: int
+) -> None:
+    """Default rollouts (4 whole episodes) and rollouts of 15 slots, which stop in the middle
+    of the copies' 20-slot episodes: the checkpoint at the next rollout's start replays them."""
+    whole = train(tiny(tmp_path / "whole", keep_best=False, ppo_n_steps=n_steps))
     calls = {"n": 0}
     real_probe = callbacks.probe_policy
 
@@ -229,12 +234,13 @@ def test_ctrl_c_then_resume_equals_an_uninterrupted_run(tmp_path: Path, monkeypa
         return real_probe(*args, **kwargs)
 
     monkeypatch.setattr(callbacks, "probe_policy", ctrl_c_probe)
-    cfg = tiny(tmp_path / "run", keep_best=False)
+    cfg = tiny(tmp_path / "run", keep_best=False, ppo_n_steps=n_steps)
     out = train_run(cfg)
     monkeypatch.setattr(callbacks, "probe_policy", real_probe)
     assert out.status == "interrupted"
     state = json.loads((out.run / "checkpoints" / "state.json").read_text())
-    assert state["num_timesteps"] == 320  # the end of the second rollout: a clean point
+    assert state["num_timesteps"] == at  # the start of the rollout after the Ctrl-C
+    assert any("actions" in c for c in state["rng"]["env_copies"]) == (n_steps is not None)
     assert train_run(replace(cfg, resume=True)).status == "finished"
     for member in ("policy.pth", "policy.optimizer.pth"):
         assert _same(whole / "model.zip", out.run / "model.zip", member), member

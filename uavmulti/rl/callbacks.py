@@ -10,7 +10,9 @@ slot of an episode (of any env copy), when SB3 has stored that slot's transition
 gradient steps and reset the copies that ended, and before any action of the next slot. Copies
 whose episodes have the same length end together; where T varies (a scenario family) the
 others are in the middle of an episode, which a resumed run replays from the copy's reset
-record and its actions so far (:mod:`uavmulti.rl.vec_env`). A run resumed from there continues
+record and its actions so far (:mod:`uavmulti.rl.vec_env`). A learner without a replay buffer
+(PPO) has learned from all it collected when a rollout starts, so the start of every rollout is
+a clean point, whether or not an episode just ended. A run resumed from there continues
 as if it had never stopped (see :mod:`uavmulti.rl.checkpoints`). A stop request
 (:meth:`RunCallback.request_stop`, e.g. from Ctrl-C) is served at the next clean point: a
 checkpoint, then :class:`StopTraining`. Nothing here assumes a fixed T: the curve has a row
@@ -149,7 +151,9 @@ class RunCallback(BaseCallback):
         self.close_bar()
 
     def _on_rollout_start(self) -> None:
-        if self.at_boundary and (self.ckpt_due or self.stop_requested):
+        # a learner without a replay buffer (PPO) has used up its rollout: any start is clean
+        clean = self.at_boundary or self.model.replay_buffer is None
+        if clean and (self.ckpt_due or self.stop_requested):
             self.ckpt_due = False
             self.save_checkpoint()
             if self.stop_requested:
