@@ -201,8 +201,11 @@ def test_a_ppo_run_writes_the_run_folder_and_its_report(tmp_path: Path) -> None:
     assert out.status == "finished" and out.title.endswith(": ppo-mlp")
     for name in ("model.zip", "learning_curve.csv", "report.md", "train_info.json"):
         assert (out.run / name).is_file(), name
-    results = json.loads((out.run / "results_dqn.json").read_text())
+    results = json.loads((out.run / "results_ppo.json").read_text())
     assert results["policy"] == "ppo"
+    report = (out.run / "report.md").read_text()
+    assert report.startswith("# PPO on `paper/large_var_k4` — ppo-mlp")
+    assert "| ppo |" in report and "deterministic PPO (the actor's likeliest action)" in report
     info = json.loads((out.run / "train_info.json").read_text())
     assert info["kind"] == "uavmulti-ppo" and info["timesteps"] == 640
     assert info["config"]["algo"] == "ppo" and len(info["probes"]) == 7  # 100, 200, .. 600, end

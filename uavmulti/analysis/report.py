@@ -72,8 +72,17 @@ def observation_kind(mode: str) -> str:
     return f"{kind} (observation `{mode}`: {sees})"
 
 
-def _beats(name: str, base: dict[str, Any], dqn: dict[str, Any], all_users: str) -> str | None:
-    """Where baseline ``name`` does better than the DQN (users, ``all_users`` = Pr(U = N),
+#: The trained model's name in the report (its row and results file; its title) by learner.
+LEARNERS = {
+    "dqn": ("dqn", "DQN", "argmax Q"),
+    "ppo": ("ppo", "PPO", "the actor's likeliest action"),
+}
+
+
+def _beats(
+    name: str, base: dict[str, Any], dqn: dict[str, Any], all_users: str, learner: str = "DQN"
+) -> str | None:
+    """Where baseline ``name`` does better than the model (users, ``all_users`` = Pr(U = N),
     delay), or None."""
     wins = []
     pairs = (
@@ -89,7 +98,7 @@ def _beats(name: str, base: dict[str, Any], dqn: dict[str, Any], all_users: str)
             wins.append(f"{label} ({_fmt(b, nd)} vs {_fmt(d, nd)})")
     if not wins:
         return None
-    return f"**{name} beats the DQN** on {', '.join(wins)}."
+    return f"**{name} beats the {learner}** on {', '.join(wins)}."
 
 
 def paper_claim(scenario: str) -> str:
@@ -169,23 +178,24 @@ def _results_table(results: dict[str, dict[str, Any]]) -> list[str]:
 def _verdict(
     cfg: TrainConfig, scn: str, results: dict[str, dict[str, Any]], all_users: str
 ) -> list[str]:
-    """The DQN against greedy and against each other policy it beats; the paper's claim."""
+    """The model against greedy and against each other policy it beats; the paper's claim."""
+    key, label, _ = LEARNERS[cfg.algo]
     lines = []
-    if "dqn" in results and "greedy" in results:
-        d = results["dqn"]["summary"]["distinct_users_mean"]
+    if key in results and "greedy" in results:
+        d = results[key]["summary"]["distinct_users_mean"]
         g = results["greedy"]["summary"]["distinct_users_mean"]
         rel = 100.0 * (d - g) / g if g else math.nan
         lines.append(
-            f"**Ours:** DQN covers {_fmt(abs(rel))} % {'more' if rel >= 0 else 'fewer'} distinct users than greedy "
-            f"({_fmt(d)} vs {_fmt(g)}); {all_users} {_fmt(results['dqn']['summary']['p_all_users'], 2)} "
+            f"**Ours:** {label} covers {_fmt(abs(rel))} % {'more' if rel >= 0 else 'fewer'} distinct users than greedy "
+            f"({_fmt(d)} vs {_fmt(g)}); {all_users} {_fmt(results[key]['summary']['p_all_users'], 2)} "
             f"vs {_fmt(results['greedy']['summary']['p_all_users'], 2)}."
         )
-    if "dqn" in results:
-        dqn = results["dqn"]["summary"]
+    if key in results:
+        dqn = results[key]["summary"]
         wins = [
-            _beats(name, res["summary"], dqn, all_users)
+            _beats(name, res["summary"], dqn, all_users, label)
             for name, res in results.items()
-            if name != "dqn"
+            if name != key
         ]
         lines += [w for w in wins if w]
     if cfg.preset == "paper":
@@ -196,12 +206,13 @@ def _verdict(
 def _training(
     cfg: TrainConfig, results: dict[str, dict[str, Any]], train_info: dict[str, Any]
 ) -> list[str]:
-    """What the DQN sees and was trained on; its best probe."""
-    mode = (results.get("dqn", {}).get("policy_info") or {}).get("obs_mode") or cfg.obs
+    """What the model sees and was trained on; its best probe."""
+    key, label, _ = LEARNERS[cfg.algo]
+    mode = (results.get(key, {}).get("policy_info") or {}).get("obs_mode") or cfg.obs
     reward = train_info.get("train_reward") or {"name": cfg.reward}
     why = f": {reward['description']}" if reward.get("description") else ""
     lines = [
-        f"**The DQN is {observation_kind(str(mode))}**; trained on the reward "
+        f"**The {label} is {observation_kind(str(mode))}**; trained on the reward "
         f"`{reward['name']}`{why} (evaluated on the scenario's own metrics).",
         "",
     ]
@@ -264,12 +275,13 @@ def render_report(
     scn = any_res["scenario"]
     sizes, all_users = _sizes(cfg, any_res)
     first, e = any_res["seed"], any_res["episodes"]
+    _, label, acts = LEARNERS[cfg.algo]
     lines = [
-        f"# DQN on `{scn}` — {cfg.algo}-{cfg.net}, preset `{cfg.preset}`, seed {cfg.seed}",
+        f"# {label} on `{scn}` — {cfg.algo}-{cfg.net}, preset `{cfg.preset}`, seed {cfg.seed}",
         "",
         f"{sizes[0].upper()}{sizes[1:]}. Evaluation: {plural(e, 'episode')}, "
         f"{f'seed {first}' if e == 1 else f'seeds {first}..{first + e - 1}'} "
-        "(the same user draws for every policy); deterministic DQN (argmax Q).",
+        f"(the same user draws for every policy); deterministic {label} ({acts}).",
         "",
         *_results_table(results),
         "",
@@ -302,14 +314,15 @@ def evaluate_and_report(run: Path, cfg: TrainConfig, train_wall_s: float | None 
     results: dict[str, dict[str, Any]] = {}
     timings: dict[str, float] = {}
     paths: list[Path] = []
-    for name in ["dqn", *cfg.baselines]:
+    model = LEARNERS[cfg.algo][0]
+    for name in [model, *cfg.baselines]:
         t0 = time.perf_counter()
-        kw = {"model": str(run / "model.zip")} if name == "dqn" else None
+        kw = {"model": str(run / "model.zip")} if name == model else None
         if name == "lookahead":
             kw = {"horizon": LOOKAHEAD_HORIZON}
         out = run / f"results_{name}.json"
-        # the run's model (a PPO one through ``learned``) in the row and file named dqn
-        policy = "learned" if name == "dqn" and cfg.algo != "dqn" else name
+        # a model of another learner than the DQN runs as ``learned``
+        policy = "learned" if name == model and name != "dqn" else name
         results[name] = evaluate(
             cfg.scenario,
             policy,
