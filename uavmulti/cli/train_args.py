@@ -122,7 +122,7 @@ class TrainArgs:
     eval_seed: int = field(default=_BASE.eval_seed, metadata={"type": non_negative_int})
     """first evaluation seed (episode i uses eval_seed + i, the same for every policy; default 0, with every preset)"""
     out: str | None = None
-    """run folder (default runs_dir/<scenario>__dqn-<net>__<seed>)"""
+    """run folder (default runs_dir/<scenario>__<algo>-<net>__<seed>)"""
     runs_dir: str = _BASE.runs_dir
     """parent folder of the run folders named automatically"""
     resume: bool = _BASE.resume

@@ -133,7 +133,7 @@ class TrainConfig(LearnerSettings):
     """Policies evaluated beside the DQN on the same seeds (``lookahead``: the planner with
     h = 2)."""
     out: str | None = None
-    """Run folder (None: ``runs_dir/<scenario>__dqn-<net>__<seed>``)."""
+    """Run folder (None: ``runs_dir/<scenario>__<algo>-<net>__<seed>``)."""
     runs_dir: str = "runs"
     """Parent folder of run folders named automatically."""
     resume: bool = False
