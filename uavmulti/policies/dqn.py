@@ -219,18 +219,22 @@ class DQNPolicy(Policy):
         if model is None:
             raise ValueError("policy 'dqn': needs a model file (--model runs/.../model.zip)")
         from ..rl.device import resolve_device
-        from ..rl.loader import load_model
 
         self.device = resolve_device(device)  # auto, cpu or cuda; any model loads on any device
-
-        loaded = load_model(model)  # tensors and JSON only: nothing in the file is unpickled
-        self.path = loaded.path
-        self.meta = loaded.meta
-        self.q_net = loaded.q_net.to(self.device)
+        # tensors and JSON only: nothing in the file is unpickled
+        self.path, self.meta, net, self.epsilon = self._read(model)
+        self.q_net = net.to(self.device)
         self.deterministic = bool(deterministic)
         self.allow_other_scenario = bool(allow_other_scenario)
-        self.epsilon = loaded.epsilon
         self._checked: Any = None  # the env last checked (an object, not its id: ids are reused)
+
+    def _read(self, model: str | Path) -> tuple[Path, dict[str, Any], Any, float]:
+        """``(path, metadata, network, ε)`` of the model file, read safely: the network's
+        argmax is the greedy action."""
+        from ..rl.loader import load_model
+
+        loaded = load_model(model)
+        return loaded.path, loaded.meta, loaded.q_net, loaded.epsilon
 
     def env_overrides(self, scenario: Any) -> dict[str, Any]:
         """Scenario overrides an env needs to feed this model: for a model trained on a scenario

@@ -33,28 +33,12 @@ class PPOPolicy(DQNPolicy):
 
     name = "ppo"
 
-    def __init__(
-        self,
-        model: str | Path | None = None,
-        deterministic: bool = True,
-        allow_other_scenario: bool = False,
-        device: str = "cpu",
-        **_: Any,
-    ) -> None:
-        if model is None:
-            raise ValueError("policy 'learned': needs a model file (--model runs/.../model.zip)")
-        from ..rl.device import resolve_device
+    def _read(self, model: str | Path) -> tuple[Path, dict[str, Any], Any, float]:
+        """The PPO model's actor-critic (its logits' argmax is the greedy action); ε 0."""
         from ..rl.loader import load_ppo_model
 
-        self.device = resolve_device(device)
         loaded = load_ppo_model(model)  # tensors and JSON only
-        self.path = loaded.path
-        self.meta = loaded.meta
-        self.q_net = loaded.net.to(self.device)  # logits: its argmax is the greedy action
-        self.deterministic = bool(deterministic)
-        self.allow_other_scenario = bool(allow_other_scenario)
-        self.epsilon = 0.0
-        self._checked: Any = None
+        return loaded.path, loaded.meta, loaded.net, 0.0
 
     def probabilities(self, observations: np.ndarray) -> np.ndarray:
         """The actor's action probabilities for a batch of observations ``(batch, n_actions)``."""

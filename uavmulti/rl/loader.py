@@ -347,42 +347,47 @@ def _load_tensors(raw: bytes, path: Path) -> dict[str, Any]:
     return state
 
 
+def _check_tensors(
+    tensors: dict[str, Any], net: Any, path: Path, prefix: str, network: str
+) -> None:
+    """``tensors`` (named as in ``net``'s state dict) have exactly ``net``'s names, shapes and
+    dtypes, and finite values; the errors name a tensor as ``prefix + name`` and the network
+    as ``network``."""
+    import torch
+
+    expected = {k: (tuple(v.shape), v.dtype) for k, v in net.state_dict().items()}
+    for what, names in (
+        ("no tensor", set(expected) - set(tensors)),
+        ("unexpected tensor", set(tensors) - set(expected)),
+    ):
+        if names:
+            raise fail(path, f"{WEIGHTS_NAME}: {what} {prefix}{min(names)} (not {network})")
+    for key, (shape, dtype) in expected.items():
+        got = tensors[key]
+        if tuple(got.shape) != shape or got.dtype != dtype:
+            raise fail(
+                path,
+                f"{WEIGHTS_NAME}: {prefix}{key} has shape {tuple(got.shape)} {got.dtype}, "
+                f"{network} needs {shape} {dtype}",
+            )
+        if not bool(torch.isfinite(got).all()):
+            raise fail(path, f"{WEIGHTS_NAME}: {prefix}{key} holds NaN or infinite values")
+
+
 def _match(state: dict[str, Any], q_net: Any, path: Path) -> dict[str, Any]:
     """The ``q_net.*`` tensors of ``state``, checked against the network's names, shapes, dtypes.
 
     ``q_net_target.*`` (SB3 saves the target network too) must be absent or mirror ``q_net``."""
-    import torch
-
-    expected = {k: (tuple(v.shape), v.dtype) for k, v in q_net.state_dict().items()}
     groups: dict[str, dict[str, Any]] = {"q_net": {}, "q_net_target": {}}
     for key, value in state.items():
         head, _, rest = key.partition(".")
         if head not in groups or not rest:
             raise fail(path, f"{WEIGHTS_NAME}: unexpected tensor {key!r}")
         groups[head][rest] = value
+    network = f"the recorded network {_net_desc(q_net)}"
     for head, tensors in groups.items():
-        if head == "q_net_target" and not tensors:
-            continue
-        for what, names in (
-            ("no tensor", set(expected) - set(tensors)),
-            ("unexpected tensor", set(tensors) - set(expected)),
-        ):
-            if names:
-                raise fail(
-                    path,
-                    f"{WEIGHTS_NAME}: {what} {head}.{min(names)} (not the recorded network "
-                    f"{_net_desc(q_net)})",
-                )
-        for key, (shape, dtype) in expected.items():
-            got = tensors[key]
-            if tuple(got.shape) != shape or got.dtype != dtype:
-                raise fail(
-                    path,
-                    f"{WEIGHTS_NAME}: {head}.{key} has shape {tuple(got.shape)} {got.dtype}, the "
-                    f"recorded network {_net_desc(q_net)} needs {shape} {dtype}",
-                )
-            if not bool(torch.isfinite(got).all()):
-                raise fail(path, f"{WEIGHTS_NAME}: {head}.{key} holds NaN or infinite values")
+        if head != "q_net_target" or tensors:
+            _check_tensors(tensors, q_net, path, f"{head}.", network)
     return groups["q_net"]
 
 
@@ -459,24 +464,8 @@ def _match_ppo(state: dict[str, Any], net: Any, path: Path) -> dict[str, Any]:
     dtypes; SB3's copies of the extractor must be absent or equal to ``features_extractor``."""
     import torch
 
-    expected = {k: (tuple(v.shape), v.dtype) for k, v in net.state_dict().items()}
     own = {k: v for k, v in state.items() if k.partition(".")[0] not in _EXTRACTOR_COPIES}
-    for what, names in (
-        ("no tensor", set(expected) - set(own)),
-        ("unexpected tensor", set(own) - set(expected)),
-    ):
-        if names:
-            raise fail(path, f"{WEIGHTS_NAME}: {what} {min(names)} (not the recorded network)")
-    for key, (shape, dtype) in expected.items():
-        got = own[key]
-        if tuple(got.shape) != shape or got.dtype != dtype:
-            raise fail(
-                path,
-                f"{WEIGHTS_NAME}: {key} has shape {tuple(got.shape)} {got.dtype}, the recorded "
-                f"network needs {shape} {dtype}",
-            )
-        if not bool(torch.isfinite(got).all()):
-            raise fail(path, f"{WEIGHTS_NAME}: {key} holds NaN or infinite values")
+    _check_tensors(own, net, path, "", "the recorded network")
     for key in sorted(set(state) - set(own)):
         twin = "features_extractor." + key.partition(".")[2]
         if twin not in own or not torch.equal(state[key], own[twin]):
