@@ -404,22 +404,28 @@ def load_model(path: str | Path) -> LoadedModel:
     process's global state (torch threads, random generators) alone.
     """
     path = Path(path)
-    meta, raw = _read(path)
-    if meta["kind"] != MODEL_KINDS["dqn"]:
-        raise fail(path, f"a {meta['kind']} model, not a DQN (evaluate it with --policy learned)")
-    q_net = _build_q_net(meta, path)
-    tensors = _match(_load_tensors(raw, path), q_net, path)
-    q_net = q_net.to_empty(device="cpu")
-    q_net.load_state_dict(tensors, strict=True)
-    q_net.train(False)
+    why = "not a DQN (evaluate it with --policy learned)"
+    meta, q_net = _load_network(path, "dqn", why, _build_q_net, _match)
     return LoadedModel(path=path, meta=meta, q_net=q_net)
 
 
-def _read(path: Path) -> tuple[dict[str, Any], bytes]:
-    """The checked metadata and the raw weights member of model ``path``."""
+def _load_network(
+    path: Path, learner: str, refusal: str, build: Any, match: Any
+) -> tuple[dict[str, Any], Any]:
+    """``(metadata, network)`` of model ``path`` of ``learner``'s kind (else ``refusal``): the
+    network ``build(meta, path)`` makes on the meta device, filled on the CPU with the tensors
+    ``match(state, net, path)`` accepts, in eval mode."""
     with open_model_zip(path) as zf:
         meta = _parse_metadata(read_member(zf, METADATA_NAME, path), path)
-        return meta, read_member(zf, WEIGHTS_NAME, path)
+        raw = read_member(zf, WEIGHTS_NAME, path)
+    if meta["kind"] != MODEL_KINDS[learner]:
+        raise fail(path, f"a {meta['kind']} model, {refusal}")
+    net = build(meta, path)
+    tensors = match(_load_tensors(raw, path), net, path)
+    net = net.to_empty(device="cpu")
+    net.load_state_dict(tensors, strict=True)
+    net.train(False)
+    return meta, net
 
 
 # ---------------------------------------------------------------------------------- PPO
@@ -477,12 +483,5 @@ def load_ppo_model(path: str | Path) -> LoadedPPO:
     """Read PPO model ``path`` safely (as :func:`load_model` reads a DQN): its metadata and its
     actor-critic (CPU, eval mode); a one-line :class:`ModelFileError` otherwise."""
     path = Path(path)
-    meta, raw = _read(path)
-    if meta["kind"] != MODEL_KINDS["ppo"]:
-        raise fail(path, f"a {meta['kind']} model, not a PPO one")
-    net = _build_actor_critic(meta, path)
-    tensors = _match_ppo(_load_tensors(raw, path), net, path)
-    net = net.to_empty(device="cpu")
-    net.load_state_dict(tensors, strict=True)
-    net.train(False)
+    meta, net = _load_network(path, "ppo", "not a PPO one", _build_actor_critic, _match_ppo)
     return LoadedPPO(path=path, meta=meta, net=net)
