@@ -127,3 +127,26 @@ def test_a_ppo_model_is_refused_elsewhere_in_one_line(ppo_model, tmp_path: Path,
 def test_learned_needs_a_model(capsys) -> None:
     with pytest.raises(ValueError, match="needs a model file"):
         make_policy("learned")
+
+
+@pytest.mark.parametrize("deterministic", [True, False])
+def test_a_ppo_model_never_picks_a_masked_action(ppo_model, deterministic: bool) -> None:
+    """With ``observation.action_mask`` on and random starts (UAVs meet the edges), every
+    action the PPO policy takes is legal, sampled or not."""
+    model = str(ppo_model[0])
+    policy = make_policy(
+        "learned", model=model, deterministic=deterministic, allow_other_scenario=True
+    )
+    env = CoverageParallelEnv(SCENARIO, action_mask=True, start="random", slots=15)
+    masked_off = 0
+    for seed in range(6):
+        obs, _ = env.reset(seed=seed)
+        policy.reset(env, seed)
+        while env.agents:
+            acts = policy.act(env, obs)
+            for a, act in acts.items():
+                mask = obs[a]["action_mask"]
+                assert mask[act] == 1, (seed, a, act)
+                masked_off += int(mask.sum() < len(mask))
+            obs = env.step(acts)[0]
+    assert masked_off > 0

@@ -48,7 +48,13 @@ from .base import Policy, register_policy
 if TYPE_CHECKING:
     from ..envs.coverage import CoverageParallelEnv
 
-__all__ = ["DQNPolicy", "check_compatible", "scenario_difference", "trained_family"]
+__all__ = [
+    "DQNPolicy",
+    "batch_observations",
+    "check_compatible",
+    "scenario_difference",
+    "trained_family",
+]
 
 # fields that may differ between training and evaluation: the description is prose; the team
 # size is checked on its own (a shared network can fly another team when its observation does
@@ -208,6 +214,18 @@ def check_compatible(
             )
 
 
+def batch_observations(
+    observations: dict[str, Any],
+) -> tuple[list[str], np.ndarray, np.ndarray | None]:
+    """``(agents, observations stacked, action masks stacked or None)`` of one slot's
+    observations (dicts with the masks under ``observation.action_mask``)."""
+    agents = list(observations)
+    if not agents or not isinstance(observations[agents[0]], dict):  # no masks
+        return agents, np.stack([observations[a] for a in agents]), None
+    obs = np.stack([observations[a][OBS_KEY] for a in agents])
+    return agents, obs, np.stack([observations[a][MASK_KEY] for a in agents])
+
+
 class DQNPolicy(Policy):
     """Greedy (argmax-Q) actions of a trained DQN; ``deterministic=False`` acts ε-greedily with
     the model's final ε, drawn from the policy's own generator."""
@@ -266,12 +284,7 @@ class DQNPolicy(Policy):
     def act(self, env: CoverageParallelEnv, observations: dict[str, np.ndarray]) -> dict[str, int]:
         from ..rl.greedy import greedy_actions
 
-        agents = list(observations)
-        if not agents or not isinstance(observations[agents[0]], dict):  # no masks
-            obs, masks = np.stack([observations[a] for a in agents]), None
-        else:
-            obs = np.stack([observations[a][OBS_KEY] for a in agents])
-            masks = np.stack([observations[a][MASK_KEY] for a in agents])
+        agents, obs, masks = batch_observations(observations)
         acts = greedy_actions(self.q_net, obs, self.device, masks)
         if not self.deterministic:
             explore = self.rng.random(len(agents)) < self.epsilon

@@ -8,7 +8,9 @@ not trained for, with the same one-line rules (:func:`~uavmulti.policies.dqn.che
 
 :class:`PPOPolicy` acts with the actor's most probable action (``deterministic``, the default;
 ties: the lowest action index) or samples the actor's distribution with the policy's own
-generator (``deterministic=False``).
+generator (``deterministic=False``); with ``observation.action_mask`` on, only among the legal
+actions (the most probable legal one, or a sample of the legal ones in the actor's
+proportions).
 """
 
 from __future__ import annotations
@@ -19,7 +21,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from .base import Policy, register_policy
-from .dqn import DQNPolicy
+from .dqn import DQNPolicy, batch_observations
 
 if TYPE_CHECKING:
     from ..envs.coverage import CoverageParallelEnv
@@ -48,11 +50,13 @@ class PPOPolicy(DQNPolicy):
             obs = torch.as_tensor(observations, dtype=torch.float32, device=self.device)
             return self.q_net.probabilities(obs).cpu().numpy()
 
-    def act(self, env: CoverageParallelEnv, observations: dict[str, np.ndarray]) -> dict[str, int]:
+    def act(self, env: CoverageParallelEnv, observations: dict[str, Any]) -> dict[str, int]:
         if self.deterministic:
             return super().act(env, observations)
-        agents = list(observations)
-        probs = self.probabilities(np.stack([observations[a] for a in agents])).astype(np.float64)
+        agents, obs, masks = batch_observations(observations)
+        probs = self.probabilities(obs).astype(np.float64)
+        if masks is not None:  # only legal actions, in the actor's proportions
+            probs = np.where(masks != 0, probs, 0.0)
         acts = [int(self.rng.choice(len(p), p=p / p.sum())) for p in probs]
         return dict(zip(agents, acts, strict=True))
 
