@@ -4,14 +4,21 @@ range of every PPO field, and the run folder named after the learner."""
 from __future__ import annotations
 
 import re
-from dataclasses import replace
+from dataclasses import fields, replace
 from pathlib import Path
 
 import pytest
 
 from uavmulti.cli.app import main
 from uavmulti.rl.config import TrainConfig, preset, run_dir_for, validate_config
-from uavmulti.rl.learners import ALGOS, PLANNED, LearnerSettings, check_algo
+from uavmulti.rl.learners import (
+    ALGOS,
+    DQN_ONLY,
+    PLANNED,
+    LearnerSettings,
+    check_algo,
+    unused_fields,
+)
 
 
 def test_the_learners_that_train_and_the_reserved_names() -> None:
@@ -100,3 +107,11 @@ def test_ppo_flags_reach_the_configuration() -> None:
     cfg = config_from_args(parse_dataclass(TrainArgs, argv))
     got = (cfg.algo, cfg.ppo_n_steps, cfg.ppo_epochs, cfg.ppo_lr, cfg.ent_coef)
     assert got == ("ppo", 50, 3, 1e-4, 0.0)
+
+
+def test_each_learner_leaves_out_the_others_fields() -> None:
+    assert set(DQN_ONLY) <= {f.name for f in fields(TrainConfig)}
+    assert set(unused_fields("dqn")) == {f.name for f in fields(LearnerSettings)} - {"algo"}
+    assert set(unused_fields("ppo")) == set(DQN_ONLY)
+    shared = {"gamma", "net", "net_arch", "n_envs", "seed", "eval_every", "keep_best", "reward"}
+    assert not shared & (set(unused_fields("dqn")) | set(unused_fields("ppo")))

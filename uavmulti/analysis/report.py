@@ -29,6 +29,7 @@ import numpy as np
 from ..console import plural
 from ..io import atomic_write_text, new_figure, read_json, save_figure
 from ..rl.config import TrainConfig, scenario_overrides
+from ..rl.learners import unused_fields
 from ..scenario import ScenarioFamily, load_scenario
 from .evaluation import evaluate
 from .figures import plot_results
@@ -258,7 +259,8 @@ def _files(run: Path, results: dict[str, dict[str, Any]], figures: list[str]) ->
 
 def _hyperparameters(cfg: TrainConfig) -> list[str]:
     lines = ["## Hyperparameters", "", "| field | value |", "|---|---|"]
-    lines += [f"| {k} | `{v}` |" for k, v in asdict(cfg).items()]
+    unused = set(unused_fields(cfg.algo))  # the other learner's settings
+    lines += [f"| {k} | `{v}` |" for k, v in asdict(cfg).items() if k not in unused]
     return lines
 
 

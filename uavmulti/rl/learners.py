@@ -18,11 +18,12 @@ demonstration fields are unused by PPO (demonstrations are refused).
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 from typing import Any
 
 __all__ = [
     "ALGOS",
+    "DQN_ONLY",
     "PLANNED",
     "ROLLOUT_EPISODES",
     "LearnerSettings",
@@ -30,6 +31,7 @@ __all__ = [
     "check_learner",
     "ppo_batch_size",
     "ppo_rollout_steps",
+    "unused_fields",
 ]
 
 #: The learners that train today.
@@ -71,6 +73,42 @@ class LearnerSettings:
     """PPO: weight of the value loss."""
     ppo_max_grad_norm: float = 0.5
     """PPO: gradient clipping."""
+
+
+#: ``TrainConfig`` fields only the DQN reads (its replay, targets, ε, demonstrations).
+DQN_ONLY: tuple[str, ...] = (
+    "lr",
+    "lr_final",
+    "buffer_size",
+    "batch_size",
+    "train_freq",
+    "gradient_steps",
+    "learning_starts",
+    "target_update_interval",
+    "exploration_fraction",
+    "exploration_initial_eps",
+    "exploration_final_eps",
+    "max_grad_norm",
+    "double_q",
+    "n_steps",
+    "save_replay_buffer",
+    "demo_episodes",
+    "demo_horizon",
+    "demo_noise",
+    "pretrain_steps",
+    "dagger_rounds",
+    "demo_batch",
+    "demo_margin",
+    "demo_weight",
+)
+
+
+def unused_fields(algo: str) -> tuple[str, ...]:
+    """The ``TrainConfig`` fields a run of learner ``algo`` does not read (a report leaves
+    them out): PPO's for the DQN, the DQN's own for PPO."""
+    if algo == "dqn":
+        return tuple(f.name for f in fields(LearnerSettings) if f.name != "algo")
+    return DQN_ONLY
 
 
 def check_algo(name: Any, where: str = "algo") -> str:
