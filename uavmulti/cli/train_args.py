@@ -112,7 +112,7 @@ class TrainArgs:
     n_uavs: int | None = field(default=None, metadata={"type": positive_int})
     """number of UAVs, one network shared by all (default: the scenario's uavs.count; for a scenario family one of the team sizes it draws)"""
     obs: str | None = field(default=None, metadata=_QUOTES)
-    """observation mode: paper, team (paper rows + the others' relative positions + the UAV's index), map or demand (informed: where the unserved users are); default: the scenario's, {generalist.obs} for generalist"""
+    """observation mode: paper, team (paper rows + the others' relative positions + the UAV's index), map, demand (informed: where the unserved users are) or demand_pyramid (informed, one shape on every world); default: the scenario's, {generalist.obs} for generalist"""
     n_envs: int | None = field(default=None, metadata={"type": positive_int, **_QUOTES})
     """env copies stepped together (default: the preset's, {by.n_envs})"""
     lr: float | None = field(default=None, metadata={"type": positive_float, **_QUOTES})
