@@ -449,6 +449,7 @@ class CoverageParallelEnv(ParallelEnv):
             t=t,
             radii=self.rules.radii,
             altitudes=self.scenario.altitude_levels if self._n_levels > 1 else None,
+            no_fly=self.scenario.area.no_fly,
         )
 
     def render(self) -> np.ndarray | None:

@@ -94,8 +94,9 @@ class CoordinatedPlanner:
         node = states % g
         self.level = states // g
         self.hx, self.hy = node // side, node % side
-        #: hover points: corners and centres (both half coordinates of one parity)
-        self.valid = (self.hx - self.hy) % 2 == 0
+        #: hover points: corners and centres (both half coordinates of one parity), outside
+        #: the no-fly zones
+        self.valid = ((self.hx - self.hy) % 2 == 0) & ~v.forbidden
         self.ground = v.grid_xy
         if self.spacing is None:
             self.spacing = 2.0 * self.radius

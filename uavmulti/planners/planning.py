@@ -18,7 +18,7 @@ table and answers each slot with the all-pairs test, about 13 times slower for a
 the view calls :func:`uavmulti.sim.coverage.coverage_table` on the users of the slot (the same
 bitsets, testing only the nodes near each user). The moves are the slot's move table
 (:func:`uavmulti.sim.legality.legal_move_table`: the lattice's moves with the env's refusal
-rule) as an index array, indexed by the lattice's node ids
+rule, no-fly zones included) as an index array, indexed by the lattice's node ids
 (:func:`uavmulti.lattice.node_id`), stacked per level.
 
 With a capacity (``capacity``: at most C users served by one UAV in a slot), :meth:`PlanningView.serve`
@@ -78,20 +78,21 @@ def unpack_users(w: np.ndarray, n_users: int) -> np.ndarray:
 
 
 @functools.lru_cache(maxsize=8)
-def move_targets(n: int) -> np.ndarray:
-    """(n+1)² × 9 int64, read-only: ``legal_move_table(n).target`` as an array for fancy
-    indexing (the node each action leads to from each grid node, the env's move rule)."""
-    table = np.array(legal_move_table(n).target, dtype=np.int64)
+def move_targets(n: int, blocked: tuple[int, ...] = ()) -> np.ndarray:
+    """(n+1)² × 9 int64, read-only: ``legal_move_table(n, blocked).target`` as an array for
+    fancy indexing (the node each action leads to from each grid node, the env's move rule;
+    ``blocked``: the no-fly zones' grid nodes)."""
+    table = np.array(legal_move_table(n, blocked).target, dtype=np.int64)
     table.setflags(write=False)
     return table
 
 
 @functools.lru_cache(maxsize=8)
-def level_moves(n: int, n_levels: int) -> np.ndarray:
+def level_moves(n: int, n_levels: int, blocked: tuple[int, ...] = ()) -> np.ndarray:
     """(L·(n+1)², 11) int64, read-only: the state each action leads to from each state (state
     ``l·(n+1)² + node``): :func:`uavmulti.sim.slot.level_move_targets` over the lattice's moves
     (a UAV at the top that climbs, or at the bottom that descends, stays)."""
-    table = level_move_targets(move_targets(n), n_levels)
+    table = level_move_targets(move_targets(n, blocked), n_levels)
     table.setflags(write=False)
     return table
 
@@ -115,11 +116,16 @@ class PlanningView:
         self.n_nodes = lattice.n_nodes
         self.capacity: int | None = rules.capacity
         grid_xy = lattice.grid_h() * lattice.half  # ((n+1)², 2) metres, node order
+        blocked = rules.no_fly
+        #: (L·(n+1)²,) bool: the states inside a no-fly zone (no move enters them)
+        self.forbidden = np.zeros(levels * lattice.n_nodes, dtype=bool)
+        ids = np.asarray(blocked, dtype=np.int64)
+        self.forbidden[(np.arange(levels)[:, None] * lattice.n_nodes + ids).ravel()] = True
         if levels == 1:
-            self.moves = move_targets(lattice.n)
+            self.moves = move_targets(lattice.n, blocked)
             self.grid_xy = grid_xy
         else:
-            self.moves = level_moves(lattice.n, levels)
+            self.moves = level_moves(lattice.n, levels, blocked)
             self.grid_xy = np.tile(grid_xy, (levels, 1))  # (L·(n+1)², 2): per state
         self.slots = int(world.slots)
         self.n_users = world.n_users

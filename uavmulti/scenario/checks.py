@@ -5,7 +5,8 @@ the field path (``uavs.start[0]: ...``); :mod:`.loading` adds the file. Checked,
 radio and motion fields (:func:`.radio_checks.check_radio`), numbers within float64 arithmetic
 (:func:`.limits.check_numbers`), cluster means inside the area, start points on the hover
 lattice (the rule of :class:`uavmulti.lattice.Lattice`), the truncated mixture's mass inside
-the area, and the memory one episode needs (:func:`.limits.check_memory`).
+the area, the memory one episode needs (:func:`.limits.check_memory`), and the no-fly zones
+(:func:`.airspace.check_no_fly`).
 """
 
 from __future__ import annotations
@@ -16,6 +17,7 @@ from typing import Any
 import numpy as np
 
 from ..lattice import Lattice
+from .airspace import check_no_fly
 from .errors import FieldRuleError
 from .limits import MAX_RESAMPLE_ROUNDS, check_memory, check_numbers, min_inside_mass
 from .radio_checks import check_radio
@@ -104,3 +106,4 @@ def check_scenario(scn: Scenario) -> None:
     _check_start(scn)
     _check_mass(scn)
     check_memory(scn)
+    check_no_fly(scn)

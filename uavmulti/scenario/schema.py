@@ -26,6 +26,7 @@ from pydantic import (
 )
 
 from ..channel import Channel
+from .airspace import MAX_VERTICES, MAX_ZONES, no_fly_nodes
 from .checks import check_scenario
 from .derived import coverage_radii, los_radii_of
 from .errors import ScenarioError, validation_message
@@ -76,6 +77,15 @@ class Area(_Model):
     """Side L of the square area [0, L]², metres."""
     cells_per_side: Count = 10
     """√M: cells per side; the cell side is l = L/√M."""
+    no_fly: (
+        Annotated[
+            list[Annotated[list[Pair], Field(max_length=MAX_VERTICES + 1)]],
+            Field(max_length=MAX_ZONES),
+        ]
+        | None
+    ) = None
+    """No-fly zones: polygons of ``[x, y]`` vertices in metres (:mod:`.airspace`); a move onto a
+    hover point inside one (its boundary included) is refused. ``None``: none (the paper)."""
 
     @property
     def cell(self) -> float:
@@ -271,6 +281,12 @@ class Scenario(_Model):
     def capacity(self) -> int | None:
         """At most this many users served by one UAV in a slot (None: no limit)."""
         return self.uavs.capacity
+
+    @property
+    def no_fly_nodes(self) -> tuple[int, ...]:
+        """The sorted grid-node ids inside a no-fly zone (``area.no_fly``, boundary included;
+        :func:`.airspace.no_fly_nodes`), ``()`` without zones: the nodes no move may enter."""
+        return no_fly_nodes(self)
 
     def replace(self, **overrides: Any) -> Scenario:
         """A copy with overrides applied and validated again (every check of a file).

@@ -2,9 +2,17 @@
 
 An action is *legal* when the slot carries it out and *refused* when it is not (the UAV stays
 where it is and the penalty P applies, :mod:`uavmulti.sim.slot`): a move whose target leaves the
-area ``[0, n]²`` (half-cell units), a climb at the top level, a descent at the bottom one. The
-rule depends on a UAV's own position and level only (not on the slot or the other UAVs; a
-capacity limits what a UAV serves, never where it may fly).
+area ``[0, n]²`` (half-cell units), a move onto a *forbidden* grid node (inside a no-fly zone,
+``area.no_fly``: :attr:`uavmulti.scenario.Scenario.no_fly_nodes`), a climb at the top level, a
+descent at the bottom one. The rule depends on a UAV's own position and level and on the
+scenario's forbidden nodes only (not on the slot or the other UAVs; a capacity limits what a
+UAV serves, never where it may fly). A stay is always legal (a UAV never stands on a forbidden
+node: its start is checked outside every zone, and moves into one are refused).
+
+The forbidden nodes come in two forms: a ``((n+1)²,)`` bool array by node id for
+:func:`legal_actions`, and, for the tables built once per scenario and cached, their sorted node
+ids ``blocked`` (a hashable tuple, ``()`` without zones; :func:`forbidden_array` turns it into
+the array). Without zones every table is the one it always was.
 
 Everything that needs the rule reads it from here: the slot's refusal flags
 (:func:`legal_move_table` for the nine moves, :func:`refusal_table` with altitude levels), the
@@ -19,9 +27,10 @@ import functools
 
 import numpy as np
 
-from ..lattice import MOVES, N_ACTIONS, MoveTable, move_table
+from ..lattice import MOVES, N_ACTIONS, MoveTable, move_table, node_id
 
 __all__ = [
+    "forbidden_array",
     "legal_actions",
     "legal_move_table",
     "level_legal",
@@ -37,14 +46,33 @@ def level_legal(level: np.ndarray, n_levels: int) -> tuple[np.ndarray, np.ndarra
     return lv + 1 < n_levels, lv > 0
 
 
-def legal_actions(pos: np.ndarray, level: np.ndarray, n: int, n_levels: int = 1) -> np.ndarray:
+def forbidden_array(n: int, blocked: tuple[int, ...] = ()) -> np.ndarray | None:
+    """The ``((n+1)²,)`` bool array of the forbidden node ids ``blocked``; None without any."""
+    if not blocked:
+        return None
+    out = np.zeros((n + 1) * (n + 1), dtype=bool)
+    out[np.asarray(blocked, dtype=np.int64)] = True
+    return out
+
+
+def legal_actions(
+    pos: np.ndarray,
+    level: np.ndarray,
+    n: int,
+    n_levels: int = 1,
+    forbidden: np.ndarray | None = None,
+) -> np.ndarray:
     """(K, A) bool: whether each of K UAVs at half-cell positions ``pos`` (K, 2) and altitude
     levels ``level`` (K,) may take each action (A = 9, or 11 with ``n_levels`` > 1: climb,
-    descend) on a lattice whose largest half-cell coordinate is ``n``. Pure: arrays in, a
-    fresh array out."""
+    descend) on a lattice whose largest half-cell coordinate is ``n``; ``forbidden``
+    (``(n+1)²`` bools by node id, or None) marks the nodes no move may enter. Pure: arrays in,
+    a fresh array out."""
     p = np.asarray(pos, dtype=np.int64).reshape(-1, 2)
     to = p[:, None, :] + MOVES[None, :, :]
     planar = ((to >= 0) & (to <= n)).all(axis=-1)
+    if forbidden is not None:
+        t = np.clip(to, 0, n)
+        planar &= ~forbidden[node_id(t[..., 0], t[..., 1], n)]
     if n_levels == 1:
         return planar
     climb, descend = level_legal(np.asarray(level).reshape(-1), n_levels)
@@ -52,14 +80,16 @@ def legal_actions(pos: np.ndarray, level: np.ndarray, n: int, n_levels: int = 1)
 
 
 @functools.lru_cache(maxsize=16)
-def mask_table(n: int, n_levels: int = 1) -> np.ndarray:
+def mask_table(n: int, n_levels: int = 1, blocked: tuple[int, ...] = ()) -> np.ndarray:
     """(A levels, (n+1)² grid nodes, actions) int8, read-only: :func:`legal_actions` of a UAV at
-    every grid node (node-id order, :func:`uavmulti.lattice.node_id`) and level, 1 = legal."""
+    every grid node (node-id order, :func:`uavmulti.lattice.node_id`) and level, 1 = legal,
+    with the forbidden node ids ``blocked``."""
     r = np.arange(n + 1)
     hx, hy = np.meshgrid(r, r, indexing="ij")
     grid = np.stack([hx.ravel(), hy.ravel()], axis=1)
+    forbidden = forbidden_array(n, blocked)
     rows = [
-        legal_actions(grid, np.full(len(grid), lv), n, n_levels).astype(np.int8)
+        legal_actions(grid, np.full(len(grid), lv), n, n_levels, forbidden).astype(np.int8)
         for lv in range(n_levels)
     ]
     table = np.stack(rows)
@@ -68,22 +98,24 @@ def mask_table(n: int, n_levels: int = 1) -> np.ndarray:
 
 
 @functools.lru_cache(maxsize=16)
-def refusal_table(n: int, n_levels: int = 1) -> tuple[tuple[tuple[bool, ...], ...], ...]:
+def refusal_table(
+    n: int, n_levels: int = 1, blocked: tuple[int, ...] = ()
+) -> tuple[tuple[tuple[bool, ...], ...], ...]:
     """``refused[level][node][action]``: :func:`mask_table` negated, as Python bools (a slot
     reads a flag with three lookups)."""
     return tuple(
         tuple(tuple(not v for v in row) for row in level.tolist())
-        for level in mask_table(n, n_levels)
+        for level in mask_table(n, n_levels, blocked)
     )
 
 
 @functools.lru_cache(maxsize=16)
-def legal_move_table(n: int) -> MoveTable:
+def legal_move_table(n: int, blocked: tuple[int, ...] = ()) -> MoveTable:
     """The lattice's :func:`~uavmulti.lattice.move_table` with the refusal flags of
-    :func:`legal_actions` (level 0): a refused move's target is the node itself (the UAV
-    stays). What the slot and the planners move with."""
+    :func:`legal_actions` (level 0, forbidden node ids ``blocked``): a refused move's target is
+    the node itself (the UAV stays). What the slot and the planners move with."""
     base = move_table(n)
-    refused = refusal_table(n, 1)[0]
+    refused = refusal_table(n, 1, blocked)[0]
     target = tuple(
         tuple(p if ref else q for q, ref in zip(row, refs, strict=True))
         for p, (row, refs) in enumerate(zip(base.target, refused, strict=True))

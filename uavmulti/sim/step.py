@@ -95,7 +95,8 @@ class WorldRules(SlotRule):
     coef: RewardCoefficients
     #: the K start hover points in half-cell coordinates, or None for a random start
     start_halfcell: tuple[tuple[int, int], ...] | None
-    #: every hover point in half-cell coordinates (random starts draw from these)
+    #: every hover point in half-cell coordinates outside the no-fly zones (random starts draw
+    #: from these)
     points_halfcell: tuple[tuple[int, int], ...]
     moves: MoveTable
     n_actions: int = N_ACTIONS  # 9, or 11 with altitude levels (CLIMB, DESCEND)
@@ -107,11 +108,14 @@ class WorldRules(SlotRule):
     channel: Channel | None = None  # the air-to-ground channel (None: disk)
     los_radii: tuple[tuple[float, float], ...] | None = None  # ``los: random``: (R_LoS, R_NLoS)
     track_mobility: Any = None  # ``users.mobility`` of a track model (random waypoint, ...)
+    #: the grid nodes no move may enter (``Scenario.no_fly_nodes``; ``()``: no zones)
+    no_fly: tuple[int, ...] = ()
     #: set from the lattice and the levels (:func:`uavmulti.sim.legality.refusal_table`)
     refusals: tuple[tuple[tuple[bool, ...], ...], ...] = field(default=(), init=False)
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "refusals", refusal_table(self.lattice.n, self.n_levels))
+        refusals = refusal_table(self.lattice.n, self.n_levels, self.no_fly)
+        object.__setattr__(self, "refusals", refusals)
         if not self.radii:
             object.__setattr__(self, "radii", (self.radius,))
         if len(self.radii) != self.n_levels:
@@ -122,12 +126,17 @@ class WorldRules(SlotRule):
     @classmethod
     def from_scenario(cls, scenario: Scenario, shared: WorldRules | None = None) -> WorldRules:
         """The rules of a (validated, overrides applied) scenario; K = ``uavs.count``. With
-        ``shared`` (rules of a scenario on the same area and lattice), its lattice, hover points
-        and move table are reused instead of built again."""
+        ``shared`` (rules of a scenario on the same area, lattice and no-fly zones), its lattice,
+        hover points and move table are reused instead of built again."""
+        no_fly = scenario.no_fly_nodes
         if shared is None:
             lattice = Lattice(scenario.area.side, scenario.area.cells_per_side)
-            points_halfcell = tuple((int(x), int(y)) for x, y in lattice.points())
-            moves = legal_move_table(lattice.n)
+            n = lattice.n
+            blocked = set(no_fly)
+            points_halfcell = tuple(
+                (int(x), int(y)) for x, y in lattice.points() if node_id(x, y, n) not in blocked
+            )
+            moves = legal_move_table(n, no_fly)
         else:
             lattice, points_halfcell, moves = shared.lattice, shared.points_halfcell, shared.moves
         k = scenario.uavs.count
@@ -154,19 +163,21 @@ class WorldRules(SlotRule):
             channel=radio.channel,
             los_radii=radio.los_radii,
             track_mobility=radio.track_mobility,
+            no_fly=no_fly,
         )
 
     def for_scenario(self, scenario: Scenario) -> WorldRules:
         """The rules of another scenario (a scenario family's draw), sharing this one's lattice,
-        hover points and move table when the area and lattice are the same."""
+        hover points and move table when the area, lattice and no-fly zones are the same."""
         lat = self.lattice
         same = (scenario.area.side, scenario.area.cells_per_side) == (lat.side, lat.cells)
+        same = same and scenario.no_fly_nodes == self.no_fly
         return WorldRules.from_scenario(scenario, shared=self if same else None)
 
     def action_masks(self, world: WorldState) -> np.ndarray:
         """(K, n_actions) int8, a fresh array: each UAV's legal actions in ``world`` (1 =
         legal; :func:`uavmulti.sim.legality.mask_table`, the rule the slot refuses by)."""
-        return mask_table(self.lattice.n, self.n_levels)[world.level, world.nodes]
+        return mask_table(self.lattice.n, self.n_levels, self.no_fly)[world.level, world.nodes]
 
     # ------------------------------------------------------------------ episode start
     def reset(self, rng: np.random.Generator) -> WorldState:
