@@ -303,3 +303,36 @@ def test_pettingzoo_parallel_api(k):
     parallel_api_test(
         uavmulti.parallel_env("multi/k8_four_uavs", n_uavs=k, obs="demand"), num_cycles=30
     )
+
+
+@pytest.mark.parametrize("mode", ["demand", "demand_pyramid"])
+def test_the_inside_window_marks_no_fly_nodes_as_outside(mode):
+    """With a zone east of the start, the inside window is 0 exactly on the window's nodes that
+    lie outside the area or inside the zone (brute force), the rest of the vector unchanged; the
+    same scenario without the zone has the plain inside window."""
+    from uavmulti.envs.demand_grid import index_tables, inside_table
+    from uavmulti.envs.demand_pyramid import pyramid_layout
+
+    zone = [[575, 425], [725, 425], [725, 575], [575, 575]]  # half cells 11.5..14.5, 8.5..11.5
+    obs_sections = {"observation": {"mode": mode}, "uavs": {"start": [[500, 500]]}}
+    plain = CoverageParallelEnv(point_scenario(**obs_sections))
+    zoned = CoverageParallelEnv(point_scenario(area={"no_fly": [zone]}, **obs_sections))
+    n = zoned.lattice.n
+    blocked = set(zoned.scenario.no_fly_nodes)
+    assert blocked == {q for q in range(21 * 21) if 12 <= q // 21 <= 14 and 9 <= q % 21 <= 11}
+    lay = demand_layout(n) if mode == "demand" else pyramid_layout()
+    a, b = lay["inside_window"].start, lay["inside_window"].stop
+    for seed in (0, 1):
+        o_plain, _ = plain.reset(seed=seed)
+        o_zoned, _ = zoned.reset(seed=seed)
+        v_plain, v_zoned = o_plain["uav_0"], o_zoned["uav_0"]
+        want = []
+        for dx in range(-WINDOW, WINDOW + 1):
+            for dy in range(-WINDOW, WINDOW + 1):
+                hx, hy = 10 + dx, 10 + dy
+                on_grid = 0 <= hx <= n and 0 <= hy <= n
+                want.append(float(on_grid and hx * (n + 1) + hy not in blocked))
+        assert v_zoned[a:b].tolist() == want
+        assert v_plain[a:b].tolist() == [1.0] * len(want)  # the centre: all inside
+        assert np.array_equal(np.delete(v_zoned, range(a, b)), np.delete(v_plain, range(a, b)))
+    assert inside_table(n) is index_tables(n)[1]  # without zones: the very same table

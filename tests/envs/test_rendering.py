@@ -96,3 +96,31 @@ def test_save_png_and_gif(tmp_path):
     with Image.open(gif) as im:
         assert im.format == "GIF" and im.n_frames == 5
     assert sorted(p.name for p in tmp_path.iterdir()) == ["a.gif", "a.png"]
+
+
+def test_no_fly_zones_are_drawn_as_translucent_polygons_and_absent_without_zones():
+    from matplotlib.figure import Figure
+    from matplotlib.patches import Polygon
+
+    zones = [[[100, 100], [300, 100], [200, 300]], [[600, 600], [900, 600], [900, 800], [600, 800]]]
+    env = uavmulti.parallel_env(
+        "paper/large_var_k4", render_mode="rgb_array", slots=4, area__no_fly=zones
+    )
+    run_episode(env, make_policy("greedy"), 0)
+    view = rendering.episode_view(env)
+    assert [list(map(list, z)) for z in view.no_fly] == zones
+    ax = Figure().add_subplot()
+    rendering.draw_episode(ax, view)
+    drawn = [p for p in ax.patches if isinstance(p, Polygon)]
+    assert len(drawn) == 2
+    for patch, zone in zip(drawn, zones, strict=True):
+        assert np.allclose(patch.get_xy()[: len(zone)], zone)  # closed: the first vertex again
+        assert 0.0 < patch.get_facecolor()[3] < 0.5  # translucent
+    assert [p.get_label() for p in drawn] == ["no-fly zone", "_nolegend_"]  # one legend entry
+    with_zones = env.render()
+    plain = played(scenario="paper/large_var_k4", n_uavs=1, slots=4)
+    assert rendering.episode_view(plain).no_fly == ()
+    ax = Figure().add_subplot()
+    rendering.draw_episode(ax, plain)
+    assert not [p for p in ax.patches if isinstance(p, Polygon)]
+    assert with_zones.shape == plain.render().shape

@@ -36,7 +36,7 @@ index       content                                                             
 202–282     demand block maxima                                                  [0, 10]
 283–403     teammates window: OTHER UAVs at each node, ``min(count, 4)``          [0, 4]
 404–484     teammates block sums (of the clipped counts)                         [0, 100]
-485–605     inside window: 1 for nodes inside the area                           {0, 1}
+485–605     inside window: 1 for nodes inside the area (and outside no-fly zones) {0, 1}
 606–726     visited window: 1 where any UAV hovered in a slot so far             {0, 1}
 727–732     remaining slots / T; ``min(remaining slots, 100) / 100``; x / L;      [0, 1]
             y / L; uncovered users / N; max of the team-wide demand map          [0, 10]
@@ -87,7 +87,15 @@ from ..scenario import Scenario
 from ..sim.state import WorldState
 from .altitudes import altitude_fractions
 from .demand_counts import DemandCounter, bit_indices
-from .demand_grid import BLOCK, WINDOW, block_groups, index_tables, n_blocks, offset_tables
+from .demand_grid import (
+    BLOCK,
+    WINDOW,
+    block_groups,
+    index_tables,
+    inside_table,
+    n_blocks,
+    offset_tables,
+)
 
 __all__ = ["ALTITUDE_SCALARS", "DemandObservation", "demand_layout"]
 
@@ -164,6 +172,8 @@ class DemandObservation:
         self.exclude_teammates = bool(exclude_teammates)
         self._n = n = lattice.n
         self.n_nodes = lattice.n_nodes
+        #: the inside window per node: 0 outside the area and, with zones, on a no-fly node
+        self._inside = inside_table(n, scenario.no_fly_nodes)
         #: normalised altitude per level, or None without altitude levels (no altitude parts)
         self._alt = altitude_fractions(scenario) or None
         self._init_layout(n)
@@ -323,7 +333,7 @@ class DemandObservation:
             return self._build_levels(state)
         k, nodes = state.n_uavs, state.nodes
         counts = self._update_maps(state)
-        win, inside = index_tables(self._n)
+        win, inside = index_tables(self._n)[0], self._inside
         de, in0, vis0, sc0 = self._de, self._in0, self._vis0, self._sc0
         left = state.slots - state.t
         rem, rem_abs = left / state.slots, min(left, HORIZON) / HORIZON
@@ -358,7 +368,7 @@ class DemandObservation:
         the altitude parts (module docstring)."""
         k, nodes, levels = state.n_uavs, state.nodes, state.level
         counts = [self._update_maps(state, lv) for lv in range(len(self._counters))]
-        win, inside = index_tables(self._n)
+        win, inside = index_tables(self._n)[0], self._inside
         de, in0, vis0, sc0, sc1 = self._de, self._in0, self._vis0, self._sc0, self._sc1
         left = state.slots - state.t
         rem, rem_abs = left / state.slots, min(left, HORIZON) / HORIZON

@@ -8,7 +8,15 @@ import functools
 
 import numpy as np
 
-__all__ = ["BLOCK", "WINDOW", "block_groups", "index_tables", "n_blocks", "offset_tables"]
+__all__ = [
+    "BLOCK",
+    "WINDOW",
+    "block_groups",
+    "index_tables",
+    "inside_table",
+    "n_blocks",
+    "offset_tables",
+]
 
 #: Window half-width in grid nodes (±250 m on the paper's lattice).
 WINDOW = 5
@@ -53,6 +61,21 @@ def index_tables(n: int) -> tuple[np.ndarray, np.ndarray]:
     inside = (win != nn).astype(np.float32)
     _read_only(win, inside)
     return win, inside
+
+
+@functools.lru_cache(maxsize=8)
+def inside_table(n: int, blocked: tuple[int, ...] = ()) -> np.ndarray:
+    """``inside[p]`` of :func:`index_tables` with the grid nodes ``blocked`` (the no-fly zones',
+    :attr:`uavmulti.scenario.Scenario.no_fly_nodes`) 0 as well: a UAV can no more go there than
+    outside the area. Without zones, :func:`index_tables`' own array."""
+    win, inside = index_tables(n)
+    if not blocked:
+        return inside
+    free = np.ones((n + 1) * (n + 1) + 1, dtype=np.float32)  # the padding entry last
+    free[np.asarray(blocked, dtype=np.intp)] = 0.0
+    out = inside * free[win]
+    _read_only(out)
+    return out
 
 
 @functools.lru_cache(maxsize=8)

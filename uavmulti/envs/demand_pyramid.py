@@ -37,7 +37,7 @@ index       content                                                             
 ==========  ===================================================================  ========
 0–120       demand window, ``min(d/10, 10)`` (teammates' claimed users left out)  [0, 10]
 121–241     teammates window: OTHER UAVs at each node, ``min(count, 4)``          [0, 4]
-242–362     inside window: 1 for nodes inside the area                           {0, 1}
+242–362     inside window: 1 for nodes inside the area (and outside no-fly zones) {0, 1}
 363–483     visited window: 1 where any UAV hovered in a slot so far             {0, 1}
 484–604     teammates' altitude window (``demand``'s; 0 without altitude levels)  [0, 1]
 605–704     pyramid_sum                                                          [0, 250]
@@ -311,7 +311,7 @@ class DemandPyramidObservation(DemandObservation):
         levels = self._levels(state)
         counts = [self._update_maps(state, lv) for lv in range(len(self._counters))]
         lay = self._slices
-        win, inside = index_tables(n)
+        win, inside = index_tables(n)[0], self._inside
         out = np.zeros((k, self.n_features), dtype=np.float32)
         pos = np.array(state.pos, dtype=np.int64).reshape(k, 2)
         if self._alt is None:

@@ -258,7 +258,7 @@ def _draw_no_fly(ax: Any, view: EpisodeView) -> None:
                 edgecolor=(0.7, 0.1, 0.1, 0.8),
                 linewidth=1.0,
                 zorder=0.5,
-                label="no-fly zone" if i == 0 else None,
+                label="no-fly zone" if i == 0 else "_nolegend_",
             )
         )
 

@@ -219,6 +219,10 @@ class ScenarioFamily(_Model):
 
     @model_validator(mode="after")
     def _cross_checks(self) -> ScenarioFamily:
+        if self.area.no_fly:
+            raise FieldRuleError(
+                "area.no_fly: a family draws no no-fly zones; give them in a scenario"
+            )
         cells = self.family.cells_per_side
         if cells is not None and cells.high > self.area.cells_per_side:
             raise FieldRuleError(

@@ -40,6 +40,8 @@ def _fixed_parts(fam: Any, scn: Any) -> str | None:
     if why is not None:
         return why
     a, b = scn.area, fam.area
+    if a.no_fly:
+        return "area.no_fly: the scenario has no-fly zones, a family draws none"
     cells = fam.family.cells_per_side
     if cells is not None:  # a drawn lattice: the family's cell side, a drawn count of cells
         why = cells.why_not(a.cells_per_side)

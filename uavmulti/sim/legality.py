@@ -6,8 +6,9 @@ area ``[0, n]²`` (half-cell units), a move onto a *forbidden* grid node (inside
 ``area.no_fly``: :attr:`uavmulti.scenario.Scenario.no_fly_nodes`), a climb at the top level, a
 descent at the bottom one. The rule depends on a UAV's own position and level and on the
 scenario's forbidden nodes only (not on the slot or the other UAVs; a capacity limits what a
-UAV serves, never where it may fly). A stay is always legal (a UAV never stands on a forbidden
-node: its start is checked outside every zone, and moves into one are refused).
+UAV serves, never where it may fly). A stay is always legal, even on a forbidden node (where
+no episode puts a UAV: its start is checked outside every zone, and moves into one are
+refused), so a mask always has a legal action.
 
 The forbidden nodes come in two forms: a ``((n+1)²,)`` bool array by node id for
 :func:`legal_actions`, and, for the tables built once per scenario and cached, their sorted node
@@ -72,7 +73,9 @@ def legal_actions(
     planar = ((to >= 0) & (to <= n)).all(axis=-1)
     if forbidden is not None:
         t = np.clip(to, 0, n)
-        planar &= ~forbidden[node_id(t[..., 0], t[..., 1], n)]
+        enters = forbidden[node_id(t[..., 0], t[..., 1], n)]
+        enters[:, 0] = False  # a stay is no move: always legal
+        planar &= ~enters
     if n_levels == 1:
         return planar
     climb, descend = level_legal(np.asarray(level).reshape(-1), n_levels)

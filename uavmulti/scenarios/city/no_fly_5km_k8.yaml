@@ -1,8 +1,8 @@
-name: city/no_fly_5km_k4
+name: city/no_fly_5km_k8
 description: >-
   5 km × 5 km in 100 m cells with two no-fly zones (an airfield in the north-west, a pentagon
-  around a site in the south-east), 600 users in 10 clusters, two of them partly under the
-  zones, 4 UAVs from the centre, 80 slots
+  around a site in the south-east), 800 users in 10 clusters, two of them partly under the
+  zones, 8 UAVs from the centre, 80 slots
 area:
   side: 5000
   cells_per_side: 50
@@ -10,11 +10,11 @@ area:
     - [[600, 3400], [1900, 3400], [1900, 4300], [600, 4300]]
     - [[3000, 1300], [3700, 1100], [4100, 1600], [3700, 2100], [3100, 1900]]
 uavs:
-  count: 4
+  count: 8
   start: center
   slots: 80
 users:
-  count: 600
+  count: 800
   clusters:
     - {weight: 0.12, mean: [1300, 3800], std: 400}
     - {weight: 0.12, mean: [3550, 1600], std: 350}
