@@ -76,6 +76,8 @@ def test_city_worlds_lie_inside_the_family_the_a2g_one_does_not() -> None:
         why = fam.contains(load_scenario(name))
         if name == "city/a2g_3km_k12":
             assert why is not None and why.startswith("coverage.model")
+        elif name == "city/no_fly_5km_k8":  # a family draws no zones
+            assert why is not None and why.startswith("area.no_fly")
         else:
             assert why is None, (name, why)
     paper = fam.contains(load_scenario("paper/large_var_k4"))

@@ -179,3 +179,13 @@ def test_no_policy_enters_a_zone_on_the_bundled_city(policy):
     scn = load_scenario("city/no_fly_5km_k8").replace(slots=40)
     assert len(scn.area.no_fly or ()) == 2
     assert _never_enters(CoverageParallelEnv(scn), policy, 2) == 0
+
+
+def test_the_oracle_refuses_a_zoned_scenario_in_one_line():
+    """Its moves and shortest paths do not know the zones: it refuses rather than claim an
+    optimum it did not search for."""
+    env = CoverageParallelEnv(zoned(*ZONES))
+    env.reset(seed=0)
+    with pytest.raises(ValueError, match=r"area.no_fly: the oracle does not plan around") as err:
+        make_policy("oracle").reset(env, 0)
+    assert len(str(err.value).splitlines()) == 1

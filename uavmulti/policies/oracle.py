@@ -19,6 +19,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from ..oracle import OracleSolution, solve_episode
+from ..scenario.sources import source_of
 from .base import Policy, register_policy
 
 if TYPE_CHECKING:
@@ -66,6 +67,9 @@ class OraclePolicy(Policy):
 
     def reset(self, env: CoverageParallelEnv, seed: int | None) -> None:
         super().reset(env, seed)
+        if env.rules.no_fly:  # its moves and shortest paths do not know the zones
+            where = source_of(env.scenario) or f"scenario {env.scenario.name!r}"
+            raise ValueError(f"{where}: area.no_fly: the oracle does not plan around no-fly zones")
         self.solution = solve_episode(
             env,
             time_limit=self.time_limit,
