@@ -67,6 +67,11 @@ class EpisodeResult:
     draw: dict[str, Any] = field(default_factory=dict)
 
 
+def _with_energy(extra: dict[str, Any], used: list[float] | None) -> dict[str, Any]:
+    """A policy's episode fields, with ``uavs.energy`` the joules each UAV used after them."""
+    return extra if used is None else {**extra, "energy_used_j": used}
+
+
 def run_episode(env: CoverageParallelEnv, policy: Policy, seed: int | None) -> EpisodeResult:
     """One episode of ``policy`` on ``env`` reset with ``seed``."""
     obs, _ = env.reset(seed=seed)
@@ -90,7 +95,7 @@ def run_episode(env: CoverageParallelEnv, policy: Policy, seed: int | None) -> E
         coverage_curve=list(st.curve),
         total_reward=total,
         trajectory=[list(p) for p in st.trajectory],
-        extra=policy.episode_info(),
+        extra=_with_energy(policy.episode_info(), env.rules.energy_used(st)),
         altitudes=altitudes,
         draw=env.episode_info(),
     )

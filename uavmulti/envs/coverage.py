@@ -47,8 +47,8 @@ contents never change (copy one to modify it).
 ## State (``state()``, for centralised critics)
 A fresh float32 vector in ``state_space``: ``[0:2K]`` every UAV's position ``(x/L, y/L)`` in UAV
 order; ``[2K]`` distinct users covered so far by the team / N; ``[2K+1]`` the remaining energy
-(T − t)/T; ``[2K+2:]`` one flag per hover point, in :meth:`uavmulti.lattice.Lattice.points` order
-(corners, then centres): 1 when a UAV hovered there in a slot so far; with A > 1 levels
+(T − t)/T (with ``uavs.energy``: the UAVs' mean battery fraction left); ``[2K+2:]`` a flag per
+hover point (:meth:`uavmulti.lattice.Lattice.points` order): 1 once hovered; with A > 1 levels
 ``[2K+2+P:]`` every UAV's normalised altitude in UAV order (0 for a family's missing UAVs).
 ``uavmulti.env(...).state()`` (AEC) gives the same vector.
 
@@ -375,7 +375,7 @@ class CoverageParallelEnv(ParallelEnv):
             self.lattice.half / self.lattice.side
         )
         out[2 * k] = st.tally.covered.bit_count() / self.n_users
-        out[2 * k + 1] = (self.slots - st.t) / self.slots
+        out[2 * k + 1] = self.rules.energy_left(st, self.slots)
         if st.visited:
             out[2 * k + 2 + self._point_of_node[list(st.visited)]] = 1.0
         if self._n_levels > 1:

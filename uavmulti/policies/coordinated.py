@@ -90,7 +90,8 @@ class CoordinatedPolicy(Policy):
         if world.t >= env.slots:
             raise RuntimeError("the episode is over: call reset()")
         dec = self.last_decisions = self._episode(env).decide(world.t)
-        return {a: d.action for a, d in zip(env.agents, dec, strict=True)}
+        acts = [0 if down else d.action for d, down in zip(dec, world.landed(), strict=True)]
+        return dict(zip(env.agents, acts, strict=True))  # a landed UAV (uavs.energy) stays
 
     def describe(self) -> dict[str, Any]:
         return {

@@ -63,7 +63,9 @@ class LookaheadPolicy(Policy):
 
     def act(self, env: CoverageParallelEnv, observations: dict[str, np.ndarray]) -> dict[str, int]:
         plans = self.last_plans = self.plan(env)
-        return {a: p.actions[0] for a, p in zip(env.agents, plans, strict=True)}
+        down = env.world.landed() if env.world is not None else [False] * len(plans)
+        acts = [0 if d else p.actions[0] for p, d in zip(plans, down, strict=True)]  # landed: stay
+        return dict(zip(env.agents, acts, strict=True))
 
     def describe(self) -> dict[str, Any]:
         return {

@@ -5,7 +5,7 @@ the field path (``uavs.start[0]: ...``); :mod:`.loading` adds the file. Checked,
 radio and motion fields (:func:`.radio_checks.check_radio`), numbers within float64 arithmetic
 (:func:`.limits.check_numbers`), cluster means inside the area, start points on the hover
 lattice (the rule of :class:`uavmulti.lattice.Lattice`), the truncated mixture's mass inside
-the area, the memory one episode needs (:func:`.limits.check_memory`), and the no-fly zones
+the area, a slot long enough for the longest move (``uavs.energy``), the memory one episode needs (:func:`.limits.check_memory`), and the no-fly zones
 (:func:`.airspace.check_no_fly`).
 """
 
@@ -98,6 +98,18 @@ def _check_mass(scn: Scenario) -> None:
         )
 
 
+def _check_energy(scn: Scenario) -> None:
+    e = scn.uavs.energy
+    if e is None or e.slot_s is None:
+        return
+    need = scn.area.cell / e.speed_mps
+    if not e.slot_s >= need:
+        raise FieldRuleError(
+            f"uavs.energy.slot_s: {e.slot_s:g} s is shorter than the longest move (one cell side "
+            f"of {scn.area.cell:g} m at uavs.energy.speed_mps = {e.speed_mps:g} m/s: {need:g} s)"
+        )
+
+
 def check_scenario(scn: Scenario) -> None:
     """Every cross-field rule of a scenario (module docstring); ``FieldRuleError`` on the first."""
     check_radio(scn)
@@ -105,5 +117,6 @@ def check_scenario(scn: Scenario) -> None:
     _check_means(scn)
     _check_start(scn)
     _check_mass(scn)
+    _check_energy(scn)
     check_memory(scn)
     check_no_fly(scn)

@@ -54,6 +54,7 @@ __all__ = [
     "Cluster",
     "Count",
     "CoverageConfig",
+    "EnergyConfig",
     "Environment",
     "GaussMarkov",
     "Mobility",
@@ -92,6 +93,20 @@ class Area(_Model):
         return self.side / self.cells_per_side
 
 
+class EnergyConfig(_Model):
+    """``uavs.energy``: a battery drawn by the rotary-wing propulsion power
+    (:mod:`uavmulti.sim.energy`); absent: the paper's fixed T slots alone."""
+
+    model: Literal["rotary_wing"] = "rotary_wing"
+    """The power model: Zeng, Xu and Zhang's rotary-wing UAV (their default parameters)."""
+    battery_wh: PositiveNum = 60.0
+    """Each UAV's battery, watt-hours."""
+    speed_mps: PositiveNum = 10.0
+    """Flight speed between hover points, m/s."""
+    slot_s: PositiveNum | None = None
+    """Slot duration, seconds; ``None``: one cell side at ``speed_mps`` (the longest move)."""
+
+
 class UAVConfig(_Model):
     count: Count = 1
     start: Literal["center", "random"] | list[Pair] = "center"
@@ -109,6 +124,9 @@ class UAVConfig(_Model):
     descend between (actions 9 and 10)."""
     capacity: Count | None = None
     """At most this many users served by one UAV in a slot (``None``: no limit)."""
+    energy: EnergyConfig | None = None
+    """A battery per UAV drawn by the propulsion power; a UAV whose battery is empty lands
+    (``None``: none, the paper's fixed T slots)."""
 
     @field_validator("altitudes")
     @classmethod

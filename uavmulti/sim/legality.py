@@ -15,6 +15,9 @@ The forbidden nodes come in two forms: a ``((n+1)²,)`` bool array by node id fo
 ids ``blocked`` (a hashable tuple, ``()`` without zones; :func:`forbidden_array` turns it into
 the array). Without zones every table is the one it always was.
 
+With a battery (``uavs.energy``, :mod:`uavmulti.sim.energy`) a UAV whose battery is empty has
+landed: only stay is legal for it (:func:`landed_refuses`, :func:`ground_masks`).
+
 Everything that needs the rule reads it from here: the slot's refusal flags
 (:func:`legal_move_table` for the nine moves, :func:`refusal_table` with altitude levels), the
 planners' successor tables (:func:`uavmulti.sim.slot.level_move_targets` through
@@ -25,6 +28,7 @@ planners' successor tables (:func:`uavmulti.sim.slot.level_move_targets` through
 from __future__ import annotations
 
 import functools
+from collections.abc import Sequence
 
 import numpy as np
 
@@ -32,6 +36,8 @@ from ..lattice import MOVES, N_ACTIONS, MoveTable, move_table, node_id
 
 __all__ = [
     "forbidden_array",
+    "ground_masks",
+    "landed_refuses",
     "legal_actions",
     "legal_move_table",
     "level_legal",
@@ -80,6 +86,20 @@ def legal_actions(
         return planar
     climb, descend = level_legal(np.asarray(level).reshape(-1), n_levels)
     return np.concatenate([planar, climb[:, None], descend[:, None]], axis=1)
+
+
+def landed_refuses(action: int) -> bool:
+    """Whether a landed UAV's ``action`` is refused: every action but stay (0)."""
+    return action != 0
+
+
+def ground_masks(masks: np.ndarray, landed: Sequence[bool]) -> np.ndarray:
+    """``masks`` (K, A) with each landed UAV's row set to stay alone (:func:`landed_refuses`),
+    in place; returned."""
+    for i, down in enumerate(landed):
+        if down:
+            masks[i] = [not landed_refuses(a) for a in range(masks.shape[1])]
+    return masks
 
 
 @functools.lru_cache(maxsize=16)

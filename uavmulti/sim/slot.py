@@ -21,6 +21,11 @@ fields declared here. A slot, for K valid actions:
    (:func:`uavmulti.sim.rewards.slot_rewards`).
 5. **record** (:meth:`SlotRule._record`): the state records the slot.
 
+With batteries (``uavs.energy``, :mod:`uavmulti.sim.energy`) a UAV whose battery was empty at
+the start of the slot has landed: it stays (any other action is refused,
+:func:`uavmulti.sim.legality.landed_refuses`) and covers nobody; after the record every flying
+UAV's battery draws the slot's energy.
+
 Without altitude levels and without a capacity (every scenario of the paper) each phase takes
 its first, shortest branch: the move table alone, one coverage, nothing to serve.
 """
@@ -33,7 +38,8 @@ import numpy as np
 
 from ..lattice import ACTION_NAMES, N_ACTIONS, Lattice, MoveTable
 from .capacity import serve
-from .legality import level_legal
+from .energy import EnergyModel
+from .legality import landed_refuses, level_legal
 from .rewards import (
     RewardCoefficients,
     SlotRewards,
@@ -87,6 +93,7 @@ class SlotRule:
     capacity: int | None  # users one UAV serves in a slot at most (None: no limit)
     #: ``refusals[level][node][action]`` (:func:`uavmulti.sim.legality.refusal_table`)
     refusals: tuple[tuple[tuple[bool, ...], ...], ...]
+    energy: EnergyModel | None  # the batteries (None: none)
 
     # ------------------------------------------------------------------ one slot
     def step(self, world: WorldState, actions: Sequence[int]) -> SlotRewards:
@@ -98,12 +105,50 @@ class SlotRule:
             raise RuntimeError("the episode is over: reset first")
         t = world.t + 1
         nodes, levels, out, new_point = self._move(world, actions)
+        landed = world.landed() if self.energy is not None else None
+        if landed is not None and any(landed):
+            self._ground(world, actions, landed, nodes, levels, out, new_point)
         cov = self._cover(world, nodes, levels, t)
+        if landed is not None and any(landed):
+            cov = [0 if down else c for c, down in zip(cov, landed, strict=True)]
         if self.capacity is not None:
             cov = self._serve(world, cov, nodes, t)
         r = self._score(world.tally, cov, new_point, out, nodes)
         self._record(world, r, nodes, levels, cov, new_point)
+        if self.energy is not None and world.energy is not None:
+            world.energy = self.energy.draw(world.energy, actions, out)
         return r
+
+    def _ground(
+        self,
+        world: WorldState,
+        actions: Sequence[int],
+        landed: Sequence[bool],
+        nodes: list[int],
+        levels: list[int],
+        out: list[bool],
+        new_point: list[bool],
+    ) -> None:
+        """Phase 1 for the landed UAVs, in place: each stays at its node and level, and any
+        action but stay is refused."""
+        for i, down in enumerate(landed):
+            if down:
+                p = world.nodes[i]
+                nodes[i], out[i], new_point[i] = (
+                    p,
+                    landed_refuses(actions[i]),
+                    p not in world.visited,
+                )
+                if self.n_levels > 1:
+                    levels[i] = world.level[i]
+
+    def _move_one(
+        self, world: WorldState, j: int, action: int, landed: Sequence[bool] | None
+    ) -> tuple[int, int, bool]:
+        """:meth:`move` for UAV j in ``world``, a landed one staying (:meth:`_ground`)."""
+        if landed is not None and landed[j]:
+            return world.nodes[j], world.level[j], landed_refuses(action)
+        return self.move(world.nodes[j], world.level[j], action)
 
     def move(self, node: int, level: int, action: int) -> tuple[int, int, bool]:
         """(ground node, level, refused) after ``action`` from ``node`` at ``level``: a move of
@@ -242,15 +287,23 @@ class SlotRule:
         """
         t = world.t + 1
         visited, tally, coef = world.visited, world.tally, self.coef
-        c_nodes, c_out, c_cov = self._candidates(world, k, t)
+        landed = world.landed() if self.energy is not None else None
+        if landed is not None and landed[k]:  # every action stays and covers nobody
+            node, n_act = world.nodes[k], self.n_actions
+            c_nodes, c_cov = [node] * n_act, [0] * n_act
+            c_out: Sequence[bool] = [landed_refuses(a) for a in range(n_act)]
+        else:
+            c_nodes, c_out, c_cov = self._candidates(world, k, t)
         c_new = [q not in visited for q in c_nodes]
         others = sorted(j for j in committed if j != k) if committed else []
         if not others and self.capacity is None:  # greedy, or the first UAV of greedy-seq
             return candidate_totals((), (), (), (), c_cov, c_new, c_out, c_nodes, tally, coef)
         assert committed is not None or not others
-        o = [self.move(world.nodes[j], world.level[j], committed[j]) for j in others]  # type: ignore[index]
+        o = [self._move_one(world, j, committed[j], landed) for j in others]  # type: ignore[index]
         o_nodes = [q for q, _, _ in o]
         o_cov = self._cover(world, o_nodes, [lv for _, lv, _ in o], t)
+        if landed is not None:
+            o_cov = [0 if landed[j] else c for j, c in zip(others, o_cov, strict=True)]
         o_new = [q not in visited for q in o_nodes]
         o_out = [ref for _, _, ref in o]
         if self.capacity is None:

@@ -58,6 +58,8 @@ class WorldState:
     coverages: tuple[EpisodeCoverage, ...] = ()
     #: the start and each slot's K levels
     levels_trajectory: list[list[int]] = field(default_factory=list)
+    #: ``uavs.energy``: each UAV's battery left, joules (0: landed), else None
+    energy: list[float] | None = None
 
     def __post_init__(self) -> None:
         if not self.level:
@@ -79,6 +81,12 @@ class WorldState:
     def moving(self) -> bool:
         """Whether the users move in this episode (cluster drift, a random walk or a track)."""
         return self.velocity is not None or self.track is not None
+
+    def landed(self) -> list[bool]:
+        """Per UAV: its battery is empty (it covers nobody and only stays); all False without
+        ``uavs.energy``."""
+        e = self.energy
+        return [False] * len(self.pos) if e is None else [x <= 0.0 for x in e]
 
     @property
     def distinct_users(self) -> int:

@@ -26,7 +26,8 @@ from ..channel import Channel, los_distance, path_loss_db
 from ..lattice import N_ACTIONS, Lattice, MoveTable, node_id
 from ..scenario import Scenario
 from .coverage import EpisodeCoverage, coverage_tables
-from .legality import legal_move_table, mask_table, refusal_table
+from .energy import EnergyModel
+from .legality import ground_masks, legal_move_table, mask_table, refusal_table
 from .mobility import draw_track
 from .rewards import RewardCoefficients, Tally
 from .slot import CLIMB, DESCEND, SlotRule, action_names
@@ -48,6 +49,12 @@ def start_points(
         n = lattice.n
         return ((n // 2, n // 2),) * n_uavs
     return None
+
+
+def _energy_model(scenario: Scenario, lattice: Lattice) -> EnergyModel | None:
+    """The batteries of ``uavs.energy`` on this lattice's cell side; None without."""
+    cfg = scenario.uavs.energy
+    return None if cfg is None else EnergyModel.from_config(cfg, lattice.cell, scenario.n_actions)
 
 
 class _RadioAndMobility(NamedTuple):
@@ -110,6 +117,7 @@ class WorldRules(SlotRule):
     track_mobility: Any = None  # ``users.mobility`` of a track model (random waypoint, ...)
     #: the grid nodes no move may enter (``Scenario.no_fly_nodes``; ``()``: no zones)
     no_fly: tuple[int, ...] = ()
+    energy: EnergyModel | None = None  # ``uavs.energy``: the batteries (None: none)
     #: set from the lattice and the levels (:func:`uavmulti.sim.legality.refusal_table`)
     refusals: tuple[tuple[tuple[bool, ...], ...], ...] = field(default=(), init=False)
 
@@ -164,6 +172,7 @@ class WorldRules(SlotRule):
             los_radii=radio.los_radii,
             track_mobility=radio.track_mobility,
             no_fly=no_fly,
+            energy=_energy_model(scenario, lattice),
         )
 
     def for_scenario(self, scenario: Scenario) -> WorldRules:
@@ -177,7 +186,22 @@ class WorldRules(SlotRule):
     def action_masks(self, world: WorldState) -> np.ndarray:
         """(K, n_actions) int8, a fresh array: each UAV's legal actions in ``world`` (1 =
         legal; :func:`uavmulti.sim.legality.mask_table`, the rule the slot refuses by)."""
-        return mask_table(self.lattice.n, self.n_levels, self.no_fly)[world.level, world.nodes]
+        masks = mask_table(self.lattice.n, self.n_levels, self.no_fly)[world.level, world.nodes]
+        return masks if world.energy is None else ground_masks(masks, world.landed())
+
+    def energy_left(self, world: WorldState, slots: int) -> float:
+        """The global state's remaining energy: ``(slots - t) / slots``, or with batteries the
+        UAVs' mean fraction of battery left."""
+        if world.energy is None or self.energy is None:
+            return (slots - world.t) / slots
+        return sum(world.energy) / (len(world.energy) * self.energy.battery_j)
+
+    def energy_used(self, world: WorldState) -> list[float] | None:
+        """``uavs.energy``: the joules each UAV has used so far (at most its battery); None
+        without batteries."""
+        if self.energy is None or world.energy is None:
+            return None
+        return [self.energy.battery_j - e for e in world.energy]
 
     # ------------------------------------------------------------------ episode start
     def reset(self, rng: np.random.Generator) -> WorldState:
@@ -228,6 +252,7 @@ class WorldRules(SlotRule):
             los_u=los_u,
             coverages=coverages,
             levels_trajectory=[level],
+            energy=None if self.energy is None else [self.energy.battery_j] * k,
         )
 
     def user_radii(self, los_u: np.ndarray, level: int) -> np.ndarray:

@@ -1,0 +1,118 @@
+"""UAV energy (``uavs.energy``): the rotary-wing propulsion power and a battery drawn slot by slot.
+
+:func:`propulsion_power` is the rotary-wing model of Zeng, Xu and Zhang ("Energy minimization
+for wireless communication with rotary-wing UAV", IEEE Trans. Wireless Commun. 18(4), 2019,
+Eq. 12) with their default parameters (:data:`ROTARY_WING`, their Table I)::
+
+    P(v) = P0 (1 + 3v²/U_tip²) + Pi (√(1 + v⁴/(4v0⁴)) − v²/(2v0²))^½ + ½ d0 ρ s A v³
+
+blade profile, induced and parasite power; ``P(0) = P0 + Pi = 168.49 W`` is hovering.
+
+**A slot's energy** (:class:`EnergyModel`). A slot lasts τ seconds: ``uavs.energy.slot_s``, or,
+when not given, the flight time of the longest move, one cell side l at ``speed_mps`` v
+(τ = l / v; 10 s on the paper's 100 m cells at 10 m/s). A UAV that moves a distance d in a slot
+(l axially, l/√2 diagonally, 0 for a stay, a refused move, a climb or a descent) flies d / v
+seconds at P(v) and hovers the rest::
+
+    e = P(v) · d / v + P(0) · (τ − d / v)      joules
+
+**The battery** holds ``battery_wh`` · 3600 J. Each slot draws its e; the slot in which the
+battery reaches zero is still flown in full (a reserve: the energy used is capped at the
+battery). From the next slot on the UAV has landed: it covers nobody, only ``stay`` is legal
+(:func:`uavmulti.sim.legality.ground_masks`) and it draws nothing; the episode goes on for the
+others and still lasts T slots. Climbs and descents cost hover energy (no vertical model).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from ..lattice import MOVES, N_ACTIONS
+
+__all__ = [
+    "ROTARY_WING",
+    "EnergyModel",
+    "RotaryWing",
+    "min_power_speed",
+    "propulsion_power",
+]
+
+
+@dataclass(frozen=True)
+class RotaryWing:
+    """The parameters of the rotary-wing power model (Zeng, Xu and Zhang 2019, Table I)."""
+
+    p0: float = 79.86  # W, blade profile power in hover
+    pi: float = 88.63  # W, induced power in hover
+    u_tip: float = 120.0  # m/s, rotor blade tip speed
+    v0: float = 4.03  # m/s, mean rotor induced velocity in hover
+    d0: float = 0.6  # fuselage drag ratio
+    rho: float = 1.225  # kg/m³, air density
+    s: float = 0.05  # rotor solidity
+    area: float = 0.503  # m², rotor disc area
+
+
+#: The paper's defaults.
+ROTARY_WING = RotaryWing()
+
+
+def propulsion_power(v: Any, params: RotaryWing = ROTARY_WING) -> Any:
+    """P(v) in watts at horizontal speed ``v`` m/s (a float, or an array elementwise)."""
+    p = params
+    v2 = np.square(np.asarray(v, dtype=np.float64))
+    blade = p.p0 * (1.0 + 3.0 * v2 / p.u_tip**2)
+    induced = p.pi * np.sqrt(np.sqrt(1.0 + v2 * v2 / (4.0 * p.v0**4)) - v2 / (2.0 * p.v0**2))
+    parasite = 0.5 * p.d0 * p.rho * p.s * p.area * v2 * np.sqrt(v2)
+    out = blade + induced + parasite
+    return float(out) if np.ndim(out) == 0 else out
+
+
+def min_power_speed(params: RotaryWing = ROTARY_WING) -> float:
+    """The speed (m/s) at which P(v) is least, by golden-section search on [0, 60] m/s (P is
+    unimodal there)."""
+    lo, hi = 0.0, 60.0
+    r = (math.sqrt(5.0) - 1.0) / 2.0
+    while hi - lo > 1e-9:
+        a, b = hi - r * (hi - lo), lo + r * (hi - lo)
+        if propulsion_power(a, params) < propulsion_power(b, params):
+            hi = b
+        else:
+            lo = a
+    return 0.5 * (lo + hi)
+
+
+@dataclass(frozen=True)
+class EnergyModel:
+    """The energy rule of one scenario (module docstring): battery, slot duration and the
+    energy each action draws in a slot."""
+
+    battery_j: float
+    slot_s: float
+    speed: float  # m/s
+    #: joules a slot of each action draws (a move as carried out; a refused one is a stay)
+    per_action: tuple[float, ...]
+
+    @classmethod
+    def from_config(cls, cfg: Any, cell: float, n_actions: int) -> EnergyModel:
+        """From ``uavs.energy`` (``battery_wh``, ``speed_mps``, ``slot_s``) and the cell side l."""
+        v = float(cfg.speed_mps)
+        tau = float(cfg.slot_s) if cfg.slot_s is not None else cell / v
+        half = cell / 2.0
+        dist = [float(math.hypot(*(MOVES[a] * half))) for a in range(N_ACTIONS)]
+        dist += [0.0] * (n_actions - N_ACTIONS)  # climb, descend: hover energy
+        p_move, p_hover = propulsion_power(v), propulsion_power(0.0)
+        per = tuple(p_move * (d / v) + p_hover * (tau - d / v) for d in dist)
+        return cls(float(cfg.battery_wh) * 3600.0, tau, v, per)
+
+    def draw(self, left: list[float], actions: Any, refused: Any) -> list[float]:
+        """The batteries after a slot: each UAV still flying (``left`` > 0) draws its action's
+        energy (a stay's where the move was refused), down to 0 at least; a landed one nothing."""
+        stay = self.per_action[0]
+        return [
+            e if e <= 0.0 else max(0.0, e - (stay if ref else self.per_action[a]))
+            for e, a, ref in zip(left, actions, refused, strict=True)
+        ]
