@@ -1,0 +1,164 @@
+"""UAV energy (:mod:`uavmulti.sim.energy`): the rotary-wing power by hand, the minimum-power
+speed, a battery that runs out at a hand-worked slot, landed UAVs (stay only, no coverage), and
+nothing changed without ``uavs.energy``."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given
+from hypothesis import strategies as st
+
+import uavmulti
+from uavmulti import load_scenario
+from uavmulti.analysis.evaluation import run_episode
+from uavmulti.envs.coverage import CoverageParallelEnv
+from uavmulti.policies import make_policy
+from uavmulti.scenario import ScenarioError
+from uavmulti.sim.energy import ROTARY_WING, EnergyModel, min_power_speed, propulsion_power
+
+P_HOVER = 79.86 + 88.63  # 168.49 W
+#: P(10 m/s) term by term: 79.86·(1 + 300/14400) + 88.63·(√(1 + 10⁴/(4·4.03⁴)) − 100/(2·4.03²))^½
+#: + ½·0.6·1.225·0.05·0.503·1000 = 81.52375 + 35.26731 + 9.24263
+P_10 = 81.52375 + 35.2673118 + 9.242625
+
+
+def test_the_power_by_hand():
+    assert propulsion_power(0.0) == pytest.approx(168.49, abs=1e-9)
+    assert propulsion_power(0.0) == pytest.approx(P_HOVER, rel=1e-12)
+    assert propulsion_power(10.0) == pytest.approx(P_10, rel=1e-8)
+    # v = 20: 79.86·(1 + 1200/14400) = 86.515; the induced term 88.63·(√(1 + 160000/(4·263.767))
+    # − 400/(2·16.2409))^½ = 88.63·(12.35512 − 12.31459)^½ = 88.63·0.20133 = 17.844; parasite
+    # ½·0.6·1.225·0.05·0.503·8000 = 73.941: in total 178.30 W (fast flight costs more than hover)
+    assert propulsion_power(20.0) == pytest.approx(86.515 + 17.8443 + 73.941, rel=1e-5)
+    vs = np.array([0.0, 10.0, 20.0])
+    assert np.allclose(propulsion_power(vs), [propulsion_power(float(v)) for v in vs], rtol=0)
+
+
+def test_the_minimum_power_and_maximum_range_speeds():
+    """P is least at about 10.2 m/s (126.0 W); the energy per metre P(v)/v is least at about
+    18.3 m/s (the maximum-range speed, the paper's ~18 m/s)."""
+    v = min_power_speed()
+    assert v == pytest.approx(10.2125, abs=1e-3)
+    assert propulsion_power(v) == pytest.approx(126.007, abs=1e-3)
+    assert propulsion_power(v) < min(propulsion_power(v - 0.01), propulsion_power(v + 0.01))
+    grid = np.linspace(5.0, 40.0, 35001)
+    v_range = grid[np.argmin(propulsion_power(grid) / grid)]
+    assert v_range == pytest.approx(18.30, abs=0.01)
+    assert ROTARY_WING.area == 0.503 and ROTARY_WING.u_tip == 120.0
+
+
+def battery(wh: float, **extra):
+    return {"uavs__energy": {"battery_wh": wh, **extra}}
+
+
+def test_the_slot_energy_of_each_move():
+    """100 m cells at 10 m/s: a slot is 10 s; a stay hovers 10 s, an axial move flies 100 m in
+    10 s, a diagonal one 70.7 m in 7.07 s and hovers 2.93 s; a climb costs a stay."""
+    cfg = load_scenario("paper/large_var_k4").replace(**battery(60)).uavs.energy
+    m = EnergyModel.from_config(cfg, 100.0, 11)
+    assert m.slot_s == 10.0 and m.battery_j == 60 * 3600
+    assert m.per_action[0] == pytest.approx(10 * P_HOVER)
+    assert m.per_action[3] == m.per_action[1] == pytest.approx(10 * P_10, rel=1e-8)
+    t = 100 / math.sqrt(2) / 10
+    assert m.per_action[2] == pytest.approx(t * P_10 + (10 - t) * P_HOVER, rel=1e-8)
+    assert m.per_action[9] == m.per_action[10] == m.per_action[0]
+    slow = EnergyModel.from_config(cfg.model_copy(update={"slot_s": 30.0}), 100.0, 9)
+    assert slow.per_action[3] == pytest.approx(10 * P_10 + 20 * P_HOVER, rel=1e-8)
+
+
+def test_a_battery_runs_out_at_the_hand_worked_slot():
+    """1.5 Wh = 5400 J. Hovering (1684.9 J a slot): 3715.1, 2030.2, 345.3 left, slot 4 is flown
+    on the reserve, landed from slot 5. Moving east (1260.34 J a slot): slots 1..5 flown
+    (4139.7, 2879.3, 1619.0, 358.7, then 0), landed from slot 6; its E moves are then refused
+    (it stays, penalty P) and both cover nobody."""
+    env = uavmulti.parallel_env(
+        "paper/large_var_k4", n_uavs=2, slots=8, action_mask=True, **battery(1.5)
+    )
+    env.reset(seed=0)
+    left, masks, pos = [], [], []
+    for _ in range(8):
+        _, rewards, _, _, info = env.step({"uav_0": 0, "uav_1": 3})
+        left.append(list(env.world.energy))
+        masks.append([info[a]["action_mask"].tolist() for a in ("uav_0", "uav_1")])
+        pos.append(env.world.pos[1])
+        if len(left) >= 6:
+            assert rewards["uav_1"] == env.rules.coef.out_of_area_penalty  # refused: stays
+    assert left[0] == pytest.approx([5400 - 1684.9, 5400 - 10 * P_10])
+    assert left[2][0] == pytest.approx(5400 - 3 * 1684.9)
+    assert [e[0] > 0 for e in left] == [True, True, True, False, False, False, False, False]
+    assert [e[1] > 0 for e in left] == [True, True, True, True, False, False, False, False]
+    stay_only = [1] + [0] * 8
+    assert [m[0] == stay_only for m in masks] == [False, False, False, True, True, True, True, True]
+    assert [m[1] == stay_only for m in masks] == [False] * 4 + [True] * 4
+    assert pos == [(12, 10), (14, 10), (16, 10), (18, 10), (20, 10), (20, 10), (20, 10), (20, 10)]
+    assert env.rules.energy_used(env.world) == [5400.0, 5400.0]
+    assert env.state()[2 * 2 + 1] == 0.0  # the mean battery fraction left
+
+
+def test_a_landed_uav_covers_nobody_and_greedy_only_stays():
+    """1 Wh = 3600 J: whatever it does, two slots leave 230–1079 J (a slot draws 1260–1685 J),
+    so the third empties the battery and the UAV has landed from slot 4 on: it stays and covers
+    nobody, though users stand right below it."""
+    scn = load_scenario("paper/large_var_k4").replace(
+        slots=6, users__clusters=[{"weight": 1.0, "mean": [500, 500], "std": 30}], **battery(1.0)
+    )
+    env = CoverageParallelEnv(scn)
+    pol = make_policy("greedy")
+    obs, _ = env.reset(seed=0)
+    pol.reset(env, 0)
+    flying, covers = [], []
+    while env.agents:
+        flying.append(not env.world.landed()[0])
+        obs, *_ = env.step(pol.act(env, obs))
+        covers.append(env.world.last_cov[0].bit_count())
+    assert flying == [True, True, True, False, False, False]
+    assert covers[0] > 0 and covers[3:] == [0, 0, 0]
+    assert env.rules.energy_used(env.world) == [3600.0]
+    traj = env.world.trajectory
+    assert traj[3] == traj[4] == traj[5] == traj[6]
+
+
+@given(data=st.data())
+def test_greedy_and_the_planners_never_take_a_masked_action_with_batteries(data):
+    wh = data.draw(st.sampled_from([0.8, 1.2, 2.0]))
+    policy = data.draw(st.sampled_from(["greedy", "greedy-seq", "lookahead", "coordinated"]))
+    env = uavmulti.parallel_env("multi/k4_two_uavs", slots=8, **battery(wh))
+    pol = make_policy(policy)
+    obs, _ = env.reset(seed=1)
+    pol.reset(env, 1)
+    while env.agents:
+        acts = pol.act(env, obs)
+        for a in env.agents:
+            assert env.action_mask(a)[acts[a]] == 1, (policy, a, env.world.t)
+        obs, *_ = env.step(acts)
+    assert all(e >= 0.0 for e in env.world.energy)
+
+
+def test_without_energy_nothing_changes():
+    env = uavmulti.parallel_env("paper/large_var_k4", slots=5)
+    res = run_episode(env, make_policy("greedy"), 0)
+    assert env.world.energy is None and env.rules.energy is None
+    assert env.world.landed() == [False] and "energy_used_j" not in res.extra
+    assert env.rules.energy_used(env.world) is None
+    assert env.state()[3] == 0.0  # (T − t)/T at the end
+    assert load_scenario("paper/large_var_k4").uavs.energy is None
+
+
+@pytest.mark.parametrize(
+    ("energy", "needle"),
+    [
+        ({"slot_s": 5}, "uavs.energy.slot_s: 5 s is shorter than the longest move"),
+        ({"battery_wh": 0}, "uavs.energy.battery_wh"),
+        ({"speed_mps": -1}, "uavs.energy.speed_mps"),
+        ({"model": "fixed_wing"}, "uavs.energy.model"),
+        ({"battery_wh": "60"}, "uavs.energy.battery_wh: expected a number"),
+        ({"capacity_wh": 60}, "uavs.energy.capacity_wh"),
+    ],
+)
+def test_bad_energy_options_are_refused_in_one_line(energy, needle):
+    with pytest.raises(ScenarioError) as err:
+        load_scenario("paper/large_var_k4").replace(uavs__energy=energy)
+    assert needle in str(err.value) and len(str(err.value).splitlines()) == 1
