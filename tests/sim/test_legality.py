@@ -14,6 +14,7 @@ from radio_worlds import level_rules, radio_scenario
 
 from uavmulti.lattice import N_ACTIONS, move_table, node_id
 from uavmulti.sim.legality import (
+    forbidden_array,
     legal_actions,
     legal_move_table,
     level_legal,
@@ -114,10 +115,19 @@ def test_the_searchers_level_table_stays_exactly_where_the_mask_is_0():
                 assert (succ[lv * g + p, a] != lv * g + p) == bool(mask[a]), (lv, p, a)
 
 
+#: two no-fly zones (a triangle, a quadrilateral) on the 1000 m lattice
+ZONES = {
+    "no_fly": [
+        [[150, 150], [450, 150], [300, 420]],
+        [[620, 560], [900, 600], [760, 880], [650, 800]],
+    ]
+}
 RULES = {
     "one_level": WorldRules.from_scenario(radio_scenario(uavs={"count": 2})),
     "levels": level_rules(uavs={"count": 2}),
     "levels_capacity": level_rules(uavs={"count": 2, "capacity": 2}),
+    "one_level_zones": WorldRules.from_scenario(radio_scenario(uavs={"count": 2}, area=ZONES)),
+    "levels_zones": level_rules(uavs={"count": 2}, area=ZONES),
 }
 
 
@@ -126,7 +136,8 @@ RULES = {
 def test_masked_off_iff_the_step_refuses(name, data):
     """For random states of K = 2 UAVs (any hover point, any level) and random actions: an
     action is masked off exactly when the slot refuses it (the UAV stays at its node and level,
-    and its penalty term is P); a capacity changes nothing."""
+    and its penalty term is P); a capacity changes nothing; with no-fly zones (random states
+    on the free hover points) no UAV ever ends in one."""
     rules = RULES[name]
     world = rules.reset(np.random.default_rng(data.draw(st.integers(0, 2**16))))
     points = rules.points_halfcell
@@ -137,7 +148,9 @@ def test_masked_off_iff_the_step_refuses(name, data):
     world.nodes = [node_id(x, y, rules.lattice.n) for x, y in pos]
     actions = [data.draw(st.integers(0, rules.n_actions - 1)) for _ in range(k)]
     masks = rules.action_masks(world)
-    want = legal_actions(np.array(pos), np.array(level), rules.lattice.n, rules.n_levels)
+    n, forbidden = rules.lattice.n, forbidden_array(rules.lattice.n, rules.no_fly)
+    want = legal_actions(np.array(pos), np.array(level), n, rules.n_levels, forbidden)
+    assert ("zones" in name) == bool(rules.no_fly)
     assert masks.shape == (k, rules.n_actions) and masks.tolist() == want.astype(int).tolist()
     before = copy.deepcopy(world)
     r = rules.step(world, actions)
@@ -146,6 +159,7 @@ def test_masked_off_iff_the_step_refuses(name, data):
         assert refused == (masks[i, a] == 0)
         assert (r.penalty[i] == rules.coef.out_of_area_penalty) == refused
         assert (r.penalty[i] == 0.0) == (not refused)
+        assert world.nodes[i] not in rules.no_fly
         if refused or a == 0:
             assert (world.nodes[i], world.level[i]) == (before.nodes[i], before.level[i])
         else:

@@ -1,17 +1,15 @@
 """No-fly zones in the one refusal rule (:mod:`uavmulti.sim.legality`): hand-made worlds, the
-tables with forbidden nodes, the property "masked off ⇔ refused" with zones, random starts
-outside every zone, and no policy ever entering a zone."""
+tables with forbidden nodes, random starts outside every zone, no policy ever entering a zone,
+and the oracle's refusal (the property "masked off ⇔ refused" with zones is in
+``test_legality.py``)."""
 
 from __future__ import annotations
 
-import copy
 from typing import Any
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
-from hypothesis import strategies as st
-from radio_worlds import a2g, radio_scenario
+from radio_worlds import radio_scenario
 
 from uavmulti import load_scenario
 from uavmulti.envs.coverage import CoverageParallelEnv
@@ -105,44 +103,6 @@ def test_random_starts_draw_only_free_hover_points():
 
 
 ZONES = [[[150, 150], [450, 150], [300, 420]], [[620, 560], [900, 600], [760, 880], [650, 800]]]
-ZONED_RULES = {
-    "one_level": WorldRules.from_scenario(zoned(*ZONES, uavs={"count": 2})),
-    "levels": WorldRules.from_scenario(
-        zoned(*ZONES, **a2g(count=2, altitudes=[60, 100, 140], altitude=100))
-    ),
-}
-
-
-@pytest.mark.parametrize("name", sorted(ZONED_RULES))
-@given(data=st.data())
-@settings(max_examples=60)
-def test_masked_off_iff_the_step_refuses_with_zones(name, data):
-    """For random states of K = 2 UAVs on free hover points (any level) and random actions: an
-    action is masked off exactly when the slot refuses it, and no UAV ends in a zone."""
-    rules = ZONED_RULES[name]
-    n = rules.lattice.n
-    blocked = set(rules.no_fly)
-    assert blocked
-    world = rules.reset(np.random.default_rng(data.draw(st.integers(0, 2**16))))
-    points = rules.points_halfcell
-    pos = [points[data.draw(st.integers(0, len(points) - 1))] for _ in range(2)]
-    level = [data.draw(st.integers(0, rules.n_levels - 1)) for _ in range(2)]
-    world.pos, world.level = pos, level
-    world.nodes = [node_id(x, y, n) for x, y in pos]
-    actions = [data.draw(st.integers(0, rules.n_actions - 1)) for _ in range(2)]
-    masks = rules.action_masks(world)
-    forbidden = forbidden_array(n, rules.no_fly)
-    want = legal_actions(np.array(pos), np.array(level), n, rules.n_levels, forbidden)
-    assert masks.tolist() == want.astype(int).tolist()
-    before = copy.deepcopy(world)
-    r = rules.step(world, actions)
-    for i, a in enumerate(actions):
-        refused = rules.move(before.nodes[i], before.level[i], a)[2]
-        assert refused == (masks[i, a] == 0)
-        assert (r.penalty[i] == rules.coef.out_of_area_penalty) == refused
-        assert world.nodes[i] not in blocked
-        if refused:
-            assert (world.nodes[i], world.level[i]) == (before.nodes[i], before.level[i])
 
 
 def _never_enters(env: CoverageParallelEnv, policy_name: str, episodes: int) -> int:
