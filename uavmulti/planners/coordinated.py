@@ -59,7 +59,11 @@ DEFAULT_REGION = 1
 #: The value factor of a destination near the UAV's previous one.
 DEFAULT_KEEP = 1.0
 #: The exponent of the distance discount of a destination's value.
-DEFAULT_POWER = 2.0
+DEFAULT_POWER = 1.0
+#: Metres around a destination whose users count as its region's.
+DEFAULT_REACH = 300.0
+#: A UAV away from its destination covers on the way only where that pays this share of its rate there.
+DEFAULT_DETOUR = 0.3
 #: Slots of the look-ahead plan a UAV near its destination takes.
 _HORIZON = 2
 
@@ -83,6 +87,8 @@ class CoordinatedPlanner:
     spacing: float | None = None  # metres; None: 2R
     radius: float = 0.0
     power: float = DEFAULT_POWER
+    reach: float = DEFAULT_REACH
+    detour: float = DEFAULT_DETOUR
     targets: list[int | None] = field(default_factory=list)
 
     def __post_init__(self) -> None:
@@ -145,27 +151,57 @@ class CoordinatedPlanner:
         return sel, mass[sel]
 
     def _assign(
-        self, states: np.ndarray, dest: np.ndarray, mass: np.ndarray, left: int
-    ) -> list[int | None]:
+        self, states: np.ndarray, dest: np.ndarray, counts: np.ndarray, free: np.ndarray, t: int
+    ) -> tuple[list[int | None], np.ndarray]:
+        """Each UAV's destination and the users per slot it expects there (module docstring)."""
         k = len(states)
+        rates = np.zeros(k)
         if dest.size == 0:
-            return [None] * k
-        copies = max(1, -(-k // dest.size))
+            return [None] * k, rates
+        v = self.view
+        left = v.slots - t
+        users = v.users(t + 1)[unpack_users(free, v.n_users)]
+        rho2 = float(self.reach) ** 2
+        dxy = self.ground[dest][:, None, :] - users[None, :, :]
+        member = (dxy * dxy).sum(axis=2) <= rho2  # (J, n): the users of each region
+        near = np.argsort((dxy * dxy).sum(axis=2), axis=1, kind="stable")
+        # the demand points of each region, best first: what a UAV collects slot by slot
+        pts = np.flatnonzero(counts > 0)
+        pxy = self.ground[pts][None, :, :] - self.ground[dest][:, None, :]
+        inside = ((pxy * pxy).sum(axis=2) <= rho2) & (
+            self.level[pts][None, :] == self.level[dest][:, None]
+        )
+        sweep = np.where(inside, counts[pts][None, :], 0)
+        sweep = -np.sort(-sweep, axis=1)
+        prefix = np.concatenate([np.zeros((len(dest), 1)), np.cumsum(sweep, axis=1)], axis=1)
+        n_pts = inside.sum(axis=1)
         d = self.dist(states[:, None], dest[None, :])  # (K, J)
-        value = mass[None, :] / (1.0 + d) ** self.power
-        value[d > left] = 0.0
-        for i, prev in enumerate(self.targets[:k] if self.targets else []):
-            if prev is not None:
-                near = self.dist(np.int64(prev), dest) <= self.region
-                value[i, near] *= self.keep
-        if copies > 1:
-            value = np.concatenate([value / (c + 1) for c in range(copies)], axis=1)
-        rows, cols = linear_sum_assignment(value, maximize=True)
+        dwell_max = np.clip(left - d + 1, 0, None)
+        cap = np.take_along_axis(prefix, np.minimum(dwell_max, n_pts[None, :]).T, axis=1).T
+        open_ = np.ones(member.shape[1], dtype=bool)
+        todo = np.ones(k, dtype=bool)
         out: list[int | None] = [None] * k
-        for r, c in zip(rows, cols, strict=True):
-            if value[r, c] > 0:
-                out[int(r)] = int(dest[c % dest.size])
-        return out
+        prev = self.targets if len(self.targets) == k else [None] * k
+        bonus = np.ones((k, len(dest)))
+        for i, p in enumerate(prev):
+            if p is not None and self.keep != 1.0:
+                bonus[i, self.dist(np.int64(p), dest) <= self.region] = self.keep
+        for _ in range(k):
+            g = (member & open_[None, :]).sum(axis=1)  # (J,) users still unclaimed
+            gain = np.minimum(g[None, :], cap)
+            # slots to collect it: the fewest best points whose counts reach the gain
+            dwell = np.empty_like(gain)
+            for j in range(len(dest)):
+                dwell[:, j] = np.searchsorted(prefix[j], gain[:, j], side="left")
+            value = gain / (d + np.maximum(dwell, 1)) ** self.power * bonus
+            value[~todo] = -1.0
+            i, j = np.unravel_index(int(np.argmax(value)), value.shape)
+            if value[i, j] <= 0:
+                break
+            out[int(i)], rates[i], todo[i] = int(dest[j]), gain[i, j] / max(dwell[i, j], 1), False
+            mine = near[j][member[j][near[j]] & open_[near[j]]][: int(gain[i, j])]
+            open_[mine] = False
+        return out, rates
 
     def decide(self, t: int) -> list[Decision]:
         """Every UAV's action for slot ``t + 1`` (the env's ``world.t`` is ``t``)."""
@@ -174,8 +210,8 @@ class CoordinatedPlanner:
         states = np.array(v.states(), dtype=np.int64)
         free = ~words_of(v.covered(), v.words)
         counts = self._counts(free, t + 1)
-        dest, mass = self._destinations(counts)
-        targets = self._assign(states, dest, mass, left)
+        dest, _ = self._destinations(counts)
+        targets, rates = self._assign(states, dest, counts, free, t)
         claimed = np.zeros(v.words, dtype=np.uint64)
         h = min(_HORIZON, left)
         out: list[Decision] = []
@@ -188,7 +224,8 @@ class CoordinatedPlanner:
                 continue
             avail = free & ~claimed
             plan = search(v, s, t, h, ~avail)
-            if plan.covers:
+            got = sum(plan.new_per_slot)
+            if got and (got >= self.detour * rates[i] * h or self.dist(s, target) <= self.region):
                 claimed |= words_of(plan.covers, v.words)
                 out.append(Decision(plan.actions[0], target, "cover"))
                 continue

@@ -18,8 +18,10 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from ..planners.coordinated import (
+    DEFAULT_DETOUR,
     DEFAULT_KEEP,
     DEFAULT_POWER,
+    DEFAULT_REACH,
     DEFAULT_REGION,
     CoordinatedPlanner,
     Decision,
@@ -53,15 +55,19 @@ class CoordinatedPolicy(Policy):
         region: int = DEFAULT_REGION,
         keep: float = DEFAULT_KEEP,
         power: float = DEFAULT_POWER,
+        reach: float = DEFAULT_REACH,
+        detour: float = DEFAULT_DETOUR,
         **unknown: Any,
     ) -> None:
         if unknown:
             raise ValueError(
-                f"coordinated: unknown option {sorted(unknown)[0]!r} (known: keep, power, region)"
+                f"coordinated: unknown option {sorted(unknown)[0]!r} (known: detour, keep, power, reach, region)"
             )
         self.region = _option("region", region, 1, 10, integer=True)
         self.keep = _option("keep", keep, 1, 10, integer=False)
         self.power = _option("power", power, 0, 4, integer=False)
+        self.reach = _option("reach", reach, 0, 5000, integer=False)
+        self.detour = _option("detour", detour, 0, 10, integer=False)
         self._planner: CoordinatedPlanner | None = None
         #: The decisions behind the last :meth:`act` (one per UAV), for inspection and tests.
         self.last_decisions: list[Decision] = []
@@ -74,6 +80,8 @@ class CoordinatedPolicy(Policy):
                 region=self.region,
                 keep=self.keep,
                 power=self.power,
+                reach=self.reach,
+                detour=self.detour,
                 radius=env.rules.radius,
             )
         return p
@@ -98,5 +106,7 @@ class CoordinatedPolicy(Policy):
             "region": self.region,
             "keep": self.keep,
             "power": self.power,
+            "reach": self.reach,
+            "detour": self.detour,
             "planning": "assignment, then sequential claims",
         }
