@@ -7,13 +7,22 @@ distinct users ± 95 % CI (Student t over the episodes), the ratio of each polic
 ``lookahead`` h = 2 and to ``greedy-seq`` in mean users, and CPU milliseconds per UAV decision
 (``time.process_time`` of the whole evaluation divided by episodes · slots · UAVs: on a shared
 machine the wall clock measures the other jobs). ``--model`` adds ``dqn`` with that model; a
-model that cannot run a world says why in one line and that row is left out. No asserts: it
-measures. The oracle is not run (minutes per episode on these worlds).
+model that cannot run a world says why in one line and that row is left out. ``--oracle`` adds
+the oracle's plan (``--policy oracle``, with ``--oracle-time-limit`` seconds per episode; minutes
+per episode on these worlds, so it is off by default) and a ``× oracle`` column. No asserts: it
+measures.
+
+``--held-out`` plays, instead of the bundled worlds, worlds drawn from ``families/city`` with
+family seeds from 930 000 (no training run, probe or evaluation draws them: training resets its
+copies with small seeds and continues their generators, probes start at 10 000, evaluations at 0
+or 7 000 000), each with one thing fixed and the rest the family's draw (:data:`HELD_OUT`):
+8 UAVs; 16 UAVs from the corners with the family's shortest battery (40 slots); 24 UAVs with
+every cluster moving; 32 UAVs. Default 20 episodes each.
 
     python benchmarks/city.py                                      # 3 episodes, every city world
     python benchmarks/city.py --episodes 1 --worlds city/corners_4km_k8 --policies coordinated
     python benchmarks/city.py --paper     # the paper's six 1 km scenarios instead (coordinated vs lookahead)
-    python benchmarks/city.py --model runs/city/model.zip
+    python benchmarks/city.py --held-out --model runs/city/model.zip   # drawn worlds, 20 episodes
 
 The table goes to ``--out`` (default ``benchmarks/measured/city/city.md``, or ``paper.md`` with
 ``--paper``) and the figures beside it as JSON (atomic writes).
@@ -28,13 +37,33 @@ import time
 from pathlib import Path
 from typing import Any
 
-from uavmulti import ScenarioError, bundled_scenarios, load_scenario
+from uavmulti import Scenario, ScenarioError, bundled_scenarios, load_scenario
 from uavmulti.analysis.evaluation import evaluate
 from uavmulti.io import atomic_write_text, write_json
 
 POLICIES = ("greedy-seq", "lookahead", "coordinated")
 DEFAULT_SEED = 920_000
 HERE = Path(__file__).resolve().parent / "measured" / "city"
+HELD_OUT_SEED = 930_000
+HELD_OUT_EPISODES = 20
+#: The held-out draws: name -> (family seed, overrides of families/city).
+HELD_OUT: dict[str, tuple[int, dict[str, Any]]] = {
+    "held-out/k8": (HELD_OUT_SEED + 1, {"n_uavs": 8}),
+    "held-out/k16_corners_short": (
+        HELD_OUT_SEED + 2,
+        {"n_uavs": 16, "start": "corners", "slots": 40},
+    ),
+    "held-out/k24_moving": (HELD_OUT_SEED + 3, {"n_uavs": 24, "family__mobility__p_moving": 1.0}),
+    "held-out/k32": (HELD_OUT_SEED + 4, {"n_uavs": 32}),
+}
+
+
+def held_out_worlds() -> dict[str, Scenario]:
+    """The held-out worlds (:data:`HELD_OUT`), drawn from ``families/city``."""
+    fam = load_scenario("families/city")
+    return {
+        name: fam.replace(**over).draw(seed, name=name) for name, (seed, over) in HELD_OUT.items()
+    }
 
 
 def _csv(text: str) -> list[str]:
@@ -43,22 +72,46 @@ def _csv(text: str) -> list[str]:
 
 def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    p.add_argument("--episodes", type=int, default=3, help="episodes per policy and world")
+    p.add_argument(
+        "--episodes",
+        type=int,
+        default=None,
+        help=f"episodes per policy and world (default 3; {HELD_OUT_EPISODES} with --held-out)",
+    )
     p.add_argument("--seed", type=int, default=DEFAULT_SEED, help="first episode seed")
     p.add_argument("--worlds", default=None, help="comma-separated scenarios (default: city/*)")
     p.add_argument("--paper", action="store_true", help="the paper's six scenarios instead")
+    p.add_argument(
+        "--held-out", action="store_true", help="worlds drawn from families/city instead"
+    )
+    p.add_argument("--oracle", action="store_true", help="also the oracle's plan (slow)")
+    p.add_argument(
+        "--oracle-time-limit", type=float, default=None, help="the oracle's seconds per episode"
+    )
     p.add_argument("--policies", default=",".join(POLICIES), help="comma-separated policies")
     p.add_argument("--model", default=None, help="also evaluate dqn with this model")
     p.add_argument("--out", default=None, help="the Markdown table (JSON beside it)")
     args = p.parse_args(argv)
+    if args.episodes is None:
+        args.episodes = HELD_OUT_EPISODES if args.held_out else 3
     if args.episodes < 1:
         p.error(f"--episodes: expected a positive number, got {args.episodes}")
-    if args.worlds:
+    if args.oracle_time_limit is not None and not 0 < args.oracle_time_limit < math.inf:
+        p.error(f"--oracle-time-limit: expected a positive number, got {args.oracle_time_limit}")
+    if sum(map(bool, (args.worlds, args.paper, args.held_out))) > 1:
+        p.error("--worlds, --paper and --held-out: give at most one")
+    args.scenarios = {}
+    if args.held_out:
+        args.scenarios = held_out_worlds()
+        args.worlds = list(args.scenarios)
+    elif args.worlds:
         args.worlds = _csv(args.worlds)
     else:
         prefix = "paper/" if args.paper else "city/"
         args.worlds = [n for n in bundled_scenarios() if n.startswith(prefix)]
     for name in args.worlds:  # a bad name or file fails before any work
+        if name in args.scenarios:
+            continue
         try:
             load_scenario(name)
         except ScenarioError as exc:
@@ -68,16 +121,26 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
         if not Path(args.model).is_file():
             p.error(f"--model: {args.model}: no such file")
         args.policies.append("dqn")
+    if args.oracle:
+        args.policies.append("oracle")
     if args.out is None:
-        args.out = str(HERE / ("paper.md" if args.paper else "city.md"))
+        stem = "paper" if args.paper else "city_held_out" if args.held_out else "city"
+        args.out = str(HERE / f"{stem}.md")
     return args
 
 
 def run_one(world: str, policy: str, args: argparse.Namespace) -> dict[str, Any] | None:
-    kwargs = {"model": args.model} if policy == "dqn" else {}
+    kwargs: dict[str, Any] = {}
+    if policy == "dqn":
+        kwargs = {"model": args.model}
+    elif policy == "oracle" and args.oracle_time_limit is not None:
+        kwargs = {"time_limit": args.oracle_time_limit}
+    scenario = args.scenarios.get(world, world)
     t0 = time.process_time()
     try:
-        res = evaluate(world, policy, episodes=args.episodes, seed=args.seed, policy_kwargs=kwargs)
+        res = evaluate(
+            scenario, policy, episodes=args.episodes, seed=args.seed, policy_kwargs=kwargs
+        )
     except ValueError as exc:  # a model that does not fit the world: say so, go on
         print(f"  {world} {policy}: not run: {exc}", file=sys.stderr)
         return None
@@ -102,42 +165,68 @@ def _num(x: float | None, digits: int = 1) -> str:
 
 def table(rows: list[dict[str, Any]]) -> str:
     ref = {(r["world"], r["policy"]): r["users"] for r in rows}
-    head = "| world | K | N | policy | users ± 95 % CI | × lookahead | × greedy-seq | ms / UAV decision |"
-    lines = [head, "|---|---:|---:|---|---:|---:|---:|---:|"]
+    oracle = any(r["policy"] == "oracle" for r in rows)
+    head = "| world | K | N | policy | users ± 95 % CI | × lookahead | × greedy-seq |"
+    head += " × oracle |" if oracle else ""
+    lines = [
+        head + " ms / UAV decision |",
+        "|---|---:|---:|---|---:|---:|---:|" + "---:|" * (1 + oracle),
+    ]
     for r in rows:
         la, gs = ref.get((r["world"], "lookahead")), ref.get((r["world"], "greedy-seq"))
-        lines.append(
+        line = (
             f"| {r['world']} | {r['n_uavs']} | {r['n_users']} | {r['policy']} | "
             f"{_num(r['users'])} ± {_num(r['users_ci95'])} | "
             f"{_num(r['users'] / la if la else math.nan, 3)} | "
-            f"{_num(r['users'] / gs if gs else math.nan, 3)} | "
-            f"{_num(r['ms_per_uav_decision'], 3)} |"
+            f"{_num(r['users'] / gs if gs else math.nan, 3)} |"
         )
+        if oracle:
+            orc = ref.get((r["world"], "oracle"))
+            line += f" {_num(r['users'] / orc if orc else math.nan, 3)} |"
+        lines.append(f"{line} {_num(r['ms_per_uav_decision'], 3)} |")
     return "\n".join(lines)
 
 
-def summary(rows: list[dict[str, Any]]) -> str:
-    """Each policy's mean ratio to lookahead and its worst ratio to greedy-seq over the worlds."""
+#: The bundled worlds drawn to reproduce the settings the planner's targets were set on (the
+#: other six were the first ones bundled); their summary lines are given apart.
+DRAWN = "city/drawn_"
+
+
+def _groups(worlds: list[str]) -> dict[str, list[str]]:
+    drawn = [w for w in worlds if w.startswith(DRAWN)]
+    first = [w for w in worlds if not w.startswith(DRAWN)]
+    if not drawn or not first:
+        return {"": worlds}
+    return {" (first six)": first, f" ({DRAWN}*)": drawn, " (all)": worlds}
+
+
+def _ratios(rows: list[dict[str, Any]], pol: str, ref_pol: str, worlds: list[str]) -> list[float]:
     ref = {(r["world"], r["policy"]): r["users"] for r in rows}
+    return [
+        r["users"] / ref[(r["world"], ref_pol)]
+        for r in rows
+        if r["policy"] == pol and r["world"] in worlds and ref.get((r["world"], ref_pol))
+    ]
+
+
+def summary(rows: list[dict[str, Any]]) -> str:
+    """Each policy's mean ratio to lookahead (and to the oracle's plan) and its worst ratio to
+    greedy-seq over the worlds; the drawn worlds and the first six apart, and together."""
     out = []
+    worlds = list(dict.fromkeys(r["world"] for r in rows))
     for pol in dict.fromkeys(r["policy"] for r in rows):
-        mine = [r for r in rows if r["policy"] == pol]
-        la = [
-            r["users"] / ref[(r["world"], "lookahead")]
-            for r in mine
-            if ref.get((r["world"], "lookahead"))
-        ]
-        gs = [
-            r["users"] / ref[(r["world"], "greedy-seq")]
-            for r in mine
-            if ref.get((r["world"], "greedy-seq"))
-        ]
-        parts = [f"{pol}:"]
-        if la:
-            parts.append(f"mean × lookahead {sum(la) / len(la):.3f} over {len(la)} worlds")
-        if gs:
-            parts.append(f"worst × greedy-seq {min(gs):.3f}")
-        out.append(" ".join(parts))
+        for label, group in _groups(worlds).items():
+            la = _ratios(rows, pol, "lookahead", group)
+            gs = _ratios(rows, pol, "greedy-seq", group)
+            orc = _ratios(rows, pol, "oracle", group)
+            parts = [f"{pol}{label}:"]
+            if la:
+                parts.append(f"mean × lookahead {sum(la) / len(la):.3f} over {len(la)} worlds")
+            if gs:
+                parts.append(f"worst × greedy-seq {min(gs):.3f}")
+            if orc:
+                parts.append(f"mean × oracle {sum(orc) / len(orc):.3f} over {len(orc)} worlds")
+            out.append(" ".join(parts))
     return "\n".join(out)
 
 
