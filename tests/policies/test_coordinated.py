@@ -11,7 +11,7 @@ import pytest
 from uavmulti import bundled_scenarios
 from uavmulti.analysis.evaluation import run_episode
 from uavmulti.envs.coverage import CoverageParallelEnv
-from uavmulti.planners.coordinated import CoordinatedPlanner
+from uavmulti.planners.coordinated import MIN_DESTINATIONS, CoordinatedPlanner
 from uavmulti.planners.planning import PlanningView
 from uavmulti.policies import make_policy
 from uavmulti.policies.coordinated import CoordinatedPolicy
@@ -159,7 +159,7 @@ def test_destinations_are_spaced_two_radii_apart() -> None:
     xy = planner.ground[dest]
     d = np.sqrt(((xy[:, None] - xy[None]) ** 2).sum(-1))
     assert dest.size > 1 and (d[np.triu_indices(len(dest), 1)] >= 2 * env.radius).all()
-    assert (np.diff(mass) <= 0).all() and len(dest) <= 3 * env.n_uavs
+    assert (np.diff(mass) <= 0).all() and len(dest) <= max(MIN_DESTINATIONS, 3 * env.n_uavs)
 
 
 @pytest.mark.parametrize(

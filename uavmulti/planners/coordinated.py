@@ -47,12 +47,20 @@ from dataclasses import dataclass, field
 
 import numpy as np
 from scipy.ndimage import uniform_filter
-from scipy.optimize import linear_sum_assignment
 
 from .lookahead import search
 from .planning import PlanningView, unpack_users, words_of
 
-__all__ = ["CoordinatedPlanner", "Decision", "DEFAULT_KEEP", "DEFAULT_POWER", "DEFAULT_REGION"]
+__all__ = [
+    "CoordinatedPlanner",
+    "Decision",
+    "DEFAULT_DETOUR",
+    "DEFAULT_KEEP",
+    "DEFAULT_POWER",
+    "DEFAULT_REACH",
+    "DEFAULT_REGION",
+    "MIN_DESTINATIONS",
+]
 
 #: Cells around a destination that count as its region (its mass, "near it").
 DEFAULT_REGION = 1
@@ -64,6 +72,8 @@ DEFAULT_POWER = 1.0
 DEFAULT_REACH = 300.0
 #: A UAV away from its destination covers on the way only where that pays this share of its rate there.
 DEFAULT_DETOUR = 0.3
+#: Destinations kept at least (else 3K).
+MIN_DESTINATIONS = 48
 #: Slots of the look-ahead plan a UAV near its destination takes.
 _HORIZON = 2
 
@@ -133,7 +143,7 @@ class CoordinatedPlanner:
         mass[counts == 0] = 0.0
         order = np.flatnonzero(mass > 0)
         order = order[np.argsort(-mass[order], kind="stable")]
-        k_max = 3 * len(self.view.states())
+        k_max = max(MIN_DESTINATIONS, 3 * len(self.view.states()))
         picked: list[int] = []
         xy = self.ground
         sp2 = float(self.spacing) ** 2
@@ -217,8 +227,9 @@ class CoordinatedPlanner:
         out: list[Decision] = []
         for i, s in enumerate(states.tolist()):
             target = targets[i]
-            if target is None:
+            if target is None:  # the nearest user nobody claimed, else the nearest uncovered one
                 target = self._nearest_free(s, free & ~claimed, t + 1)
+                target = self._nearest_free(s, free, t + 1) if target is None else target
             if target is None:
                 out.append(Decision(0, None, "done"))
                 continue
