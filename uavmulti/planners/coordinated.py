@@ -1,4 +1,5 @@
-"""The coordinating planner: destinations for the whole team by a min-cost assignment, then
+"""The coordinating planner: destinations for the whole team, valued by the users a UAV can
+still collect there per slot spent and handed out with claims over each region's users, then
 claimed, move-by-move coverage (the ``coordinated`` policy's core,
 :class:`uavmulti.policies.coordinated.CoordinatedPolicy`).
 
@@ -6,38 +7,47 @@ Every slot it replans from the env's current state, in three steps.
 
 1. **Demand.** For every UAV state (grid node, and altitude level where there are levels) the
    number of users it would newly cover in the next slot (:class:`~.planning.PlanningView`: the
-   episode's own coverage, so the channel, the levels and moving users are the env's). The
-   *regional mass* of a state is the sum of those counts over the hover points within
-   ``region`` cells (a box, at the same level): a UAV sent there finds that much to cover
-   around it, not only under it.
-2. **Destinations.** The hover states with demand, in order of regional mass, thinned so that
-   two kept ones are at least ``spacing`` metres apart on the ground (default 2R, the diameter
-   of a UAV's footprint: two UAVs there never cover the same user), at most ``3K`` of them. UAV i
-   values destination j at ``M_j / (1 + d_ij)``: its mass discounted by the slots ``d_ij`` the
-   UAV needs to get there (the lattice's moves: ``d = (|Δhx| + |Δhy|) / 2`` in half cells, plus
-   the level difference), zero when it cannot get there before the battery ends; a destination
-   within ``region`` cells of the UAV's previous one is worth ``keep`` times more (so that a UAV
-   does not turn back and forth between two equal regions). Destinations are repeated when there
-   are fewer than K (the k-th copy worth 1/k), and
-   ``scipy.optimize.linear_sum_assignment`` gives each UAV one, maximising the total value.
+   episode's own coverage, so the channel, the levels and moving users are the env's).
+2. **Destinations.** The hover states with demand, in order of the demand within ``region``
+   cells around them (default 1), thinned so that two kept ones are at least ``spacing`` metres apart on the
+   ground (default 2R, the diameter of a UAV's footprint), at most
+   max(:data:`MIN_DESTINATIONS`, 3K) of them. Destination j's *region* is the uncovered users
+   within ``reach`` metres of it (default 300 m) and its demand points within ``reach``
+   (same level). A UAV ``d`` slots away (the lattice's moves: ``d = (|Δhx| + |Δhy|) / 2`` in
+   half cells, plus the level difference) has ``s = T − t − d + 1`` slots there before the
+   battery ends; it can collect ``g = min(unclaimed users of the region, the s best demand
+   points' counts)`` (nothing when it cannot get there in time) and needs ``w`` slots for them
+   (the fewest best points whose counts reach ``g``). Its value is the users per slot spent,
+   ``g / (d + w)^power`` (power 1 by default), times ``keep`` within ``region`` cells of the
+   UAV's previous destination. The assignment is greedy: the best (UAV, destination) pair
+   takes its destination and claims the ``g`` region users nearest it, the other values are
+   recomputed with what is left, until every UAV has one or nothing is worth anything. So two
+   UAVs share a region only when one cannot collect it before the battery ends, and a far
+   target that leaves too few slots there is dropped for a nearer one.
 3. **Moves.** UAVs decide one after another (``uav_0`` first); each treats what the earlier ones
-   claimed as covered. A UAV within ``region`` cells of its destination covers: it takes the
-   best two-slot plan of the look-ahead search (:func:`~.lookahead.search`: the most unclaimed
-   users, earlier first, then nearer the closest uncovered user) and claims the users of that
-   plan. A UAV farther away, or whose plan covers nobody, travels: of the moves that bring it
-   one slot nearer its destination, the one that covers the most unclaimed users on the way
-   (ties: the lowest action), and claims them.
+   claimed as covered. A UAV takes the best two-slot plan of the look-ahead search
+   (:func:`~.lookahead.search`: the most unclaimed users, earlier first, then nearer the closest
+   uncovered user) and claims its users when the plan covers someone and either the UAV is
+   within ``region`` cells of its destination or the plan pays at least ``detour`` (default
+   0.3) times the users per slot it expects at the destination; otherwise it travels: of the
+   moves that bring it one slot nearer its destination, the one that covers the most unclaimed
+   users on the way (ties: the lowest action), and claims them. A UAV so dwells at its
+   destination only while it still covers new users there.
 
 A UAV never idles while some user is still uncovered: every slot it covers new users or gets one
-slot nearer a destination with demand; when no user is reachable before the battery ends it
-heads for the nearest uncovered user anyway; only when every user is covered does it stay.
+slot nearer a destination; one left without a destination (nothing worth anything before the
+battery ends) heads for the nearest uncovered user anyway; only when every user is covered does
+it stay.
 
 With a capacity the counts and plans are the users the env would serve
 (:meth:`~.planning.PlanningView.serve`). The planner is privileged (it reads every user's
-position, as the look-ahead and the greedy baselines do) and draws no random numbers.
+position, as the look-ahead and the greedy baselines do) and draws no random numbers. Regions
+are taken at the users' positions of the next slot (moving users are where they are now, not
+where they will be when a UAV arrives).
 
 Cost per slot: one pass over the states' coverage words (states × ⌈N/64⌉), a box filter, the
-thinning, a K × 3K assignment and, per UAV, the look-ahead's 9 + 81 candidates.
+thinning, J × N distances for the regions, K rounds of the greedy assignment over K × J values
+and, per UAV, the look-ahead's 9 + 81 candidates.
 """
 
 from __future__ import annotations
@@ -62,7 +72,7 @@ __all__ = [
     "MIN_DESTINATIONS",
 ]
 
-#: Cells around a destination that count as its region (its mass, "near it").
+#: Cells around a point whose demand orders the destinations; "near" a destination.
 DEFAULT_REGION = 1
 #: The value factor of a destination near the UAV's previous one.
 DEFAULT_KEEP = 1.0

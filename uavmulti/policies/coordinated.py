@@ -1,13 +1,19 @@
-"""``coordinated``: the team planner that gives every UAV a destination by a min-cost assignment
-and covers with claims passed from UAV to UAV (:mod:`uavmulti.planners.coordinated`).
+"""``coordinated``: the team planner that gives every UAV a destination worth the most users per
+slot spent, with claims over each region's users, and covers with claims passed from UAV to UAV
+(:mod:`uavmulti.planners.coordinated`).
 
 **Information.** Privileged like ``lookahead``, the greedy baselines and the oracle: it reads the
 users' positions in the coming slots and the set of users covered so far from the env's state.
 It draws no random numbers: an episode depends only on its seed through the env.
 
-Options (``--set coordinated.region=3`` on the command line): ``region`` (cells around a
-destination that count as its region, 1 to 10, default 1) and ``keep`` (the value factor of a
-destination near the UAV's previous one, 1 to 10, default 1: off).
+Options (``--set coordinated.reach=500`` on the command line): ``reach`` (metres around a
+destination whose users are its region's, 0 to 5000, default 300), ``detour`` (a UAV away from
+its destination covers on the way only where that pays this share of the users per slot it
+expects there, 0 to 10, default 0.3; 0: whenever it can), ``power`` (the exponent of the slots
+spent in a destination's value, 0 to 4, default 1), ``region`` (cells around a point whose
+demand orders the destinations, and within which a UAV is near its destination, 1 to 10,
+default 1) and ``keep`` (the value factor of a destination near the UAV's previous one, 1 to
+10, default 1: off).
 """
 
 from __future__ import annotations
