@@ -32,6 +32,7 @@ from __future__ import annotations
 
 import argparse
 import math
+import shlex
 import sys
 import time
 from pathlib import Path
@@ -232,6 +233,9 @@ def summary(rows: list[dict[str, Any]]) -> str:
 
 def main(argv: list[str] | None = None) -> int:
     args = parse_args(argv)
+    command = shlex.join(
+        ["python", "benchmarks/city.py", *(sys.argv[1:] if argv is None else argv)]
+    )
     rows = []
     for world in args.worlds:
         for pol in args.policies:
@@ -241,7 +245,7 @@ def main(argv: list[str] | None = None) -> int:
                 print(f"  {world} {pol}: {row['users']:.1f}", file=sys.stderr, flush=True)
     last = args.seed + args.episodes - 1
     text = (
-        f"{args.episodes} episodes per row, seeds {args.seed}..{last}; CPU time per UAV "
+        f"`{command}`\n\n{args.episodes} episodes per row, seeds {args.seed}..{last}; CPU time per UAV "
         f"decision (the whole evaluation, env steps included)\n\n{table(rows)}\n\n{summary(rows)}\n"
     )
     print(text)
@@ -249,7 +253,7 @@ def main(argv: list[str] | None = None) -> int:
     atomic_write_text(args.out, text)
     write_json(
         Path(args.out).with_suffix(".json"),
-        {"episodes": args.episodes, "seed": args.seed, "rows": rows},
+        {"command": command, "episodes": args.episodes, "seed": args.seed, "rows": rows},
     )
     print(f"wrote {args.out}")
     return 0
