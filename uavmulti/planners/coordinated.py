@@ -183,8 +183,9 @@ class CoordinatedPlanner:
         users = v.users(t + 1)[unpack_users(free, v.n_users)]
         rho2 = float(self.reach) ** 2
         dxy = self.ground[dest][:, None, :] - users[None, :, :]
-        member = (dxy * dxy).sum(axis=2) <= rho2  # (J, n): the users of each region
-        near = np.argsort((dxy * dxy).sum(axis=2), axis=1, kind="stable")
+        du2 = (dxy * dxy).sum(axis=2)
+        member = du2 <= rho2  # (J, n): the users of each region
+        near = np.argsort(du2, axis=1, kind="stable")  # nearest first: the order of claims
         # the demand points of each region, best first: what a UAV collects slot by slot
         pts = np.flatnonzero(counts > 0)
         pxy = self.ground[pts][None, :, :] - self.ground[dest][:, None, :]
