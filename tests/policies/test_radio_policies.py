@@ -204,7 +204,7 @@ def test_planning_view_states_moves_and_coverage() -> None:
     assert view.states() == [
         lv * g + q for q, lv in zip(env.world.nodes, env.world.level, strict=True)
     ]
-    moves = level_moves(env.lattice.n, 3)
+    moves = level_moves(env.lattice.n, 3, ())  # the cached table the view holds (no zones)
     assert moves.shape == (3 * g, 11) and view.moves is moves
     for s in (0, g + 40, 2 * g + 100, 3 * g - 1):
         for a in range(11):
