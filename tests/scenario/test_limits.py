@@ -26,6 +26,7 @@ from uavmulti.scenario.limits import (
     memory_budget,
     min_inside_mass,
 )
+from uavmulti.sim import legality
 
 
 def scenario(**kw: Any) -> Scenario:
@@ -46,6 +47,8 @@ def estimate(scn: Scenario) -> float:
 def measured_peak(scn: Scenario) -> int:
     """Peak traced memory of building the env and playing one greedy episode."""
     lattice.move_table.cache_clear()
+    for table in (legality.mask_table, legality.refusal_table, legality.legal_move_table):
+        table.cache_clear()
     gc.collect()
     tracemalloc.start()
     try:

@@ -24,7 +24,7 @@ Python int), is the sum of these parts, in bytes:
 ================  ==========================================================================
 part              estimate
 ================  ==========================================================================
-lattice tables    700·G + 120·P  (per grid node: its moves and out-of-area flags)
+lattice tables    1000·G + 120·P  (per grid node: its moves, out-of-area flags and refusals)
 users             150·N  (draws, positions, clusters, velocities)
 coverage table    stationary users: 45·N·C + 72·N·h + 8·G + min(G, N·h)·B, where
                   C = (2⌈r⌉+2)² nodes are tested per user and h = min(C, G, π(r+½)²) are hit;
@@ -267,7 +267,7 @@ def episode_memory(scn: Scenario) -> list[MemoryPart]:
     half = scn.area.side / n
     B = N / 8 + 32
     parts = [
-        MemoryPart("lattice tables", 700.0 * G + 120.0 * P, ("area.cells_per_side",)),
+        MemoryPart("lattice tables", 1000.0 * G + 120.0 * P, ("area.cells_per_side",)),
         MemoryPart("users", 150.0 * N, ("users.count",)),
     ]
     parts += _coverage_parts(scn, N, T, K, G, n, half, B)
