@@ -314,6 +314,7 @@ def test_a_loose_bound_is_reported_not_optimal(monkeypatch) -> None:
     monkeypatch.setattr(
         solve_mod, "milp_solve", lambda inst, *a: (inst.n_users + 5, None, False, 0)
     )
+    monkeypatch.setattr(solve_mod, "_tighten", lambda inst, users, ub, by: (ub, by))  # no LP
     sol = solve_episode(env)
     assert sol.upper_bound == env.n_users + 5 > sol.distinct_users
     assert not sol.optimal

@@ -62,6 +62,7 @@ from __future__ import annotations
 import copy
 import math
 import time
+from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
@@ -69,6 +70,7 @@ from .beam import EXACT_STATES, SMALL_BEAM, WIDE_BEAM, beam_search, coordinate_d
 from .branch_and_bound import BB_NODES, DELAY_BB_NODES, sequence_search
 from .clock import Clock
 from .instance import Instance, build_instance, plan_value, trivial_bound
+from .lp_bound import LAGRANGE_ITERS, lagrangian_bound
 from .milp import MILP_MAX_TINY, MILP_MAX_VARS, MILP_NODES, milp_size, milp_solve
 from .rollout import ROLLOUT_HORIZONS, rollout
 from .sequences import LOCAL_EVALS, improve_plan, sequence_plan
@@ -76,7 +78,14 @@ from .sequences import LOCAL_EVALS, improve_plan, sequence_plan
 if TYPE_CHECKING:
     from ..envs.coverage import CoverageParallelEnv
 
-__all__ = ["OracleSolution", "solve_episode"]
+__all__ = ["AT_SCALE", "OracleSolution", "solve_episode"]
+
+#: Instances with (UAVs × slots × states) at least this are solved "at scale" (city episodes):
+#: the seed plans and the small beam, then a short local search (:data:`SCALE_LOCAL_EVALS`);
+#: the wide beam, coordinate descent and the exact searches are skipped.
+AT_SCALE = 1_000_000
+#: Local-search evaluations per UAV at scale (one round).
+SCALE_LOCAL_EVALS = 600
 
 
 @dataclass
@@ -160,8 +169,12 @@ def solve_episode(
     time_limit: float | None = None,
     delay_time_limit: float | None = None,
     effort: float = 1.0,
+    seeds: Sequence[list[list[int]]] = (),
 ) -> OracleSolution:
     """The oracle's plan for the episode ``env`` was just reset to (see the module docstring).
+
+    ``seeds``: plans (T lists of K actions) to start from, e.g. a planner's rollout; the best
+    of them is the first incumbent (at scale they replace the small beam).
 
     Phase 1 (the number of users): small beam; if it does not reach the trivial bound, a wide
     beam, coordinate descent (K > 1), local search, the visit-sequence branch and bound (K = 1,
@@ -183,15 +196,84 @@ def solve_episode(
         raise ValueError(f"oracle effort: expected a positive finite number, got {effort!r}")
     clock = Clock(limit)
     inst = build_instance(env)
-    if inst.capacity is None:
-        sol = _solve(inst, clock, dlimit, effort)
+    plans = [_checked_seed(inst, p) for p in seeds]
+    if inst.capacity is None and _at_scale(inst):
+        sol = _solve_at_scale(inst, plans, clock, effort)
+    elif inst.capacity is None:
+        sol = _solve(inst, clock, dlimit, effort, plans)
     else:
-        sol = _solve_capacity(env, inst, clock, dlimit, effort)
+        sol = _solve_capacity(env, inst, clock, dlimit, effort, plans)
     sol.solve_seconds = time.perf_counter() - t0
     return sol
 
 
-def _solve(inst: Instance, clock: Clock, dlimit: float | None, effort: float) -> OracleSolution:
+def _at_scale(inst: Instance) -> bool:
+    return inst.n_uavs * inst.slots * inst.n_points >= AT_SCALE
+
+
+def _checked_seed(inst: Instance, plan: list[list[int]]) -> list[list[int]]:
+    """A seed plan as T lists of K valid action ints (else ValueError)."""
+    ok = len(plan) == inst.slots and all(
+        len(a) == inst.n_uavs and all(0 <= int(x) < inst.n_actions for x in a) for a in plan
+    )
+    if not ok:
+        raise ValueError(
+            f"oracle seeds: expected {inst.slots} lists of {inst.n_uavs} actions "
+            f"in 0..{inst.n_actions - 1}"
+        )
+    return [[int(x) for x in a] for a in plan]
+
+
+def _best_of(inst: Instance, plans: list[list[list[int]]]) -> list[list[int]] | None:
+    """The best plan of ``plans`` (users, then smaller Σ delay, then the first); None if none."""
+    best, best_v = None, (-1, 0)
+    for p in plans:
+        v = plan_value(inst, p)
+        if (v[0], -v[1]) > (best_v[0], -best_v[1]):
+            best, best_v = p, v
+    return best
+
+
+def _tighten(inst: Instance, users: int, ub: int, bound_by: str) -> tuple[int, str]:
+    """The arrival LP's bound (:mod:`.lp_bound`) where the plan does not reach ``ub``."""
+    if users >= ub:
+        return ub, bound_by
+    lp = lagrangian_bound(inst, LAGRANGE_ITERS, lower=users)
+    if lp.bound is not None and lp.bound < ub:
+        return lp.bound, "lp"
+    return ub, bound_by
+
+
+def _solve_at_scale(
+    inst: Instance, seeds: list[list[list[int]]], clock: Clock, effort: float
+) -> OracleSolution:
+    """City-size episodes (see :data:`AT_SCALE`): the seeds (or, without any, the small beam),
+    one round of local search, and the bounds; the delay is best effort."""
+    plan = _best_of(inst, seeds)
+    method = "seed"
+    if plan is None:
+        plan, method = beam_search(inst, width=SMALL_BEAM[0], per_pos=SMALL_BEAM[1]), "beam"
+    users, total = plan_value(inst, plan)
+    ub, bound_by = trivial_bound(inst), "trivial"
+    evals = 0
+    if users < ub and not clock.expired():
+        cand, evals = improve_plan(
+            inst, plan, max(1, int(SCALE_LOCAL_EVALS * effort)), rounds=1, clock=clock
+        )
+        v = plan_value(inst, cand)
+        if (v[0], -v[1]) > (users, -total):
+            plan, (users, total), method = cand, v, method + "+local"
+    ub, bound_by = _tighten(inst, users, ub, bound_by)
+    return _solution(plan, users, total, ub, bound_by, method, False, 0, evals)
+
+
+def _solve(
+    inst: Instance,
+    clock: Clock,
+    dlimit: float | None,
+    effort: float,
+    seeds: list[list[list[int]]] | None = None,
+) -> OracleSolution:
     """The searches on an instance without a capacity (see :func:`solve_episode`)."""
     local_evals = max(1, int(LOCAL_EVALS * effort))
     ub = trivial_bound(inst)
@@ -199,6 +281,9 @@ def _solve(inst: Instance, clock: Clock, dlimit: float | None, effort: float) ->
     plan = beam_search(inst, width=SMALL_BEAM[0], per_pos=SMALL_BEAM[1])
     users, total = plan_value(inst, plan)
     method, bound_by = "beam", "trivial"
+    seed = _best_of(inst, seeds or [])
+    if seed is not None and plan_value(inst, seed)[0] > users:
+        plan, (users, total), method = seed, plan_value(inst, seed), "seed"
     delay_opt = False
     nodes = evals = 0
 
@@ -269,6 +354,7 @@ def _solve(inst: Instance, clock: Clock, dlimit: float | None, effort: float) ->
             delay_opt = finished
         if not delay_opt and not wide_done and not dclock.expired():
             take(beam_search(inst, width=wide[0], per_pos=wide[1]), "beam")
+    ub, bound_by = _tighten(inst, users, ub, bound_by)
     return _solution(plan, users, total, ub, bound_by, method, delay_opt, nodes, evals)
 
 
@@ -285,7 +371,12 @@ def _replay(env: CoverageParallelEnv, plan: list[list[int]]) -> tuple[int, int]:
 
 
 def _solve_capacity(
-    env: CoverageParallelEnv, inst: Instance, clock: Clock, dlimit: float | None, effort: float
+    env: CoverageParallelEnv,
+    inst: Instance,
+    clock: Clock,
+    dlimit: float | None,
+    effort: float,
+    seeds: list[list[list[int]]],
 ) -> OracleSolution:
     """The searches with a capacity (see the module docstring)."""
     plan = exact_search(inst, EXACT_STATES)
@@ -313,6 +404,8 @@ def _solve_capacity(
                 plan, (users, total), method = cand, v, name
 
         take(beam_search(inst, width=SMALL_BEAM[0], per_pos=SMALL_BEAM[1]), "beam")
+        for p in seeds:
+            take(p, "seed")
         wide = (max(SMALL_BEAM[0], WIDE_BEAM[0] // inst.n_uavs), WIDE_BEAM[1])
         if (users < ub or dlimit != 0) and not clock.expired():
             take(beam_search(inst, width=wide[0], per_pos=wide[1]), "beam")
