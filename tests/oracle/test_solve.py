@@ -422,7 +422,8 @@ def test_a_plan_the_local_search_found_is_named_and_the_search_gets_the_clock(mo
     )
     env = _two_uav_env()
     sol = solve_episode(env, time_limit=1000.0)
-    assert sol.method == "beam+local/trivial" and sol.distinct_users > 0
+    # the loose stubbed bounds leave the arrival LP to prove the bound
+    assert sol.method == "beam+local/lp" and sol.distinct_users > 0
     assert clocks and all(isinstance(c, Clock) and c.left() is not None for c in clocks)
 
 
