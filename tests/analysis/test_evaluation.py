@@ -177,11 +177,13 @@ def test_after_a_sigkill_the_next_run_leaves_no_temporary(tmp_path):
 def test_gap_fields_by_hand(monkeypatch, best, bound, achieved, ratio, ratio_lb):
     import types
 
-    import uavmulti.oracle.solve as solve_mod
+    import uavmulti.policies.oracle as oracle_mod
     from uavmulti.analysis.evaluation import _gap_fields
 
-    sol = types.SimpleNamespace(distinct_users=best, upper_bound=bound, optimal=best == bound)
-    monkeypatch.setattr(solve_mod, "solve_episode", lambda env, **kw: sol)
+    sol = types.SimpleNamespace(
+        distinct_users=best, upper_bound=bound, optimal=best == bound, method="beam/lp"
+    )
+    monkeypatch.setattr(oracle_mod, "solve_episode", lambda env, **kw: sol)
     got = _gap_fields(CoverageParallelEnv(point_scenario()), 0, achieved, None)
     assert got == {
         "oracle_distinct_users": best,
@@ -190,4 +192,6 @@ def test_gap_fields_by_hand(monkeypatch, best, bound, achieved, ratio, ratio_lb)
         "gap": best - achieved,
         "gap_ratio": ratio,
         "gap_ratio_lb": ratio_lb,
+        "bound_gap": bound - achieved,
+        "bound_method": "lp",
     }

@@ -147,12 +147,13 @@ def _gap_fields(
     env: CoverageParallelEnv, seed: int, achieved: int, time_limit: float | None
 ) -> dict[str, Any]:
     """The oracle's best for the episode reset with ``seed`` on ``env`` (re-reset: same draw)."""
-    from ..oracle.solve import solve_episode  # only with --gap: the solver loads scipy.optimize
+    from ..policies.oracle import OraclePolicy  # only with --gap: the solver loads scipy
 
     env.reset(seed=seed)
-    sol = solve_episode(
-        env, time_limit=time_limit, delay_time_limit=0.0
-    )  # users only, no delay search
+    oracle = OraclePolicy(time_limit=time_limit, delay_time_limit=0.0)  # users only, no delay
+    oracle.reset(env, seed)  # seeded by the coordinated planner on city-size episodes
+    sol = oracle.solution
+    assert sol is not None
     best, bound = sol.distinct_users, sol.upper_bound
     return {
         "oracle_distinct_users": best,
@@ -162,6 +163,8 @@ def _gap_fields(
         "gap_ratio": achieved / best if best > 0 else 1.0,
         # against the proven bound: a guaranteed lower estimate of how close the policy is
         "gap_ratio_lb": achieved / bound if bound > 0 else 1.0,
+        "bound_gap": bound - achieved,  # users the proven bound leaves possible beyond the policy
+        "bound_method": sol.method.split("/")[-1],  # which bound proved it (trivial, lp, ...)
     }
 
 
@@ -188,8 +191,9 @@ def evaluate(
     ``gap=True`` also solves each episode's user draw with the oracle (:mod:`uavmulti.oracle.solve`) and
     adds per episode ``oracle_distinct_users``, ``oracle_upper_bound``, ``oracle_optimal``, ``gap``
     (oracle − policy), ``gap_ratio`` (policy / oracle's best trajectory; 1 when the oracle covers
-    nobody either) and ``gap_ratio_lb`` (policy / proven upper bound, never above the true
-    ratio), and their summary. Where the oracle is proved optimal both ratios coincide.
+    nobody either), ``gap_ratio_lb`` (policy / proven upper bound, never above the true
+    ratio), ``bound_gap`` (proven upper bound − policy) and ``bound_method`` (which bound proved
+    it: :mod:`uavmulti.oracle.solve`), and their summary. Where the oracle is proved optimal both ratios coincide.
 
     ``out``: the results file; the episodes stream into its ``.episodes.jsonl`` as they end.
     Up to ``inline_episodes`` episodes the JSON (and the returned dict) also carries

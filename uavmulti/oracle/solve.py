@@ -78,7 +78,7 @@ from .sequences import LOCAL_EVALS, improve_plan, sequence_plan
 if TYPE_CHECKING:
     from ..envs.coverage import CoverageParallelEnv
 
-__all__ = ["AT_SCALE", "OracleSolution", "solve_episode"]
+__all__ = ["AT_SCALE", "OracleSolution", "at_scale", "solve_episode"]
 
 #: Instances with (UAVs × slots × states) at least this are solved "at scale" (city episodes):
 #: the seed plans and the small beam, then a short local search (:data:`SCALE_LOCAL_EVALS`);
@@ -209,6 +209,12 @@ def solve_episode(
 
 def _at_scale(inst: Instance) -> bool:
     return inst.n_uavs * inst.slots * inst.n_points >= AT_SCALE
+
+
+def at_scale(env: CoverageParallelEnv) -> bool:
+    """Whether :func:`solve_episode` solves ``env``'s episodes at scale (:data:`AT_SCALE`)."""
+    states = env.lattice.n_points * env.rules.n_levels
+    return env.n_uavs * env.slots * states >= AT_SCALE
 
 
 def _checked_seed(inst: Instance, plan: list[list[int]]) -> list[list[int]]:

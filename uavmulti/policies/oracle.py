@@ -6,6 +6,11 @@ plan found, and another policy may cover more users in that episode. With altitu
 uses climb and descend (actions 9 and 10); with a capacity its numbers are the env's own replay of
 the plan and the bound is that of the uncapacitated episode (see :mod:`uavmulti.oracle.solve`).
 
+On city-size episodes (:func:`uavmulti.oracle.at_scale`) the oracle's full search takes minutes;
+there the policy first plays the ``coordinated`` policy on a copy of the episode and hands its
+actions to the solver as the seed plan (the solver then runs one round of local search from it
+and proves the LP bound). Elsewhere the solver runs unseeded, as before.
+
 With the default ``time_limit=None`` the plan is deterministic (the searches are bounded by counted
 work), so results files are reproducible bit for bit; a ``time_limit`` makes them depend on the
 machine and its load.
@@ -13,18 +18,34 @@ machine and its load.
 
 from __future__ import annotations
 
+import copy
 import math
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from ..oracle import OracleSolution, solve_episode
+from ..oracle import OracleSolution, at_scale, solve_episode
 from .base import Policy, register_policy
+from .coordinated import CoordinatedPolicy
 
 if TYPE_CHECKING:
     from ..envs.coverage import CoverageParallelEnv
 
-__all__ = ["OraclePolicy"]
+__all__ = ["OraclePolicy", "coordinated_rollout"]
+
+
+def coordinated_rollout(env: CoverageParallelEnv, seed: int | None) -> list[list[int]]:
+    """The ``coordinated`` policy's actions (T lists of K) on a copy of the episode ``env`` was
+    just reset to (the env itself is not stepped)."""
+    sim = copy.deepcopy(env)
+    pol = CoordinatedPolicy()
+    pol.reset(sim, seed)
+    plan = []
+    while sim.agents:
+        acts = pol.act(sim, {})  # the planner reads the world, not the observations
+        plan.append([int(acts[a]) for a in sim.possible_agents])
+        sim.step(acts)
+    return plan
 
 
 @register_policy("oracle")
@@ -71,6 +92,7 @@ class OraclePolicy(Policy):
             time_limit=self.time_limit,
             delay_time_limit=self.delay_time_limit,
             effort=self.effort,
+            seeds=[coordinated_rollout(env, seed)] if at_scale(env) else [],
         )
         self._slot = 0
 
