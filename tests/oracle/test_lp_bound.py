@@ -1,0 +1,172 @@
+"""The arrival LP bound: never below the best of every joint action sequence (brute force), equal
+to it where the relaxation is exact, its dual function never below the LP, and the solver's
+bound never below its plan."""
+
+from __future__ import annotations
+
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+from test_radio_oracle import brute_force as radio_brute_force
+from test_radio_oracle import radio
+from test_solve import brute_force, tiny
+
+from uavmulti.envs.coverage import CoverageParallelEnv
+from uavmulti.oracle import build_instance, plan_value, solve_episode, trivial_bound
+from uavmulti.oracle.lp_bound import lagrangian_bound, lp_relaxation
+from uavmulti.scenario import Scenario
+
+
+def _bounds(env: CoverageParallelEnv) -> tuple[int, float, int]:
+    """(LP bound, LP value, dual-function bound), checking weak duality on the way."""
+    inst = build_instance(env)
+    lp = lp_relaxation(inst)
+    lag = lagrangian_bound(inst)
+    assert lp.bound is not None and lag.bound is not None, (lp.reason, lag.reason)
+    assert lag.value >= lp.value - 1e-6  # every value of the dual function is ≥ the LP optimum
+    assert lp.bound <= trivial_bound(inst)
+    return lp.bound, lp.value, lag.bound
+
+
+@pytest.mark.parametrize(
+    ("n_uavs", "mobile", "slots"),
+    [(1, False, 3), (2, False, 2), (1, True, 4), pytest.param(3, False, 2, marks=pytest.mark.slow)],
+)
+def test_never_below_the_brute_force_optimum(n_uavs: int, mobile: bool, slots: int) -> None:
+    env = CoverageParallelEnv(
+        tiny(n_users=10, slots=slots, n_uavs=n_uavs, mobile=mobile, start="random")
+    )
+    for seed in range(4):
+        env.reset(seed=seed)
+        best = brute_force(env)[0]
+        env.reset(seed=seed)
+        lp, _, lag = _bounds(env)
+        assert lp >= best and lag >= best, seed
+
+
+def _two_corners(n_users: int, slots: int, n_uavs: int = 1) -> Scenario:
+    """Users at two opposite corners of the 3×3 world, 3 moves from the centre each."""
+    return Scenario.model_validate(
+        {
+            "name": "corners",
+            "area": {"side": 300, "cells_per_side": 3},
+            "uavs": {"count": n_uavs, "slots": slots, "start": "center"},
+            "users": {
+                "count": n_users,
+                "clusters": [
+                    {"weight": 0.6, "mean": [8, 8], "std": 2},
+                    {"weight": 0.4, "mean": [292, 292], "std": 2},
+                ],
+            },
+        }
+    )
+
+
+def test_travel_is_charged_where_reachability_is_not() -> None:
+    """One UAV, 3 slots, two groups each 3 moves away in opposite directions: it reaches one of
+    them. Reachability counts both; the LP (and its dual) the larger one, the true optimum."""
+    env = CoverageParallelEnv(_two_corners(10, 3))
+    env.reset(seed=0)
+    best = brute_force(env)[0]
+    inst = build_instance(env)
+    a = inst.cov_int[0][0].bit_count()  # the corner (0, 0)
+    assert trivial_bound(inst) == 10 and 0 < a < 10 and best == max(a, 10 - a)
+    lp, value, lag = _bounds(env)
+    assert lp == lag == best
+    assert value == pytest.approx(best)
+    # two UAVs from the centre: one per corner, both groups
+    env2 = CoverageParallelEnv(_two_corners(10, 3, n_uavs=2))
+    env2.reset(seed=0)
+    assert _bounds(env2)[0] == _bounds(env2)[2] == 10
+
+
+def test_nobody_reachable_gives_zero() -> None:
+    env = CoverageParallelEnv(_two_corners(6, 2))  # 3 moves needed, 2 slots
+    env.reset(seed=0)
+    assert brute_force(env)[0] == 0
+    assert _bounds(env) == (0, 0.0, 0)
+
+
+@pytest.mark.parametrize("capacity", [None, 2])
+@pytest.mark.parametrize("los", ["mean", "random"])
+def test_levels_capacity_and_random_line_of_sight(capacity: int | None, los: str) -> None:
+    """With altitude levels (climb and descend), a capacity (the bound of what is covered bounds
+    what is served) and per-slot coverage: still never below the best of every sequence."""
+    env = CoverageParallelEnv(radio(k=1, slots=3, capacity=capacity, los=los, users=7))
+    for seed in range(3):
+        env.reset(seed=seed)
+        _, users, _ = radio_brute_force(env)
+        lp, _, lag = _bounds(env)
+        assert min(lp, lag) >= int(users.max()), seed
+
+
+@pytest.mark.slow
+@settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(
+    n_uavs=st.integers(1, 2),
+    slots=st.integers(1, 3),
+    n_users=st.integers(1, 9),
+    mobile=st.booleans(),
+    seed=st.integers(0, 10_000),
+)
+def test_random_tiny_worlds(n_uavs: int, slots: int, n_users: int, mobile: bool, seed: int) -> None:
+    env = CoverageParallelEnv(
+        tiny(n_users=n_users, slots=slots, n_uavs=n_uavs, mobile=mobile, start="random")
+    )
+    env.reset(seed=seed)
+    best = brute_force(env)[0]
+    env.reset(seed=seed)
+    lp, _, lag = _bounds(env)
+    assert lp >= best and lag >= best
+    env.reset(seed=seed)
+    sol = solve_episode(env, delay_time_limit=0)
+    assert sol.distinct_users <= best <= sol.upper_bound
+    assert sol.upper_bound <= min(lp, trivial_bound(build_instance(env)))
+
+
+def test_solver_reports_the_lp_bound_where_it_is_the_tighter() -> None:
+    """With the searches' bounds loose (reachability counts both corners), the solver's bound is
+    the LP's, and its plan reaches it: optimal, proved by the LP."""
+    env = CoverageParallelEnv(_two_corners(10, 3))
+    env.reset(seed=0)
+    best = brute_force(env)[0]
+    env.reset(seed=0)
+    sol = solve_episode(env)
+    assert sol.distinct_users == sol.upper_bound == best and sol.optimal
+
+
+def test_the_dual_function_stops_at_a_plan_it_proves_optimal() -> None:
+    """Given the optimum as ``lower``, the subgradient steps stop once the bound reaches it."""
+    env = CoverageParallelEnv(_two_corners(10, 3))
+    env.reset(seed=0)
+    best = brute_force(env)[0]
+    inst = build_instance(env)
+    got = lagrangian_bound(inst, iters=10_000, lower=best)
+    assert got.bound == best
+
+
+def test_plan_value_of_the_seed_is_kept_at_scale(monkeypatch: pytest.MonkeyPatch) -> None:
+    """At scale the solver starts from the seed plans: its plan is never worse than the best
+    seed, and its bound never below the plan nor the brute-force optimum."""
+    import uavmulti.oracle.solve as solve_mod
+
+    monkeypatch.setattr(solve_mod, "AT_SCALE", 1)
+    env = CoverageParallelEnv(tiny(n_users=10, slots=3, n_uavs=2, start="random"))
+    for seed in range(3):
+        env.reset(seed=seed)
+        best = brute_force(env)[0]
+        env.reset(seed=seed)
+        inst = build_instance(env)
+        stay = [[0, 0]] * 3
+        sol = solve_episode(env, seeds=[stay])
+        assert sol.method.startswith("seed")
+        assert plan_value(inst, sol.actions)[0] == sol.distinct_users
+        assert plan_value(inst, stay)[0] <= sol.distinct_users <= best <= sol.upper_bound
+
+
+@pytest.mark.parametrize("bad", [[[0, 0]] * 2, [[0]] * 3, [[0, 9]] * 3, [[0, -1]] * 3])
+def test_a_malformed_seed_is_refused(bad: list[list[int]]) -> None:
+    env = CoverageParallelEnv(tiny(n_users=5, slots=3, n_uavs=2, start="random"))
+    env.reset(seed=0)
+    with pytest.raises(ValueError, match="oracle seeds: expected 3 lists of 2 actions in 0..8"):
+        solve_episode(env, seeds=[bad])
