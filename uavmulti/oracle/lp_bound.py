@@ -60,6 +60,9 @@ __all__ = ["LAGRANGE_ITERS", "LP_MAX_ARCS", "LPBound", "lagrangian_bound", "lp_r
 LP_MAX_ARCS = 8_000_000
 #: Subgradient steps of :func:`lagrangian_bound`.
 LAGRANGE_ITERS = 300
+#: Radii (moves) of the neighbourhoods of each group's covering states whose entries the static
+#: model counts (one row per radius: each is a valid relaxation; together the tightest of them).
+RADII = (0,)
 #: Steps without a better bound after which the step factor halves.
 _STALL = 10
 #: Tolerance of the floor of a bound (against rounding downwards).
@@ -184,6 +187,8 @@ def _cover(inst: Instance) -> _Cover:
 
 def lp_relaxation(inst: Instance, max_arcs: int = LP_MAX_ARCS) -> LPBound:
     """The LP solved exactly by HiGHS (small instances: at city scale it takes minutes)."""
+    from scipy.sparse import csr_matrix
+
     t0 = time.perf_counter()
     T, S = inst.slots, inst.n_points
     static = not inst.moving
@@ -217,7 +222,7 @@ def lp_relaxation(inst: Instance, max_arcs: int = LP_MAX_ARCS) -> LPBound:
         col_id[0, cv.state] = np.arange(cv.state.size)
     else:
         col_id[cv.slot, cv.state] = np.arange(cv.state.size)
-    tails, heads, arc_cols = [], [], []
+    tails, heads, arc_cols, tail_states, head_states = [], [], [], [], []
     n_arcs = 0
     for t in range(1, T + 1):
         src = starts if t == 1 else np.flatnonzero(alive[t - 1])
@@ -233,6 +238,8 @@ def lp_relaxation(inst: Instance, max_arcs: int = LP_MAX_ARCS) -> LPBound:
         tails.append(ids[t - 1, p])
         heads.append(ids[t, q])
         arc_cols.append(col_id[0 if static else t, q])
+        tail_states.append(np.full(p.size, S) if t == 1 else p)  # S: the start, fresh
+        head_states.append(q)
         n_arcs += q.size
         if n_arcs > max_arcs:
             return LPBound(
@@ -243,16 +250,46 @@ def lp_relaxation(inst: Instance, max_arcs: int = LP_MAX_ARCS) -> LPBound:
                 0,
                 f"the LP has over {max_arcs} arcs",
             )
-    return _solve(
-        inst,
-        n_nodes,
-        np.concatenate(tails),
-        np.concatenate(heads),
-        counts[starts],
-        np.concatenate(arc_cols),
-        cv,
-        t0,
-    )
+    tail, head = np.concatenate(tails), np.concatenate(heads)
+    if static:  # a group is hit by the arcs that enter its covering states from outside them
+        hs, ts = np.concatenate(head_states), np.concatenate(tail_states)
+        hits = [_entries(ball, hs, ts).T.tocsr() for ball in _balls(inst, cv)]
+    else:  # a group is hit by the nodes (state, slot) that cover it
+        arc_col = np.concatenate(arc_cols)
+        ok = np.flatnonzero(arc_col >= 0)
+        link = csr_matrix((np.ones(ok.size), (arc_col[ok], ok)), shape=(cv.state.size, tail.size))
+        hits = [(cv.groups @ link).tocsr()]
+    return _solve(inst, n_nodes, tail, head, counts[starts], hits, cv.weight, t0)
+
+
+def _balls(inst: Instance, cv: _Cover) -> list[csr_matrix]:
+    """Static coverage, per radius r of :data:`RADII`: (S + 1, G) 1 where a state is within r
+    moves of a state covering the group (row S, the start's "nowhere": none)."""
+    from scipy.sparse import csr_matrix
+
+    S = inst.n_points
+    coo = cv.groups.T.tocoo()
+    ball = csr_matrix((np.ones(coo.nnz), (cv.state[coo.row], coo.col)), shape=(S, cv.weight.size))
+    rows = np.repeat(np.arange(S), inst.n_actions)
+    adj = csr_matrix((np.ones(rows.size), (rows, inst.succ.reshape(-1))), shape=(S, S))
+    out, r = [], 0
+    for radius in RADII:
+        while r < radius:
+            ball = (adj @ ball).astype(bool).astype(np.float64).tocsr()
+            r += 1
+        out.append(
+            csr_matrix(
+                (ball.data, ball.indices, np.r_[ball.indptr, ball.nnz]),
+                shape=(S + 1, cv.weight.size),
+            )
+        )
+    return out
+
+
+def _entries(ball: csr_matrix, heads: np.ndarray, tails: np.ndarray) -> csr_matrix:
+    """(arcs, G) 1 where the arc tail → head enters the group's neighbourhood ``ball``."""
+    into = ball[heads]
+    return (into - into.multiply(ball[tails])).tocsr()
 
 
 def _solve(
@@ -261,15 +298,16 @@ def _solve(
     tail: np.ndarray,
     head: np.ndarray,
     supply: np.ndarray,
-    arc_col: np.ndarray,
-    cv: _Cover,
+    hits: list[csr_matrix],
+    weight: np.ndarray,
     t0: float,
 ) -> LPBound:
-    """Write the LP (variables: arcs, coverage columns, groups) and solve it with HiGHS."""
+    """Write the LP (variables: arcs, then groups) and solve it with HiGHS; each of ``hits``
+    (G, arcs) says which arcs count towards covering which group (a row per group each)."""
     from scipy.optimize import linprog
     from scipy.sparse import coo_matrix, hstack, vstack
 
-    E, G, C = tail.size, cv.weight.size, cv.state.size
+    E, G = tail.size, weight.size
     ar = np.arange(E)
     # flow rows: out(v) − in(v) ≤ 0, and out(start) ≤ its UAVs
     flow = coo_matrix(
@@ -277,25 +315,17 @@ def _solve(
     )
     b_flow = np.zeros(n_nodes)
     b_flow[: supply.size] = supply
-    # column rows: col_c − Σ (arcs into c) ≤ 0
-    hit = arc_col >= 0
-    link_a = coo_matrix((-np.ones(int(hit.sum())), (arc_col[hit], ar[hit])), shape=(C, E))
-    link_c = coo_matrix((np.ones(C), (np.arange(C), np.arange(C))))
-    # group rows: y_g − Σ_{c covers g} col_c ≤ 0
+    # group rows: y_g − Σ (arcs hitting g) ≤ 0
     grp_y = coo_matrix((np.ones(G), (np.arange(G), np.arange(G))))
     a_ub = vstack(
-        [
-            hstack([flow, coo_matrix((n_nodes, C)), coo_matrix((n_nodes, G))]),
-            hstack([link_a, link_c, coo_matrix((C, G))]),
-            hstack([coo_matrix((G, E)), -cv.groups, grp_y]),
-        ],
+        [hstack([flow, coo_matrix((n_nodes, G))])] + [hstack([-h, grp_y]) for h in hits],
         format="csc",
     )
-    b_ub = np.r_[b_flow, np.zeros(C + G)]
-    c = np.r_[np.zeros(E + C), -cv.weight]
-    bounds = np.zeros((E + C + G, 2))
+    b_ub = np.r_[b_flow, np.zeros(G * len(hits))]
+    c = np.r_[np.zeros(E), -weight]
+    bounds = np.zeros((E + G, 2))
     bounds[:, 1] = np.inf
-    bounds[E + C :, 1] = 1.0
+    bounds[E:, 1] = 1.0
     res = linprog(c, A_ub=a_ub, b_ub=b_ub, bounds=bounds, method="highs")
     secs = time.perf_counter() - t0
     if res.status != 0 or res.fun is None:
@@ -310,12 +340,13 @@ def _floor(value: float, inst: Instance) -> int:
 
 
 class _Walks:
-    """The flow part of the dual function: the K UAVs' best walks for given column values.
+    """The flow part of the dual function: the K UAVs' best walks for group values ``mu``.
 
-    For values ``pi`` (C,) of the coverage columns, a UAV's walk collects the value of every
-    column it arrives at (static coverage: moves only, stopping when it likes) or is at (per-slot
-    coverage: stays too), repeats included; the best walk of each UAV is a dynamic programme
-    over the slots, backwards.
+    Static coverage: a walk (moves only, stopping when it likes) collects ``mu_g`` on every move
+    that enters a covering state of g from a state that does not cover g (the first position,
+    in slot 1, enters from nowhere). Per-slot coverage: it collects, in every slot, the groups
+    its (state, slot) covers (stays included). Repeats count each time; the best walk of each UAV
+    is a dynamic programme over the slots, backwards.
     """
 
     def __init__(self, inst: Instance, cv: _Cover) -> None:
@@ -324,19 +355,81 @@ class _Walks:
         S = inst.n_points
         moves = _moves(inst, keep_stay=not self.static)
         self.pad = np.where(moves < 0, S, moves)  # S: stop here (value 0)
-        self.flat = cv.state if self.static else cv.slot * S + cv.state
         self.first = {s0: np.unique(inst.succ[s0]) for s0 in set(inst.start)}
+        if self.static:
+            self.balls = _balls(inst, cv)  # per radius (S + 1, G)
+            # per radius and move, (S, G): the groups whose ball holds both ends (not entered)
+            self.both = [
+                [b[:S].multiply(b[self.pad[:, j]]).tocsr() for j in range(self.pad.shape[1])]
+                for b in self.balls
+            ]
+        else:
+            self.flat = cv.slot * S + cv.state
 
-    def __call__(self, pi: np.ndarray) -> tuple[float, np.ndarray]:
-        """(total value of the K best walks, their (C,) arrivals or visits per column)."""
-        inst, static = self.inst, self.static
+    @property
+    def rows(self) -> int:
+        """Rows per group: one per radius (static), one (per-slot)."""
+        return len(self.balls) if self.static else 1
+
+    def __call__(self, mu: np.ndarray) -> tuple[float, np.ndarray]:
+        """(total value of the K best walks, (rows, G) how often they hit each group's rows)
+        for multipliers ``mu`` (rows, G)."""
+        return self._static(mu) if self.static else self._per_slot(mu)
+
+    def _static(self, mu: np.ndarray) -> tuple[float, np.ndarray]:
+        inst, pad = self.inst, self.pad
         T, S = inst.slots, inst.n_points
-        size = S if static else (T + 1) * S
-        val = np.bincount(self.flat, weights=pi, minlength=size)
-        vals = val if static else val.reshape(T + 1, S)
+        pi = sum(b @ m for b, m in zip(self.balls, mu, strict=True))  # (S + 1,)
+        pi[S] = 0.0
+        gain = pi[pad] - np.stack(
+            [
+                sum(both[j] @ m for both, m in zip(self.both, mu, strict=True))
+                for j in range(pad.shape[1])
+            ],
+            axis=1,
+        )  # (S, A') per move
+        gain[pad == S] = 0.0
         ar = np.arange(S)
         nxt = np.full((T + 1, S), -1, dtype=np.int64)
-        v = (vals if static else vals[T]).copy()
+        w = np.zeros(S + 1)  # value of the moves after layer t, from each state
+        for t in range(T - 1, 0, -1):
+            cand = gain + w[pad]
+            j = np.argmax(cand, axis=1)
+            best = cand[ar, j]
+            nxt[t] = np.where(best > 0, pad[ar, j], -1)
+            w[:S] = np.maximum(best, 0.0)
+        total = 0.0
+        tails: list[int] = []
+        heads: list[int] = []
+        for s0 in inst.start:
+            opts = self.first[s0]
+            v = pi[opts] + w[opts]
+            i = int(np.argmax(v))
+            if not v[i] > 0:
+                continue
+            total += float(v[i])
+            prev, q = S, int(opts[i])
+            for t in range(1, T + 1):
+                tails.append(prev)
+                heads.append(q)
+                prev, q = q, (int(nxt[t, q]) if t < T else -1)
+                if q < 0:
+                    break
+        if not heads:
+            return total, np.zeros(mu.shape)
+        hs, ts = np.array(heads), np.array(tails)
+        return total, np.stack(
+            [np.asarray(_entries(b, hs, ts).sum(axis=0)).ravel() for b in self.balls]
+        )
+
+    def _per_slot(self, mu: np.ndarray) -> tuple[float, np.ndarray]:
+        inst, cv = self.inst, self.cv
+        T, S = inst.slots, inst.n_points
+        pi = cv.groups.T @ mu[0]  # (C,) per (state, slot) column
+        vals = np.bincount(self.flat, weights=pi, minlength=(T + 1) * S).reshape(T + 1, S)
+        ar = np.arange(S)
+        nxt = np.full((T + 1, S), -1, dtype=np.int64)
+        v = vals[T].copy()
         ext = np.zeros(S + 1)
         for t in range(T - 1, 0, -1):
             ext[:S] = v
@@ -344,9 +437,9 @@ class _Walks:
             j = np.argmax(cand, axis=1)
             best = cand[ar, j]
             nxt[t] = np.where(best > 0, self.pad[ar, j], -1)
-            v = (vals if static else vals[t]) + np.maximum(best, 0.0)
+            v = vals[t] + np.maximum(best, 0.0)
         total = 0.0
-        visits = np.zeros(size, dtype=np.int64)
+        visits = np.zeros((T + 1) * S, dtype=np.int64)
         for s0 in inst.start:
             opts = self.first[s0]
             q = int(opts[int(np.argmax(v[opts]))])
@@ -354,11 +447,11 @@ class _Walks:
                 continue
             total += float(v[q])
             for t in range(1, T + 1):
-                visits[q if static else t * S + q] += 1
+                visits[t * S + q] += 1
                 q = int(nxt[t, q]) if t < T else -1
                 if q < 0:
                     break
-        return total, visits[self.flat]
+        return total, (cv.groups @ visits[self.flat].astype(np.float64))[None, :]
 
 
 def lagrangian_bound(inst: Instance, iters: int = LAGRANGE_ITERS, lower: int = 0) -> LPBound:
@@ -378,24 +471,24 @@ def lagrangian_bound(inst: Instance, iters: int = LAGRANGE_ITERS, lower: int = 0
         return LPBound(0, 0.0, time.perf_counter() - t0, 0, 0, "")
     walks = _Walks(inst, cv)
     w = cv.weight
-    gt = cv.groups.T.tocsr()
-    mu = np.zeros(G)
+    mu = np.zeros((walks.rows, G))
     best = math.inf
     lam, stall = 1.0, 0
     for _ in range(max(1, iters)):
-        flow, arr = walks(gt @ mu)
-        f = float(w.sum() - mu.sum()) + flow
+        flow, hits = walks(mu)
+        left = w - mu.sum(axis=0)
+        f = float(np.maximum(left, 0.0).sum()) + flow
         if f < best - 1e-9:
             best, stall = f, 0
         else:
             stall += 1
             if stall >= _STALL:
                 lam, stall = lam / 2, 0
-        d = cv.groups @ arr.astype(np.float64) - 1.0  # a subgradient of f at mu
-        d[((mu <= 0) & (d > 0)) | ((mu >= w) & (d < 0))] = 0.0  # projected
-        nd = float(d @ d)
+        d = hits - (left > 0)  # a subgradient of f at mu
+        d[(mu <= 0) & (d > 0)] = 0.0  # projected on mu ≥ 0
+        nd = float((d * d).sum())
         if nd == 0 or best <= lower:
             break
         step = lam * max(f - lower, 1e-3) / nd
-        mu = np.clip(mu - step * d, 0.0, w)
+        mu = np.maximum(mu - step * d, 0.0)
     return LPBound(_floor(best, inst), best, time.perf_counter() - t0, 0, G, "")

@@ -81,11 +81,14 @@ if TYPE_CHECKING:
 __all__ = ["AT_SCALE", "OracleSolution", "at_scale", "solve_episode"]
 
 #: Instances with (UAVs × slots × states) at least this are solved "at scale" (city episodes):
-#: the seed plans and the small beam, then a short local search (:data:`SCALE_LOCAL_EVALS`);
-#: the wide beam, coordinate descent and the exact searches are skipped.
+#: the seed plans (or the small beam), then one round of local search (:data:`SCALE_WORK`); the
+#: wide beam, coordinate descent and the exact searches are skipped.
 AT_SCALE = 1_000_000
-#: Local-search evaluations per UAV at scale (one round).
-SCALE_LOCAL_EVALS = 600
+#: Local-search work at scale: evaluations per UAV = SCALE_WORK / (UAVs × slots × users), within
+#: :data:`SCALE_EVALS` (an evaluation costs about slots × users; measured, 2–5 ms on the city
+#: worlds, so the local search takes some 20–40 s there).
+SCALE_WORK = 800_000_000
+SCALE_EVALS = (100, 2000)
 
 
 @dataclass
@@ -263,9 +266,9 @@ def _solve_at_scale(
     ub, bound_by = trivial_bound(inst), "trivial"
     evals = 0
     if users < ub and not clock.expired():
-        cand, evals = improve_plan(
-            inst, plan, max(1, int(SCALE_LOCAL_EVALS * effort)), rounds=1, clock=clock
-        )
+        per_uav = SCALE_WORK / (inst.n_uavs * inst.slots * max(1, inst.n_users))
+        per_uav = min(SCALE_EVALS[1], max(SCALE_EVALS[0], per_uav))
+        cand, evals = improve_plan(inst, plan, max(1, int(per_uav * effort)), rounds=1, clock=clock)
         v = plan_value(inst, cand)
         if (v[0], -v[1]) > (users, -total):
             plan, (users, total), method = cand, v, method + "+local"
