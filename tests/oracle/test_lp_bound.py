@@ -170,3 +170,40 @@ def test_a_malformed_seed_is_refused(bad: list[list[int]]) -> None:
     env.reset(seed=0)
     with pytest.raises(ValueError, match="oracle seeds: expected 3 lists of 2 actions in 0..8"):
         solve_episode(env, seeds=[bad])
+
+
+def test_wider_neighbourhood_rows_stay_sound(monkeypatch: pytest.MonkeyPatch) -> None:
+    """Entries into wider neighbourhoods of a group's covering states are valid rows too: with
+    radii 0, 1 and 2 the LP and its dual still bound the optimum, and the dual the LP."""
+    import uavmulti.oracle.lp_bound as lp_mod
+
+    monkeypatch.setattr(lp_mod, "RADII", (0, 1, 2))
+    env = CoverageParallelEnv(tiny(n_users=10, slots=3, n_uavs=2, start="random"))
+    for seed in range(3):
+        env.reset(seed=seed)
+        best = brute_force(env)[0]
+        env.reset(seed=seed)
+        lp, _, lag = _bounds(env)
+        assert lp >= best and lag >= best
+
+
+def test_gap_fields_and_the_oracle_policy_at_scale(monkeypatch: pytest.MonkeyPatch) -> None:
+    """At scale the oracle policy starts from the coordinated rollout (never below it); --gap
+    writes the proven bound's gap and which bound proved it, and nothing of it without --gap."""
+    import uavmulti.oracle.solve as solve_mod
+    from uavmulti.analysis.evaluation import evaluate
+
+    monkeypatch.setattr(solve_mod, "AT_SCALE", 1)
+    scn = tiny(n_users=10, slots=3, n_uavs=2)
+    coord = evaluate(scn, "coordinated", episodes=2, seed=0)
+    per = evaluate(scn, "coordinated", episodes=2, seed=0, gap=True)["per_episode"]
+    for k, v in coord["per_episode"].items():
+        assert per[k] == v
+    assert "bound_gap" not in coord["per_episode"]
+    ub, users = per["oracle_upper_bound"], per["distinct_users"]
+    assert per["bound_gap"] == [b - u for b, u in zip(ub, users, strict=True)]
+    assert all(m in ("trivial", "lp") for m in per["bound_method"])
+    assert all(o >= u for o, u in zip(per["oracle_distinct_users"], users, strict=True))
+    orc = evaluate(scn, "oracle", episodes=2, seed=0)["per_episode"]
+    assert orc["distinct_users"] == per["oracle_distinct_users"]
+    assert all(m.startswith("seed") for m in orc["method"])

@@ -113,4 +113,7 @@ def results_table(results: dict[str, Any]) -> str:
         lines.insert(3, f"  covered U / N    {frac} (95 % CI)")
     if "gap_ratio_mean" in s:
         lines.append(f"  U / U_oracle     {_fmt(s['gap_ratio_mean'], s.get('gap_ratio_ci95'), 3)}")
+    if "gap_ratio_lb_mean" in s:  # against the proven bound: never above the true ratio
+        lb = _fmt(s["gap_ratio_lb_mean"], s.get("gap_ratio_lb_ci95"), 3)
+        lines.append(f"  U / bound        {lb}")
     return "\n".join(lines)
