@@ -1,9 +1,9 @@
 """The arrival LP: a proven upper bound on the users of K UAVs that scales to city episodes.
 
 The LP relaxation of a time-expanded flow of the K UAVs over their states (hover point and level,
-:mod:`.instance`), solved with HiGHS (:func:`scipy.optimize.linprog`). Its optimum, rounded down,
-bounds the distinct users of every trajectory of the K UAVs; unlike the reachability bound it
-charges the travel: a UAV that goes far has fewer slots left to cover anyone there.
+:mod:`.instance`, with the env's moves). Its optimum bounds the distinct users of every
+trajectory of the K UAVs; unlike the reachability bound it charges the travel: a UAV that goes
+far has fewer slots left to cover anyone there.
 
 **Static coverage** (stationary users, no random line of sight): a user is covered iff some UAV
 is, in some slot ``t ≥ 1``, at a state covering it; when does not matter. So a trajectory can be
@@ -13,14 +13,18 @@ and the model is
 * layer 0: the starts, with their UAV counts; arcs from layer ``t − 1`` to ``t`` are the moves
   that change the state (and, into layer 1 only, staying at the start: the start covers its
   users from slot 1 on); a node's outflow is at most its inflow (a UAV may stop);
-* ``A_s`` = the flow into state ``s`` over all layers (its *arrivals*);
-* ``y_g ≤ 1`` and ``y_g ≤ Σ_{s covers g} A_s`` for each group ``g`` of users with the same set of
-  covering states; maximise ``Σ |g| · y_g``.
+* for each group ``g`` of users with the same covering states ``R_g`` (weighted by its size):
+  ``y_g ≤ 1`` and ``y_g ≤`` the flow on the arcs that *enter* ``R_g``, from a state outside it
+  (every layer-1 arc enters: the start covers nobody in slot 0); maximise ``Σ |g| · y_g``.
 
-Every trajectory is a feasible integer point (each state it visits is arrived at at least once),
-so the LP optimum is an upper bound. Counting arrivals rather than presence is what keeps it
-strong: a sliver of a UAV dwelling on a state arrives once, so it covers that sliver of the
-state's users, not all of them.
+Every trajectory is a feasible integer point (a walk that covers g enters ``R_g`` at least
+once), so the LP optimum is an upper bound. Counting entries rather than presence is what keeps
+it meaningful: a sliver of a UAV dwelling on a state, or moving between states that all cover g,
+enters ``R_g`` once, so it covers that sliver of g, not all of it. (Entries into any superset of
+``R_g`` are valid rows too: :data:`RADII` adds the neighbourhoods within r moves; measured on the
+city worlds they did not tighten the bound in the steps given, so only r = 0 is used.) What the LP
+cannot see is that a UAV is indivisible: fractions of it may head for several far clusters at
+once, each paying only its fraction of the travel.
 
 **Coverage that changes per slot** (moving users, tracks, random line of sight): the same flow
 with stay arcs and one node per (state, slot), and ``y_g ≤ Σ x[s, t]`` over the (state, slot)
@@ -29,15 +33,13 @@ pairs covering the group (presence: sound, but weaker).
 **Capacity**: the users a UAV serves are a subset of those it covers, so the LP of the coverage
 bounds the capacitated users too (the solver also caps by ``K·T·C``: the reachability bound).
 
-**Reductions** (all sound): nodes ``(s, t)`` a UAV cannot reach by slot ``t`` are dropped, and so
-are nodes from which no covering state (of a later slot) can be reached in the slots left (a UAV
-there covers nobody more: it may as well stop); the users of no reachable covering state are
-left out; users are merged into groups with identical covering sets.
-
-HiGHS's LP optimum is exact to its tolerances (1e-7 on a value in the thousands); the bound is
-``floor(value + 1e-6)``, and on LPs of one machine's HiGHS build it is reproducible. An LP over
-:data:`LP_MAX_ARCS` arcs, or one HiGHS does not solve to optimality, gives no bound (None, with
-the reason): the caller keeps the bounds it has.
+**Two solvers.** :func:`lp_relaxation` writes the LP and solves it with HiGHS
+(:func:`scipy.optimize.linprog`); nodes a UAV cannot reach by their slot, or from which no
+covering state can be reached in the slots left, are dropped. At city scale HiGHS takes minutes
+(measured: no optimum in 100 s on 570,000 arcs), so the oracle uses :func:`lagrangian_bound`: the
+LP's dual function, in which each UAV's best walk is a dynamic programme over the slots; every
+value of it is a bound (weak duality) and its minimum is the LP optimum. A bound is the floor of
+the value plus 1e-6 (a tolerance against rounding downwards).
 """
 
 from __future__ import annotations
@@ -63,6 +65,8 @@ LAGRANGE_ITERS = 300
 #: Radii (moves) of the neighbourhoods of each group's covering states whose entries the static
 #: model counts (one row per radius: each is a valid relaxation; together the tightest of them).
 RADII = (0,)
+#: Steps after which :func:`lagrangian_bound` gives up if it has not beaten a known bound.
+_GIVE_UP = 60
 #: Steps without a better bound after which the step factor halves.
 _STALL = 10
 #: Tolerance of the floor of a bound (against rounding downwards).
@@ -112,14 +116,11 @@ def _groups(cols: np.ndarray, users: np.ndarray) -> tuple[list[np.ndarray], np.n
     cover: list[np.ndarray] = []
     weight: list[int] = []
     for c in per_user:
-        key = c.tobytes()
-        g = index.get(key)
-        if g is None:
-            index[key] = len(cover)
+        g = index.setdefault(c.tobytes(), len(cover))
+        if g == len(cover):
             cover.append(c)
-            weight.append(1)
-        else:
-            weight[g] += 1
+            weight.append(0)
+        weight[g] += 1
     return cover, np.array(weight, dtype=np.float64)
 
 
@@ -242,14 +243,8 @@ def lp_relaxation(inst: Instance, max_arcs: int = LP_MAX_ARCS) -> LPBound:
         head_states.append(q)
         n_arcs += q.size
         if n_arcs > max_arcs:
-            return LPBound(
-                None,
-                math.nan,
-                time.perf_counter() - t0,
-                n_arcs,
-                0,
-                f"the LP has over {max_arcs} arcs",
-            )
+            why = f"the LP has over {max_arcs} arcs"
+            return LPBound(None, math.nan, time.perf_counter() - t0, n_arcs, 0, why)
     tail, head = np.concatenate(tails), np.concatenate(heads)
     if static:  # a group is hit by the arcs that enter its covering states from outside them
         hs, ts = np.concatenate(head_states), np.concatenate(tail_states)
@@ -277,12 +272,8 @@ def _balls(inst: Instance, cv: _Cover) -> list[csr_matrix]:
         while r < radius:
             ball = (adj @ ball).astype(bool).astype(np.float64).tocsr()
             r += 1
-        out.append(
-            csr_matrix(
-                (ball.data, ball.indices, np.r_[ball.indptr, ball.nnz]),
-                shape=(S + 1, cv.weight.size),
-            )
-        )
+        padded = (ball.data, ball.indices, np.r_[ball.indptr, ball.nnz])  # row S: empty
+        out.append(csr_matrix(padded, shape=(S + 1, cv.weight.size)))
     return out
 
 
@@ -454,7 +445,9 @@ class _Walks:
         return total, (cv.groups @ visits[self.flat].astype(np.float64))[None, :]
 
 
-def lagrangian_bound(inst: Instance, iters: int = LAGRANGE_ITERS, lower: int = 0) -> LPBound:
+def lagrangian_bound(
+    inst: Instance, iters: int = LAGRANGE_ITERS, lower: int = 0, upper: int | None = None
+) -> LPBound:
     """The LP's dual function minimised by projected subgradient steps (Polyak's step towards
     ``lower``, a known plan's users, with a halving factor): every iterate is a proven bound.
 
@@ -462,7 +455,8 @@ def lagrangian_bound(inst: Instance, iters: int = LAGRANGE_ITERS, lower: int = 0
     ``Σ_g (|g| − μ_g) + Σ_k (best walk of UAV k for column values π = Gᵀμ)`` is at least the LP
     optimum (weak duality), hence at least the users of every trajectory; its minimum equals the
     LP optimum. The bound is the floor of the smallest value met in ``iters`` steps (counted
-    work: the same bound on every run of one machine).
+    work: the same bound on every run of one machine). ``upper``: a bound already known; the
+    steps stop early when :data:`_GIVE_UP` of them have not gone below it.
     """
     t0 = time.perf_counter()
     cv = _cover(inst)
@@ -474,7 +468,9 @@ def lagrangian_bound(inst: Instance, iters: int = LAGRANGE_ITERS, lower: int = 0
     mu = np.zeros((walks.rows, G))
     best = math.inf
     lam, stall = 1.0, 0
-    for _ in range(max(1, iters)):
+    for step_no in range(max(1, iters)):
+        if upper is not None and step_no == _GIVE_UP and _floor(best, inst) >= upper:
+            break
         flow, hits = walks(mu)
         left = w - mu.sum(axis=0)
         f = float(np.maximum(left, 0.0).sum()) + flow

@@ -26,7 +26,14 @@ The searches, cheapest first (each in its own module):
 * local search on each UAV's sequence of useful visits (:mod:`uavmulti.oracle.sequences`);
 * the exact visit-sequence branch and bound for one UAV and stationary users
   (:mod:`uavmulti.oracle.branch_and_bound`), which proves the number of users and then the delay;
-* the time-expanded MILP, on tiny instances (:mod:`uavmulti.oracle.milp`).
+* the time-expanded MILP, on tiny instances (:mod:`uavmulti.oracle.milp`);
+* last, where the plan is below the bound: the arrival LP bound (:mod:`uavmulti.oracle.lp_bound`),
+  which charges the travel (it changes the bound, never the plan).
+
+**At scale** (K × T × states ≥ :data:`AT_SCALE`, the city worlds) the searches above take
+minutes; :func:`solve_episode` then starts from the ``seeds`` plans it is given (the ``oracle``
+policy gives it the ``coordinated`` policy's rollout) or, without any, the small beam, runs one
+round of local search with a budget scaled to the episode's size, and proves the bounds.
 
 Altitude levels change none of this: a UAV's state is (hover point, level), climb and descend are
 two more moves, and every search above runs on states (:mod:`uavmulti.oracle.instance`). Coverage
@@ -210,14 +217,17 @@ def solve_episode(
     return sol
 
 
+def _large(n_uavs: int, slots: int, states: int) -> bool:
+    return n_uavs * slots * states >= AT_SCALE
+
+
 def _at_scale(inst: Instance) -> bool:
-    return inst.n_uavs * inst.slots * inst.n_points >= AT_SCALE
+    return _large(inst.n_uavs, inst.slots, inst.n_points)
 
 
 def at_scale(env: CoverageParallelEnv) -> bool:
     """Whether :func:`solve_episode` solves ``env``'s episodes at scale (:data:`AT_SCALE`)."""
-    states = env.lattice.n_points * env.rules.n_levels
-    return env.n_uavs * env.slots * states >= AT_SCALE
+    return _large(env.n_uavs, env.slots, env.lattice.n_points * env.rules.n_levels)
 
 
 def _checked_seed(inst: Instance, plan: list[list[int]]) -> list[list[int]]:
@@ -247,7 +257,7 @@ def _tighten(inst: Instance, users: int, ub: int, bound_by: str) -> tuple[int, s
     """The arrival LP's bound (:mod:`.lp_bound`) where the plan does not reach ``ub``."""
     if users >= ub:
         return ub, bound_by
-    lp = lagrangian_bound(inst, LAGRANGE_ITERS, lower=users)
+    lp = lagrangian_bound(inst, LAGRANGE_ITERS, lower=users, upper=ub)
     if lp.bound is not None and lp.bound < ub:
         return lp.bound, "lp"
     return ub, bound_by
