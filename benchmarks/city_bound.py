@@ -8,7 +8,8 @@ For each world and seed it prints a Markdown row: the ``coordinated`` policy's u
 oracle's plan (seeded by that policy's rollout at this scale), the reachability bound, the
 oracle's proven bound and which bound proved it, the gaps relative to the plan and to
 ``coordinated``, the oracle's seconds per episode (plan and bound: wall clock and CPU) and the
-LP bound's own seconds. No asserts; times depend on the machine and its load.
+LP bound's own seconds and value when run alone for all its steps (no known bound to give up
+at). No asserts; times depend on the machine and its load.
 """
 
 from __future__ import annotations
@@ -33,9 +34,10 @@ def main() -> None:
     args = ap.parse_args()
     print(
         "| world | seed | coordinated | oracle plan | reachability | bound (by) "
-        "| (bound − plan) / plan | (bound − coord.) / coord. | oracle s (wall / CPU) | LP s |"
+        "| (bound − plan) / plan | (bound − coord.) / coord. | oracle s (wall / CPU) "
+        "| LP alone s (wall / CPU) | LP alone |"
     )
-    print("|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
+    print("|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
     for name in args.worlds:
         env = CoverageParallelEnv(load_scenario(name))
         for seed in range(args.seed, args.seed + args.episodes):
@@ -48,13 +50,15 @@ def main() -> None:
             wall, cpu = time.perf_counter() - w0, time.process_time() - c0
             sol = oracle.solution
             assert sol is not None
-            lp = lagrangian_bound(inst, lower=sol.distinct_users)
+            c1 = time.process_time()
+            lp = lagrangian_bound(inst, lower=sol.distinct_users)  # alone, for its time
+            lp_cpu = time.process_time() - c1
             ub, by = sol.upper_bound, sol.method.split("/")[-1]
             plan = sol.distinct_users
             print(
                 f"| {name} | {seed} | {coord} | {plan} | {trivial_bound(inst)} | {ub} ({by}) "
                 f"| {(ub - plan) / plan:.1%} | {(ub - coord) / coord:.1%} "
-                f"| {wall:.1f} / {cpu:.1f} | {lp.seconds:.1f} |",
+                f"| {wall:.1f} / {cpu:.1f} | {lp.seconds:.1f} / {lp_cpu:.1f} | {lp.bound} |",
                 flush=True,
             )
 
