@@ -96,6 +96,9 @@ AT_SCALE = 1_000_000
 #: worlds, so the local search takes some 20–40 s there).
 SCALE_WORK = 800_000_000
 SCALE_EVALS = (100, 2000)
+#: Rounds of that local search at scale: SCALE_ROUND_WORK / (UAVs × slots × users), 1 to 3 (more
+#: rounds where the episode is smaller; a round that improves nothing ends it).
+SCALE_ROUND_WORK = 1_500_000
 
 
 @dataclass
@@ -275,13 +278,19 @@ def _solve_at_scale(
     users, total = plan_value(inst, plan)
     ub, bound_by = trivial_bound(inst), "trivial"
     evals = 0
-    if users < ub and not clock.expired():
-        per_uav = SCALE_WORK / (inst.n_uavs * inst.slots * max(1, inst.n_users))
-        per_uav = min(SCALE_EVALS[1], max(SCALE_EVALS[0], per_uav))
-        cand, evals = improve_plan(inst, plan, max(1, int(per_uav * effort)), rounds=1, clock=clock)
+    size = inst.n_uavs * inst.slots * max(1, inst.n_users)
+    per_uav = max(1, int(min(SCALE_EVALS[1], max(SCALE_EVALS[0], SCALE_WORK / size)) * effort))
+    rounds = min(3, max(1, SCALE_ROUND_WORK // size))
+    for _ in range(rounds):
+        if users >= ub or clock.expired():
+            break
+        cand, n = improve_plan(inst, plan, per_uav, rounds=1, clock=clock)
+        evals += n
         v = plan_value(inst, cand)
-        if (v[0], -v[1]) > (users, -total):
-            plan, (users, total), method = cand, v, method + "+local"
+        if (v[0], -v[1]) <= (users, -total):
+            break
+        plan, (users, total) = cand, v
+        method = method if method.endswith("+local") else method + "+local"
     ub, bound_by = _tighten(inst, users, ub, bound_by)
     return _solution(plan, users, total, ub, bound_by, method, False, 0, evals)
 
