@@ -32,8 +32,8 @@ The searches, cheapest first (each in its own module):
 
 **At scale** (K × T × states ≥ :data:`AT_SCALE`, the city worlds) the searches above take
 minutes; :func:`solve_episode` then starts from the ``seeds`` plans it is given (the ``oracle``
-policy gives it the ``coordinated`` policy's rollout) or, without any, the small beam, runs one
-round of local search with a budget scaled to the episode's size, and proves the bounds.
+policy gives it the ``coordinated`` policy's rollout) or, without any, the small beam, runs up to
+three rounds of local search with a budget scaled to the episode's size, and proves the bounds.
 
 Altitude levels change none of this: a UAV's state is (hover point, level), climb and descend are
 two more moves, and every search above runs on states (:mod:`uavmulti.oracle.instance`). Coverage
@@ -88,7 +88,7 @@ if TYPE_CHECKING:
 __all__ = ["AT_SCALE", "OracleSolution", "at_scale", "solve_episode"]
 
 #: Instances with (UAVs × slots × states) at least this are solved "at scale" (city episodes):
-#: the seed plans (or the small beam), then one round of local search (:data:`SCALE_WORK`); the
+#: the seed plans (or the small beam), then up to three rounds of local search (:data:`SCALE_WORK`); the
 #: wide beam, coordinate descent and the exact searches are skipped.
 AT_SCALE = 1_000_000
 #: Local-search work at scale: evaluations per UAV = SCALE_WORK / (UAVs × slots × users), within
@@ -270,7 +270,7 @@ def _solve_at_scale(
     inst: Instance, seeds: list[list[list[int]]], clock: Clock, effort: float
 ) -> OracleSolution:
     """City-size episodes (see :data:`AT_SCALE`): the seeds (or, without any, the small beam),
-    one round of local search, and the bounds; the delay is best effort."""
+    up to three rounds of local search, and the bounds; the delay is best effort."""
     plan = _best_of(inst, seeds)
     method = "seed"
     if plan is None:
