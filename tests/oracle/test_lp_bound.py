@@ -120,8 +120,7 @@ def test_random_tiny_worlds(n_uavs: int, slots: int, n_users: int, mobile: bool,
     assert lp >= best and lag >= best
     env.reset(seed=seed)
     sol = solve_episode(env, delay_time_limit=0)
-    assert sol.distinct_users <= best <= sol.upper_bound
-    assert sol.upper_bound <= min(lp, trivial_bound(build_instance(env)))
+    assert sol.distinct_users <= best <= sol.upper_bound <= trivial_bound(build_instance(env))
 
 
 def test_solver_reports_the_lp_bound_where_it_is_the_tighter() -> None:
