@@ -26,7 +26,14 @@ The searches, cheapest first (each in its own module):
 * local search on each UAV's sequence of useful visits (:mod:`uavmulti.oracle.sequences`);
 * the exact visit-sequence branch and bound for one UAV and stationary users
   (:mod:`uavmulti.oracle.branch_and_bound`), which proves the number of users and then the delay;
-* the time-expanded MILP, on tiny instances (:mod:`uavmulti.oracle.milp`).
+* the time-expanded MILP, on tiny instances (:mod:`uavmulti.oracle.milp`);
+* last, where the plan is below the bound: the arrival LP bound (:mod:`uavmulti.oracle.lp_bound`),
+  which charges the travel (it changes the bound, never the plan).
+
+**At scale** (K × T × states ≥ :data:`AT_SCALE`, the city worlds) the searches above take
+minutes; :func:`solve_episode` then starts from the ``seeds`` plans it is given (the ``oracle``
+policy gives it the ``coordinated`` policy's rollout) or, without any, the small beam, runs up to
+three rounds of local search with a budget scaled to the episode's size, and proves the bounds.
 
 Altitude levels change none of this: a UAV's state is (hover point, level), climb and descend are
 two more moves, and every search above runs on states (:mod:`uavmulti.oracle.instance`). Coverage
@@ -62,6 +69,7 @@ from __future__ import annotations
 import copy
 import math
 import time
+from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
@@ -69,6 +77,7 @@ from .beam import EXACT_STATES, SMALL_BEAM, WIDE_BEAM, beam_search, coordinate_d
 from .branch_and_bound import BB_NODES, DELAY_BB_NODES, sequence_search
 from .clock import Clock
 from .instance import Instance, build_instance, plan_value, trivial_bound
+from .lp_bound import LAGRANGE_ITERS, lagrangian_bound
 from .milp import MILP_MAX_TINY, MILP_MAX_VARS, MILP_NODES, milp_size, milp_solve
 from .rollout import ROLLOUT_HORIZONS, rollout
 from .sequences import LOCAL_EVALS, improve_plan, sequence_plan
@@ -76,7 +85,20 @@ from .sequences import LOCAL_EVALS, improve_plan, sequence_plan
 if TYPE_CHECKING:
     from ..envs.coverage import CoverageParallelEnv
 
-__all__ = ["OracleSolution", "solve_episode"]
+__all__ = ["AT_SCALE", "OracleSolution", "at_scale", "solve_episode"]
+
+#: Instances with (UAVs × slots × states) at least this are solved "at scale" (city episodes):
+#: the seed plans (or the small beam), then up to three rounds of local search (:data:`SCALE_WORK`); the
+#: wide beam, coordinate descent and the exact searches are skipped.
+AT_SCALE = 1_000_000
+#: Local-search work at scale: evaluations per UAV = SCALE_WORK / (UAVs × slots × users), within
+#: :data:`SCALE_EVALS` (an evaluation costs about slots × users; measured, 2–5 ms on the city
+#: worlds, so the local search takes some 20–40 s there).
+SCALE_WORK = 800_000_000
+SCALE_EVALS = (100, 2000)
+#: Rounds of that local search at scale: SCALE_ROUND_WORK / (UAVs × slots × users), 1 to 3 (more
+#: rounds where the episode is smaller; a round that improves nothing ends it).
+SCALE_ROUND_WORK = 1_500_000
 
 
 @dataclass
@@ -160,8 +182,12 @@ def solve_episode(
     time_limit: float | None = None,
     delay_time_limit: float | None = None,
     effort: float = 1.0,
+    seeds: Sequence[list[list[int]]] = (),
 ) -> OracleSolution:
     """The oracle's plan for the episode ``env`` was just reset to (see the module docstring).
+
+    ``seeds``: plans (T lists of K actions) to start from, e.g. a planner's rollout; the best
+    of them is the first incumbent (at scale they replace the small beam).
 
     Phase 1 (the number of users): small beam; if it does not reach the trivial bound, a wide
     beam, coordinate descent (K > 1), local search, the visit-sequence branch and bound (K = 1,
@@ -183,15 +209,99 @@ def solve_episode(
         raise ValueError(f"oracle effort: expected a positive finite number, got {effort!r}")
     clock = Clock(limit)
     inst = build_instance(env)
-    if inst.capacity is None:
-        sol = _solve(inst, clock, dlimit, effort)
+    plans = [_checked_seed(inst, p) for p in seeds]
+    if inst.capacity is None and _at_scale(inst):
+        sol = _solve_at_scale(inst, plans, clock, effort)
+    elif inst.capacity is None:
+        sol = _solve(inst, clock, dlimit, effort, plans)
     else:
-        sol = _solve_capacity(env, inst, clock, dlimit, effort)
+        sol = _solve_capacity(env, inst, clock, dlimit, effort, plans)
     sol.solve_seconds = time.perf_counter() - t0
     return sol
 
 
-def _solve(inst: Instance, clock: Clock, dlimit: float | None, effort: float) -> OracleSolution:
+def _large(n_uavs: int, slots: int, states: int) -> bool:
+    return n_uavs * slots * states >= AT_SCALE
+
+
+def _at_scale(inst: Instance) -> bool:
+    return _large(inst.n_uavs, inst.slots, inst.n_points)
+
+
+def at_scale(env: CoverageParallelEnv) -> bool:
+    """Whether :func:`solve_episode` solves ``env``'s episodes at scale (:data:`AT_SCALE`)."""
+    return _large(env.n_uavs, env.slots, env.lattice.n_points * env.rules.n_levels)
+
+
+def _checked_seed(inst: Instance, plan: list[list[int]]) -> list[list[int]]:
+    """A seed plan as T lists of K valid action ints (else ValueError)."""
+    ok = len(plan) == inst.slots and all(
+        len(a) == inst.n_uavs and all(0 <= int(x) < inst.n_actions for x in a) for a in plan
+    )
+    if not ok:
+        raise ValueError(
+            f"oracle seeds: expected {inst.slots} lists of {inst.n_uavs} actions "
+            f"in 0..{inst.n_actions - 1}"
+        )
+    return [[int(x) for x in a] for a in plan]
+
+
+def _best_of(inst: Instance, plans: list[list[list[int]]]) -> list[list[int]] | None:
+    """The best plan of ``plans`` (users, then smaller Σ delay, then the first); None if none."""
+    best, best_v = None, (-1, 0)
+    for p in plans:
+        v = plan_value(inst, p)
+        if (v[0], -v[1]) > (best_v[0], -best_v[1]):
+            best, best_v = p, v
+    return best
+
+
+def _tighten(inst: Instance, users: int, ub: int, bound_by: str) -> tuple[int, str]:
+    """The arrival LP's bound (:mod:`.lp_bound`) where the plan does not reach ``ub``."""
+    if users >= ub:
+        return ub, bound_by
+    lp = lagrangian_bound(inst, LAGRANGE_ITERS, lower=users, upper=ub)
+    if lp.bound is not None and lp.bound < ub:
+        return lp.bound, "lp"
+    return ub, bound_by
+
+
+def _solve_at_scale(
+    inst: Instance, seeds: list[list[list[int]]], clock: Clock, effort: float
+) -> OracleSolution:
+    """City-size episodes (see :data:`AT_SCALE`): the seeds (or, without any, the small beam),
+    up to three rounds of local search, and the bounds; the delay is best effort."""
+    plan = _best_of(inst, seeds)
+    method = "seed"
+    if plan is None:
+        plan, method = beam_search(inst, width=SMALL_BEAM[0], per_pos=SMALL_BEAM[1]), "beam"
+    users, total = plan_value(inst, plan)
+    ub, bound_by = trivial_bound(inst), "trivial"
+    evals = 0
+    size = inst.n_uavs * inst.slots * max(1, inst.n_users)
+    per_uav = max(1, int(min(SCALE_EVALS[1], max(SCALE_EVALS[0], SCALE_WORK / size)) * effort))
+    rounds = min(3, max(1, SCALE_ROUND_WORK // size))
+    for _ in range(rounds):
+        if users >= ub or clock.expired():
+            break
+        cand, n = improve_plan(inst, plan, per_uav, rounds=1, clock=clock)
+        evals += n
+        v = plan_value(inst, cand)
+        if (v[0], -v[1]) <= (users, -total):
+            break
+        plan, (users, total) = cand, v
+        method = method if method.endswith("+local") else method + "+local"
+    ub, bound_by = _tighten(inst, users, ub, bound_by)
+    return _solution(plan, users, total, ub, bound_by, method, False, 0, evals)
+
+
+def _solve(
+    inst: Instance,
+    clock: Clock,
+    dlimit: float | None,
+    effort: float,
+    seeds: list[list[list[int]]] | None = None,
+) -> OracleSolution:
     """The searches on an instance without a capacity (see :func:`solve_episode`)."""
     local_evals = max(1, int(LOCAL_EVALS * effort))
     ub = trivial_bound(inst)
@@ -199,6 +309,9 @@ def _solve(inst: Instance, clock: Clock, dlimit: float | None, effort: float) ->
     plan = beam_search(inst, width=SMALL_BEAM[0], per_pos=SMALL_BEAM[1])
     users, total = plan_value(inst, plan)
     method, bound_by = "beam", "trivial"
+    seed = _best_of(inst, seeds or [])
+    if seed is not None and plan_value(inst, seed)[0] > users:
+        plan, (users, total), method = seed, plan_value(inst, seed), "seed"
     delay_opt = False
     nodes = evals = 0
 
@@ -269,6 +382,7 @@ def _solve(inst: Instance, clock: Clock, dlimit: float | None, effort: float) ->
             delay_opt = finished
         if not delay_opt and not wide_done and not dclock.expired():
             take(beam_search(inst, width=wide[0], per_pos=wide[1]), "beam")
+    ub, bound_by = _tighten(inst, users, ub, bound_by)
     return _solution(plan, users, total, ub, bound_by, method, delay_opt, nodes, evals)
 
 
@@ -285,7 +399,12 @@ def _replay(env: CoverageParallelEnv, plan: list[list[int]]) -> tuple[int, int]:
 
 
 def _solve_capacity(
-    env: CoverageParallelEnv, inst: Instance, clock: Clock, dlimit: float | None, effort: float
+    env: CoverageParallelEnv,
+    inst: Instance,
+    clock: Clock,
+    dlimit: float | None,
+    effort: float,
+    seeds: list[list[list[int]]],
 ) -> OracleSolution:
     """The searches with a capacity (see the module docstring)."""
     plan = exact_search(inst, EXACT_STATES)
@@ -313,6 +432,8 @@ def _solve_capacity(
                 plan, (users, total), method = cand, v, name
 
         take(beam_search(inst, width=SMALL_BEAM[0], per_pos=SMALL_BEAM[1]), "beam")
+        for p in seeds:
+            take(p, "seed")
         wide = (max(SMALL_BEAM[0], WIDE_BEAM[0] // inst.n_uavs), WIDE_BEAM[1])
         if (users < ub or dlimit != 0) and not clock.expired():
             take(beam_search(inst, width=wide[0], per_pos=wide[1]), "beam")
