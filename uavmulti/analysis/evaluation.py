@@ -72,6 +72,11 @@ def _with_energy(extra: dict[str, Any], used: list[float] | None) -> dict[str, A
     return extra if used is None else {**extra, "energy_used_j": used}
 
 
+def _with_sinr(extra: dict[str, Any], figures: dict[str, float] | None) -> dict[str, Any]:
+    """Under ``coverage.model: sinr``, the episode's rate figures after the other fields."""
+    return extra if figures is None else {**extra, **figures}
+
+
 def run_episode(env: CoverageParallelEnv, policy: Policy, seed: int | None) -> EpisodeResult:
     """One episode of ``policy`` on ``env`` reset with ``seed``."""
     obs, _ = env.reset(seed=seed)
@@ -95,7 +100,10 @@ def run_episode(env: CoverageParallelEnv, policy: Policy, seed: int | None) -> E
         coverage_curve=list(st.curve),
         total_reward=total,
         trajectory=[list(p) for p in st.trajectory],
-        extra=_with_energy(policy.episode_info(), env.rules.energy_used(st)),
+        extra=_with_sinr(
+            _with_energy(policy.episode_info(), env.rules.energy_used(st)),
+            env.rules.sinr_figures(st),
+        ),
         altitudes=altitudes,
         draw=env.episode_info(),
     )

@@ -141,7 +141,8 @@ def scenario_model(scenario: Any) -> dict[str, Any] | None:
     ``coverage_model`` ``"a2g"`` comes with ``environment`` (a preset's name, or its parameters),
     ``channel`` (a, b, eta_los_db, eta_nlos_db, frequency_hz, threshold_db), ``los``,
     ``altitudes_m``, ``start_altitude_m`` and ``radii_m`` (the mean-loss ground radius per
-    level); then ``capacity`` (users per UAV and slot) and ``mobility`` (the users' model name).
+    level); ``"sinr"`` also with ``sinr`` (tx_power_dbm, noise_dbm over one UAV's bandwidth,
+    bandwidth_hz, reuse, and min_sinr_db or min_rate_bps); then ``capacity`` (users per UAV and slot) and ``mobility`` (the users' model name).
     """
     out: dict[str, Any] = {}
     cov = scenario.coverage
@@ -156,6 +157,15 @@ def scenario_model(scenario: Any) -> dict[str, Any] | None:
         out["altitudes_m"] = list(levels)
         out["start_altitude_m"] = levels[scenario.start_level]
         out["radii_m"] = list(scenario.radii)
+        if cov.model == "sinr":
+            crit = "min_sinr_db" if cov.min_sinr_db is not None else "min_rate_bps"
+            out["sinr"] = {
+                "tx_power_dbm": float(cov.tx_power_dbm),
+                "noise_dbm": cov.noise_total_dbm,
+                "bandwidth_hz": float(cov.bandwidth_hz),
+                "reuse": cov.reuse,
+                crit: float(getattr(cov, crit)),
+            }
     if scenario.capacity is not None:
         out["capacity"] = scenario.capacity
     mobility = scenario.users.mobility

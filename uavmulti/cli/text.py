@@ -39,7 +39,7 @@ def _metres(values: Any) -> str:
 def _radius(scn: Any) -> str:
     """``R = 50 m``; for the air-to-ground channel its settings and the radius per altitude."""
     cov, levels = scn.coverage, scn.altitude_levels
-    if cov.model != "a2g":
+    if not cov.uses_channel:
         alt = f" at altitude {levels[0]:g} m" if levels else ""
         return f"R = {scn.coverage_radius:g} m{alt}"
     env = cov.environment
@@ -49,7 +49,7 @@ def _radius(scn: Any) -> str:
         else (f"a = {env.a:g}, b = {env.b:g}, η = {env.eta_los_db:g}/{env.eta_nlos_db:g} dB")
     )
     text = (
-        f"a2g channel ({name}, {cov.frequency_hz / 1e9:g} GHz, threshold "
+        f"{cov.model} channel ({name}, {cov.frequency_hz / 1e9:g} GHz, threshold "
         f"{cov.threshold_db:g} dB, LoS {cov.los}): R = {_metres(scn.radii)} at "
         f"{_metres(levels)} altitude"
     )

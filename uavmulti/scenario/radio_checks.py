@@ -3,13 +3,15 @@ run by :func:`~.checks.check_scenario` before the memory estimate.
 
 Each raises :class:`~.errors.FieldRuleError` whose message starts with the field path(s):
 
-- ``uavs.altitudes`` only with ``coverage.model: a2g``; ``a2g`` needs ``uavs.altitude`` or
+- ``uavs.altitudes`` only with ``coverage.model: a2g`` or ``sinr``; both need ``uavs.altitude`` or
   ``uavs.altitudes``, and takes its radius from the channel (no ``uavs.coverage_radius``);
 - ``uavs.altitude``, when ``uavs.altitudes`` is given too, is one of the list (the start level);
 - every altitude lies in the range of lengths (:mod:`.limits`), and the threshold's reach too;
 - at every altitude some user can be covered: the mean path loss directly below the UAV (the
   LoS loss for ``los: random``) is at most the threshold, and the ground radius it gives is a
   length of the accepted range;
+- ``coverage.model: sinr``: ``coverage.reuse`` at most ``uavs.count``, and no ``uavs.capacity``
+  (the bandwidth sharing is its limit on what a UAV serves);
 - a cluster's own ``velocity`` only with ``drift`` mobility (the other models move each user on
   its own).
 """
@@ -36,7 +38,7 @@ def _altitude_field(scn: Scenario, level: int) -> str:
 
 def _check_altitudes(scn: Scenario) -> None:
     a, cov = scn.uavs, scn.coverage
-    if a.altitudes is not None and cov.model != "a2g":
+    if a.altitudes is not None and not cov.uses_channel:
         raise FieldRuleError(
             "uavs.altitudes: only with coverage.model: a2g (the disk model has one radius, "
             "uavs.coverage_radius, at every altitude)"
@@ -53,16 +55,16 @@ def _check_altitudes(scn: Scenario) -> None:
                 f"{_altitude_field(scn, i)}: {h:g} m is outside [{MIN_LENGTH:g}, "
                 f"{MAX_LENGTH:g}] m, the lengths for which squared distances stay finite"
             )
-    if cov.model != "a2g":
+    if not cov.uses_channel:
         return
     if a.coverage_radius is not None:
         raise FieldRuleError(
-            "uavs.coverage_radius: not with coverage.model: a2g (the radius follows from the "
+            f"uavs.coverage_radius: not with coverage.model: {cov.model} (the radius follows from the "
             "channel and the altitude; remove it)"
         )
     if not scn.altitude_levels:
         raise FieldRuleError(
-            "uavs.altitude: coverage.model: a2g needs the UAVs' altitude (uavs.altitude, in "
+            f"uavs.altitude: coverage.model: {cov.model} needs the UAVs' altitude (uavs.altitude, in "
             "metres, or a list uavs.altitudes)"
         )
 
@@ -109,8 +111,26 @@ def _check_velocities(scn: Scenario) -> None:
             )
 
 
+def _check_sinr(scn: Scenario) -> None:
+    cov = scn.coverage
+    if cov.model != "sinr":
+        return
+    k = scn.uavs.count
+    if cov.reuse > k:
+        raise FieldRuleError(
+            f"coverage.reuse: {cov.reuse} channels for {k} UAV{'s' if k > 1 else ''} "
+            "(at most one channel per UAV)"
+        )
+    if scn.uavs.capacity is not None:
+        raise FieldRuleError(
+            "uavs.capacity: not with coverage.model: sinr (each UAV shares its bandwidth among "
+            "the users it serves instead)"
+        )
+
+
 def check_radio(scn: Scenario) -> None:
     """Every rule of the radio and motion fields (module docstring)."""
+    _check_sinr(scn)
     _check_altitudes(scn)
     _check_threshold(scn)
     _check_velocities(scn)

@@ -244,7 +244,7 @@ class Scenario(_Model):
     def coverage_radius(self) -> float:
         """R in metres: ``uavs.coverage_radius`` (default l/2) for the disk model; for ``a2g``
         the ground radius at the start altitude (``radii[start_level]``)."""
-        if self.coverage.model == "a2g":
+        if self.coverage.uses_channel:
             return self.radii[self.start_level]
         r = self.uavs.coverage_radius
         return self.area.cell / 2.0 if r is None else float(r)
@@ -285,7 +285,7 @@ class Scenario(_Model):
     def radii(self) -> tuple[float, ...]:
         """The ground coverage radius per altitude level (``n_levels`` values), metres: the
         disk's radius, or where the mean path loss reaches the threshold."""
-        if self.coverage.model != "a2g":
+        if not self.coverage.uses_channel:
             return (self.coverage_radius,)
         return coverage_radii(self)
 

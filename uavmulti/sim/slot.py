@@ -14,6 +14,9 @@ fields declared here. A slot, for K valid actions:
 2. **cover** (:meth:`SlotRule._cover`): the users each UAV covers in slot t (they are where
    the episode's draw puts them in slot t), with its level's coverage ``world.coverages[level]``
    (one per line-of-sight draw too, with ``los: random``).
+   Under ``coverage.model: sinr`` (:mod:`uavmulti.sim.sinr`) these interference-free sets are
+   the prefilter of :meth:`SlotRule._interfere`: the users each UAV covers by SINR, at most one
+   UAV per user (the look-ahead :meth:`SlotRule.action_rewards` keeps the interference-free sets).
 3. **serve** (:meth:`SlotRule._serve`): with a capacity, each UAV serves at most C of the users
    it covers (:func:`uavmulti.sim.capacity.serve`, in UAV index order); the served sets are the
    coverage from here on.
@@ -48,6 +51,7 @@ from .rewards import (
     overlap_flags,
     slot_rewards,
 )
+from .sinr import SinrModel, slot_sinr
 from .state import WorldState
 
 __all__ = ["CLIMB", "DESCEND", "SlotRule", "action_names", "level_move_targets"]
@@ -94,6 +98,7 @@ class SlotRule:
     #: ``refusals[level][node][action]`` (:func:`uavmulti.sim.legality.refusal_table`)
     refusals: tuple[tuple[tuple[bool, ...], ...], ...]
     energy: EnergyModel | None  # the batteries (None: none)
+    sinr: SinrModel | None  # ``coverage.model: sinr`` (None: coverage without interference)
 
     # ------------------------------------------------------------------ one slot
     def step(self, world: WorldState, actions: Sequence[int]) -> SlotRewards:
@@ -111,6 +116,8 @@ class SlotRule:
         cov = self._cover(world, nodes, levels, t)
         if landed is not None and any(landed):
             cov = [0 if down else c for c, down in zip(cov, landed, strict=True)]
+        if self.sinr is not None:
+            cov = self._interfere(world, cov, nodes, levels, t, landed)
         if self.capacity is not None:
             cov = self._serve(world, cov, nodes, t)
         r = self._score(world.tally, cov, new_point, out, nodes)
@@ -213,6 +220,28 @@ class SlotRule:
             for i, bits in zip(idx, covs[lv].nodes([nodes[i] for i in idx], t), strict=True):
                 out[i] = bits
         return out
+
+    def _interfere(
+        self,
+        world: WorldState,
+        cov: list[int],
+        nodes: Sequence[int],
+        levels: list[int],
+        t: int,
+        landed: Sequence[bool] | None,
+    ) -> list[int]:
+        """Phase 2 under SINR: the users each UAV covers by SINR in slot t, from the
+        interference-free sets ``cov`` (:func:`uavmulti.sim.sinr.slot_sinr`; a landed UAV
+        neither serves nor interferes); the slot's rates go to ``world.sinr_log``."""
+        assert self.sinr is not None
+        node_halfcell = self.moves.node_halfcell
+        uav_xy = np.array([node_halfcell[q] for q in nodes], dtype=np.float64) * self.lattice.half
+        active = [True] * len(nodes) if landed is None else [not d for d in landed]
+        los_u = None if world.los_u is None else world.los_u[min(t, world.slots)]
+        out = slot_sinr(self.sinr, cov, uav_xy, levels, active, world.users_at(t), los_u)
+        if world.sinr_log is not None:
+            world.sinr_log.add(out)
+        return out.cov
 
     def _serve(self, world: WorldState, cov: list[int], nodes: Sequence[int], t: int) -> list[int]:
         """Phase 3: the capacity rule (:func:`~uavmulti.sim.capacity.serve`) on the coverage

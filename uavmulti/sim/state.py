@@ -13,6 +13,7 @@ import numpy as np
 from .bitsets import bools_of
 from .coverage import EpisodeCoverage
 from .rewards import Tally
+from .sinr import SinrLog
 from .users import users_at
 
 __all__ = ["WorldState"]
@@ -60,6 +61,8 @@ class WorldState:
     levels_trajectory: list[list[int]] = field(default_factory=list)
     #: ``uavs.energy``: each UAV's battery left, joules (0: landed), else None
     energy: list[float] | None = None
+    #: ``coverage.model: sinr``: the rates of the slots played (:mod:`uavmulti.sim.sinr`), else None
+    sinr_log: SinrLog | None = None
 
     def __post_init__(self) -> None:
         if not self.level:

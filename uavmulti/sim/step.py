@@ -30,6 +30,7 @@ from .energy import EnergyModel
 from .legality import ground_masks, legal_move_table, mask_table, refusal_table
 from .mobility import draw_track
 from .rewards import RewardCoefficients, Tally
+from .sinr import SinrLog, SinrModel
 from .slot import CLIMB, DESCEND, SlotRule, action_names
 from .state import WorldState
 from .users import Mixture, jitter_offsets, mixture_of, sample_users
@@ -118,6 +119,7 @@ class WorldRules(SlotRule):
     #: the grid nodes no move may enter (``Scenario.no_fly_nodes``; ``()``: no zones)
     no_fly: tuple[int, ...] = ()
     energy: EnergyModel | None = None  # ``uavs.energy``: the batteries (None: none)
+    sinr: SinrModel | None = None  # ``coverage.model: sinr`` (None: no interference)
     #: set from the lattice and the levels (:func:`uavmulti.sim.legality.refusal_table`)
     refusals: tuple[tuple[tuple[bool, ...], ...], ...] = field(default=(), init=False)
 
@@ -173,6 +175,7 @@ class WorldRules(SlotRule):
             track_mobility=radio.track_mobility,
             no_fly=no_fly,
             energy=_energy_model(scenario, lattice),
+            sinr=SinrModel.from_scenario(scenario),
         )
 
     def for_scenario(self, scenario: Scenario) -> WorldRules:
@@ -202,6 +205,12 @@ class WorldRules(SlotRule):
         if self.energy is None or world.energy is None:
             return None
         return [self.energy.battery_j - e for e in world.energy]
+
+    def sinr_figures(self, world: WorldState) -> dict[str, float] | None:
+        """``coverage.model: sinr``: the episode's rate figures so far
+        (:meth:`uavmulti.sim.sinr.SinrLog.figures`); None without the model."""
+        log = world.sinr_log
+        return None if self.sinr is None or log is None else log.figures()
 
     # ------------------------------------------------------------------ episode start
     def reset(self, rng: np.random.Generator) -> WorldState:
@@ -253,6 +262,7 @@ class WorldRules(SlotRule):
             coverages=coverages,
             levels_trajectory=[level],
             energy=None if self.energy is None else [self.energy.battery_j] * k,
+            sinr_log=None if self.sinr is None else SinrLog(),
         )
 
     def user_radii(self, los_u: np.ndarray, level: int) -> np.ndarray:

@@ -1,0 +1,228 @@
+"""SINR coverage with interference, and each user's rate (``coverage.model: sinr``).
+
+Small pure functions over arrays, then the slot's rule (:func:`slot_sinr`) and the episode's
+figures (:class:`SinrLog`). The model (``docs/radio.md``):
+
+- **Received power.** UAV k at ground point ``x_k`` and altitude ``h_k`` reaches user n with
+  ``P_kn = P_tx − PL(r_kn, h_k)`` dBm, ``PL`` the air-to-ground path loss of
+  :mod:`uavmulti.channel`: the mean loss with ``los: mean``; with ``los: random`` the LoS loss
+  where the user's draw of the slot ``u[t, n] < P_LoS(θ_kn)``, else the NLoS loss (the rule of
+  the ``a2g`` model, one draw per user and slot for every UAV). Powers add in milliwatts.
+- **Full buffer.** Every flying UAV transmits in every slot, whether it serves anyone or not; a
+  landed UAV (empty battery) neither serves nor interferes. UAV k transmits on channel
+  ``k mod reuse``.
+- **SINR.** ``SINR_kn = P_kn / (N₀ + Σ_j P_jn)`` over the other transmitting UAVs j on k's
+  channel; ``N₀`` the noise over one UAV's bandwidth.
+- **Association.** Each user listens to the UAV of its best SINR (ties: the lower index).
+- **Served users.** User n is served by its UAV k when n lies in k's interference-free (SNR)
+  disk (the per-node coverage of the ``a2g`` rule at the threshold ``P_tx − N₀ − γ₀``) and
+  ``SINR_kn ≥ γ₀``, where γ₀ is ``min_sinr_db``, or with ``min_rate_bps`` the SINR at which a
+  user alone on its UAV reaches that rate (``B·log2(1 + γ₀) = min_rate``; the test is done as
+  ``B·log2(1 + SINR) ≥ min_rate``). Since ``SINR ≤ SNR``, the disk is implied up to rounding;
+  it is part of the rule so that the SINR-served users are *exactly* a subset of the SNR disk.
+- **Rate.** UAV k's bandwidth B is shared equally among the ``n_k`` users it serves:
+  ``rate_n = B / n_k · log2(1 + SINR_kn)``; a user not served has rate 0. One pass, no fixed
+  point: the sharers are decided by SINR alone, before the rates.
+- **Covered.** Under ``min_sinr_db`` a user is covered when it is served. Under
+  ``min_rate_bps``, when it is served and its shared rate reaches ``min_rate_bps`` (a sharer
+  below it still takes its share: the pass is not repeated).
+- **Reachable.** The users in the SNR disk of some transmitting UAV in the slot: the only ones
+  the SINR is computed for (everyone else is covered by nobody), and the population of the
+  outage and the 5th-percentile rate.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Any, NamedTuple
+
+import numpy as np
+
+from ..channel import Channel, elevation_deg, los_probability, path_loss_db
+from .bitsets import bits_of, bools_of
+
+__all__ = [
+    "SinrLog",
+    "SinrModel",
+    "SlotSinr",
+    "associate",
+    "dbm_to_mw",
+    "pair_loss_db",
+    "rx_power_mw",
+    "served_rates",
+    "sinr",
+    "slot_sinr",
+]
+
+
+def dbm_to_mw(dbm: float | np.ndarray) -> np.ndarray:
+    """dBm -> milliwatts, ``10^(dBm / 10)``."""
+    return np.power(10.0, np.asarray(dbm, dtype=np.float64) / 10.0)
+
+
+def pair_loss_db(
+    uav_xy: np.ndarray,
+    uav_h: np.ndarray,
+    user_xy: np.ndarray,
+    ch: Channel,
+    los_u: np.ndarray | None = None,
+) -> np.ndarray:
+    """(K, M) path loss, dB, from K UAVs ((K, 2) ground points, (K,) altitudes, metres) to M
+    users ((M, 2)): the mean loss, or with ``los_u`` ((M,) draws in [0, 1)) the LoS loss where
+    ``u < P_LoS(θ)`` and the NLoS loss elsewhere."""
+    d = uav_xy[:, None, :] - user_xy[None, :, :]
+    r = np.hypot(d[..., 0], d[..., 1])
+    h = np.asarray(uav_h, dtype=np.float64)[:, None]
+    if los_u is None:
+        return path_loss_db(r, h, ch, "mean")
+    los = los_u[None, :] < los_probability(elevation_deg(r, h), ch.a, ch.b)
+    return np.where(los, path_loss_db(r, h, ch, "los"), path_loss_db(r, h, ch, "nlos"))
+
+
+def rx_power_mw(tx_dbm: float, loss_db: np.ndarray) -> np.ndarray:
+    """Received power, mW: ``10^((P_tx − PL) / 10)``."""
+    return dbm_to_mw(tx_dbm - loss_db)
+
+
+def sinr(
+    rx_mw: np.ndarray, channels: np.ndarray, active: np.ndarray, noise_mw: float
+) -> np.ndarray:
+    """(K, M) linear SINR of every UAV at every user: ``rx[k] / (noise + Σ rx[j])`` over the
+    active UAVs j ≠ k with ``channels[j] == channels[k]``; 0 for an inactive UAV k."""
+    same = channels[:, None] == channels[None, :]
+    np.fill_diagonal(same, False)
+    mix = (same & active[None, :]).astype(np.float64)
+    interference = mix @ rx_mw
+    return np.where(active[:, None], rx_mw / (noise_mw + interference), 0.0)
+
+
+def associate(sinr_lin: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Each user's UAV of best SINR ((M,) int64, ties: the lower index) and that SINR."""
+    best = np.argmax(sinr_lin, axis=0)
+    return best, sinr_lin[best, np.arange(sinr_lin.shape[1])]
+
+
+def served_rates(
+    best: np.ndarray, best_sinr: np.ndarray, sharing: np.ndarray, n_uavs: int, bandwidth_hz: float
+) -> tuple[np.ndarray, np.ndarray]:
+    """((K,) users sharing each UAV, (M,) rates in bit/s): UAV k's bandwidth split equally among
+    the users with ``sharing`` associated to it, each getting ``B / n_k · log2(1 + SINR)``; 0 for
+    a user not sharing."""
+    n_k = np.bincount(best[sharing], minlength=n_uavs)
+    share = bandwidth_hz / np.maximum(n_k[best], 1)
+    return n_k, np.where(sharing, share * np.log2(1.0 + best_sinr), 0.0)
+
+
+@dataclass(frozen=True)
+class SinrModel:
+    """The settings of ``coverage.model: sinr`` as the slot uses them."""
+
+    channel: Channel
+    altitudes: tuple[float, ...]  # metres per level
+    tx_dbm: float
+    noise_mw: float
+    bandwidth_hz: float
+    reuse: int
+    min_sinr_db: float | None  # exactly one of the two criteria
+    min_rate_bps: float | None
+
+    @classmethod
+    def from_scenario(cls, scenario: Any) -> SinrModel | None:
+        """The model of a validated scenario; None unless ``coverage.model: sinr``."""
+        cov = scenario.coverage
+        if cov.model != "sinr":
+            return None
+        return cls(
+            channel=scenario.channel,
+            altitudes=scenario.altitude_levels,
+            tx_dbm=float(cov.tx_power_dbm),
+            noise_mw=float(dbm_to_mw(cov.noise_total_dbm)),
+            bandwidth_hz=float(cov.bandwidth_hz),
+            reuse=int(cov.reuse),
+            min_sinr_db=None if cov.min_sinr_db is None else float(cov.min_sinr_db),
+            min_rate_bps=None if cov.min_rate_bps is None else float(cov.min_rate_bps),
+        )
+
+    def sharing(self, best_sinr: np.ndarray) -> np.ndarray:
+        """(M,) bool: the users whose SINR reaches γ₀ (module docstring)."""
+        if self.min_sinr_db is not None:
+            with np.errstate(divide="ignore"):
+                return 10.0 * np.log10(best_sinr) >= self.min_sinr_db
+        assert self.min_rate_bps is not None
+        return self.bandwidth_hz * np.log2(1.0 + best_sinr) >= self.min_rate_bps
+
+
+class SlotSinr(NamedTuple):
+    """One slot under SINR: the users each UAV covers (bitsets, UAV order), and for the reachable
+    users (ascending index) their rate (bit/s) and whether they are covered."""
+
+    cov: list[int]
+    rates: np.ndarray
+    covered: np.ndarray
+
+
+def slot_sinr(
+    model: SinrModel,
+    snr_cov: list[int],
+    uav_xy: np.ndarray,
+    levels: list[int],
+    active: list[bool],
+    user_xy: np.ndarray,
+    los_u: np.ndarray | None,
+) -> SlotSinr:
+    """The slot's SINR coverage (module docstring) from the interference-free coverage
+    ``snr_cov`` (K bitsets; an inactive UAV's is 0), the UAVs' ground points (K, 2) and levels,
+    which UAVs transmit, the users' positions (N, 2) and the slot's LoS draws ((N,) or None)."""
+    k, n = len(snr_cov), user_xy.shape[0]
+    reach = 0
+    for c in snr_cov:
+        reach |= c
+    if not reach:
+        empty = np.zeros(0)
+        return SlotSinr([0] * k, empty, empty.astype(bool))
+    idx = np.flatnonzero(bools_of(reach, n))
+    users = user_xy[idx]
+    h = np.array([model.altitudes[lv] for lv in levels], dtype=np.float64)
+    loss = pair_loss_db(uav_xy, h, users, model.channel, None if los_u is None else los_u[idx])
+    on = np.array(active, dtype=bool)
+    chans = np.arange(k) % model.reuse
+    s = sinr(rx_power_mw(model.tx_dbm, loss), chans, on, model.noise_mw)
+    best, best_s = associate(s)
+    in_disk = np.stack([bools_of(c, n)[idx] for c in snr_cov])[best, np.arange(idx.size)]
+    sharing = in_disk & model.sharing(best_s)
+    _, rates = served_rates(best, best_s, sharing, k, model.bandwidth_hz)
+    covered = sharing if model.min_rate_bps is None else sharing & (rates >= model.min_rate_bps)
+    mask = np.zeros((k, n), dtype=bool)
+    mask[best[covered], idx[covered]] = True
+    return SlotSinr(bits_of(mask), rates, covered)
+
+
+@dataclass
+class SinrLog:
+    """Per slot played: the users' summed rate, the reachable users' rates and how many of them
+    were covered (the episode's figures: :meth:`figures`)."""
+
+    sum_rate: list[float] = field(default_factory=list)
+    rates: list[np.ndarray] = field(default_factory=list)
+    reachable: int = 0
+    covered: int = 0
+
+    def add(self, slot: SlotSinr) -> None:
+        self.sum_rate.append(float(slot.rates.sum()))
+        self.rates.append(slot.rates)
+        self.reachable += int(slot.rates.size)
+        self.covered += int(slot.covered.sum())
+
+    def figures(self) -> dict[str, float]:
+        """``sum_rate_bps``: the mean over slots of the users' summed rate; ``rate_p5_bps``: the
+        5th percentile (linear interpolation) of the rate over the reachable user-slots;
+        ``outage``: the share of the reachable user-slots not covered. NaN where there is no
+        slot, or no reachable user-slot."""
+        t = len(self.sum_rate)
+        sum_rate = math.fsum(self.sum_rate) / t if t else math.nan
+        if not self.reachable:
+            return {"sum_rate_bps": sum_rate, "rate_p5_bps": math.nan, "outage": math.nan}
+        p5 = float(np.percentile(np.concatenate(self.rates), 5.0))
+        outage = 1.0 - self.covered / self.reachable
+        return {"sum_rate_bps": sum_rate, "rate_p5_bps": p5, "outage": outage}
