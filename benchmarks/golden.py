@@ -35,8 +35,8 @@ from typing import Any
 HERE = Path(__file__).resolve().parents[1]
 POLICIES_FULL = ("greedy", "greedy-seq", "random")
 FAMILIES = ("families/mixed", "families/paper_like", "families/teams", "families/wide")
-#: Bundled scenarios the oracle refuses (it does not plan around no-fly zones): no oracle case.
-NO_ORACLE = ("city/no_fly_5km_k8",)
+#: Bundled scenarios the oracle refuses (no-fly zones, SINR coverage): no oracle case.
+NO_ORACLE = ("city/no_fly_5km_k8", "radio/sinr_k4_urban")
 #: Runs with options: (case name, scenario, arguments after the scenario).
 EXTRA: tuple[tuple[str, str, tuple[str, ...]], ...] = (
     ("gap_greedy_paper_large_var_k4", "paper/large_var_k4", ("--policy", "greedy", "--gap")),
