@@ -142,7 +142,7 @@ REFUSED: dict[str, tuple[str, str, str]] = {
     "unknown_coverage_model": (
         BASE + "coverage: {model: cone}\n",
         "coverage.model",
-        "'disk' or 'a2g'",
+        "'disk', 'a2g' or 'sinr'",
     ),
     "bad_los": (
         BASE + "coverage: {model: a2g, los: sometimes}\nuavs: {altitude: 100}\n",
