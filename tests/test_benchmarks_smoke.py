@@ -74,6 +74,10 @@ CASES: dict[str, tuple[list[str], list[str]]] = {
         ["--repeats", "1", "--steps", "100", "--greedy-episodes", "1", "--ns", "1"],
         ["| disk ", "| gauss-markov ", "random, N=1", "greedy, N=1", "x disk: worst"],
     ),
+    "sinr_speed.py": (
+        ["--repeats", "1", "--steps", "50"],
+        ["| disk ", "| sinr reuse 1 ", "| sinr reuse 4 ", "sinr >= 0.3x disk"],
+    ),
     "sweep_speed.py": (
         ["--repeats", "1", "--episodes", "1", "--dqn-episodes", "1", "--backends", "w1,w2,ray"]
         + ["--from", "tests/experiments/data/paper_results"],

@@ -22,6 +22,7 @@ import math
 
 import numpy as np
 import pytest
+from radio_worlds import hand_world, radio_scenario
 
 from uavmulti.channel import SPEED_OF_LIGHT, Channel
 from uavmulti.envs.coverage import CoverageParallelEnv
@@ -39,8 +40,6 @@ from uavmulti.sim.sinr import (
     slot_sinr,
 )
 from uavmulti.sim.step import WorldRules
-
-from radio_worlds import hand_world, radio_scenario
 
 F_UNIT = SPEED_OF_LIGHT / (4.0 * math.pi)  # FSPL = 20·log10(d)
 CH = Channel(9.61, 0.16, 0.0, 0.0, F_UNIT, 50.0)
@@ -157,7 +156,9 @@ def test_slot_min_rate_one_pass() -> None:
     assert out.covered.tolist() == [True, True, False]
     np.testing.assert_allclose(out.rates[2], 1013740.3682110535, rtol=1e-12)
     # min rate 2.1e6: user 3 alone would get only 2.03e6, so it does not share; user 1 alone
-    out = slot_sinr(model(reuse=2, min_rate_bps=2.1e6), [ALL, ALL], UAVS, [0, 0], [True] * 2, USERS, None)
+    out = slot_sinr(
+        model(reuse=2, min_rate_bps=2.1e6), [ALL, ALL], UAVS, [0, 0], [True] * 2, USERS, None
+    )
     assert out.cov == [0b001, 0b010]
     np.testing.assert_allclose(out.rates, [3459431.6186372973] * 2 + [0.0], rtol=1e-12)
 
@@ -308,4 +309,3 @@ def test_oracle_bound_holds_for_every_sinr_scored_plan() -> None:
             best = max(best, world.distinct_users)
         assert best <= bound
         assert best > 0  # the world covers someone: the check is not vacuous
-

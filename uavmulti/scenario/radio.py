@@ -201,7 +201,9 @@ class CoverageConfig(Model):
 def _within(name: str, value: float, bounds: tuple[float, float], unit: str) -> None:
     lo, hi = bounds
     if not lo <= value <= hi:
-        raise FieldRuleError(f"coverage.{name}: {value:g} {unit} is outside [{lo:g}, {hi:g}] {unit}")
+        raise FieldRuleError(
+            f"coverage.{name}: {value:g} {unit} is outside [{lo:g}, {hi:g}] {unit}"
+        )
 
 
 def check_sinr_fields(cov: CoverageConfig) -> None:
@@ -227,7 +229,9 @@ def check_sinr_fields(cov: CoverageConfig) -> None:
             "noise_psd_dbm_hz with bandwidth_hz)"
         )
     if cov.bandwidth_hz is None:
-        raise FieldRuleError("coverage.bandwidth_hz: coverage.model: sinr needs each UAV's bandwidth")
+        raise FieldRuleError(
+            "coverage.bandwidth_hz: coverage.model: sinr needs each UAV's bandwidth"
+        )
     if cov.bandwidth_hz > MAX_BANDWIDTH_HZ:
         raise FieldRuleError(
             f"coverage.bandwidth_hz: {cov.bandwidth_hz:g} Hz is above {MAX_BANDWIDTH_HZ:g} Hz"
