@@ -9,7 +9,8 @@ The world is ``radio/sinr_k4_urban`` (4 UAVs, 100 users, T = 20). The rows: that
 interference-free ``a2g`` channel with the same threshold (the SNR disk the SINR rule
 prefilters with), and the disk model with that disk's radius (the baseline): the same users, the
 same coverage disks, only the rule differs. The figure: parallel-API steps/s with random actions
-(drawn up front from a seeded generator; finished episodes are reset inside the timed loop).
+(``radio_speed.py``'s: drawn up front from a seeded generator; finished episodes are reset
+inside the timed loop).
 Each repeat times the baseline and then every row; a row's ratio is the median of its
 per-repeat ratios. ``--clock cpu`` times with the process's CPU time (steadier on a shared
 machine). Prints a table and pass/fail against the target: sinr ≥ 0.3× the disk model. No asserts.
@@ -24,13 +25,12 @@ import time
 from typing import Any
 
 import numpy as np
+import radio_speed
 
-from uavmulti.envs.coverage import CoverageParallelEnv
 from uavmulti.scenario import Scenario, load_scenario
 
 WORLD = "radio/sinr_k4_urban"
 TARGET = 0.3
-CLOCK = time.perf_counter
 
 
 def variants() -> dict[str, Scenario]:
@@ -49,39 +49,16 @@ def variants() -> dict[str, Scenario]:
     }
 
 
-def random_steps_per_s(scn: Scenario, steps: int, seed: int = 0) -> float:
-    """Parallel-API steps/s with pre-drawn random actions, resets included in the time."""
-    env = CoverageParallelEnv(scn)
-    agents = env.possible_agents
-    n_actions = int(env.action_space(agents[0]).n)
-    draws = np.random.default_rng(seed).integers(0, n_actions, size=(steps, len(agents))).tolist()
-    actions = [dict(zip(agents, row, strict=True)) for row in draws]
-    env.reset(seed=seed)
-    ep = seed
-    t0 = CLOCK()
-    for a in actions:
-        env.step(a)
-        if not env.agents:
-            ep += 1
-            env.reset(seed=ep)
-    return steps / (CLOCK() - t0)
-
-
 def main(argv: list[str] | None = None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--repeats", type=int, default=5, help="timed repeats per figure (median)")
     ap.add_argument("--steps", type=int, default=5000, help="env steps per figure")
-    ap.add_argument(
-        "--clock",
-        choices=("wall", "cpu"),
-        default="wall",
-        help="wall: perf_counter; cpu: process_time (steadier on a busy machine)",
-    )
+    ap.add_argument("--clock", choices=("wall", "cpu"), default="wall", help="as radio_speed.py")
     args = ap.parse_args(argv)
-    global CLOCK
-    CLOCK = time.perf_counter if args.clock == "wall" else time.process_time
+    radio_speed.CLOCK = time.perf_counter if args.clock == "wall" else time.process_time
     if args.repeats < 1 or args.steps < 1:
         ap.error("--repeats and --steps must be positive")
+    steps_per_s = radio_speed.random_steps_per_s
     print(
         f"python {platform.python_version()}, numpy {np.__version__}, {platform.machine()}; "
         f"repeats {args.repeats}, steps {args.steps}, clock {args.clock}; world {WORLD}"
@@ -90,9 +67,9 @@ def main(argv: list[str] | None = None) -> None:
     rates: dict[str, list[float]] = {r: [] for r in rows}
     ratios: dict[str, list[float]] = {r: [] for r in rows}
     for _ in range(args.repeats):
-        base = random_steps_per_s(rows["disk"], args.steps)
+        base = steps_per_s(rows["disk"], 4, args.steps)
         for label, scn in rows.items():
-            rate = base if label == "disk" else random_steps_per_s(scn, args.steps)
+            rate = base if label == "disk" else steps_per_s(scn, 4, args.steps)
             rates[label].append(rate)
             ratios[label].append(rate / base)
     med = statistics.median

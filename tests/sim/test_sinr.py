@@ -34,6 +34,7 @@ from uavmulti.sim.sinr import (
     SlotSinr,
     associate,
     dbm_to_mw,
+    interference_matrix,
     pair_loss_db,
     served_rates,
     sinr,
@@ -95,7 +96,10 @@ def test_sinr_one_channel_two_uavs() -> None:
     # noise −50 dBm = 1e-5 mW. User 1: SINR_A = 1e-4 / (1e-5 + 1e-5) = 5 (6.99 dB),
     # SINR_B = 1e-5 / (1e-5 + 1e-4) = 1/11. User 3: P / (1e-5 + P) = 0.7547 from both.
     rx = dbm_to_mw(0.0 - pair_loss_db(UAVS, H, USERS, CH))
-    s = sinr(rx, np.array([0, 0]), np.array([True, True]), 1e-5)
+    on = np.array([True, True])
+    mix = interference_matrix(np.array([0, 0]), on)
+    assert mix.tolist() == [[0.0, 1.0], [1.0, 0.0]]
+    s = sinr(rx, mix, on, 1e-5)
     np.testing.assert_allclose(s[:, 0], [5.0, 1.0 / 11.0], rtol=1e-12)
     np.testing.assert_allclose(s[:, 1], [1.0 / 11.0, 5.0], rtol=1e-12)
     np.testing.assert_allclose(s[:, 2], [P3 / (1e-5 + P3)] * 2, rtol=1e-12)
@@ -107,11 +111,14 @@ def test_sinr_one_channel_two_uavs() -> None:
 def test_sinr_two_channels_and_an_inactive_uav() -> None:
     rx = dbm_to_mw(0.0 - pair_loss_db(UAVS, H, USERS, CH))
     # reuse 2: no interference, SINR = SNR: user 1 from A 1e-4 / 1e-5 = 10, user 3 P / 1e-5
-    s = sinr(rx, np.array([0, 1]), np.array([True, True]), 1e-5)
+    on = np.array([True, True])
+    s = sinr(rx, interference_matrix(np.array([0, 1]), on), on, 1e-5)
     np.testing.assert_allclose(s[:, 0], [10.0, 1.0], rtol=1e-12)
     np.testing.assert_allclose(s[:, 2], [P3 / 1e-5] * 2, rtol=1e-12)
     # one channel, B landed: B neither interferes nor serves
-    s = sinr(rx, np.array([0, 0]), np.array([True, False]), 1e-5)
+    on = np.array([True, False])
+    assert interference_matrix(np.array([0, 0]), on).tolist() == [[0.0, 0.0], [1.0, 0.0]]
+    s = sinr(rx, interference_matrix(np.array([0, 0]), on), on, 1e-5)
     np.testing.assert_allclose(s[0], [10.0, 1.0, P3 / 1e-5], rtol=1e-12)
     assert s[1].tolist() == [0.0, 0.0, 0.0]
 

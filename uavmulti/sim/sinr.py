@@ -40,7 +40,7 @@ from typing import Any, NamedTuple
 import numpy as np
 
 from ..channel import Channel, elevation_deg, los_probability, path_loss_db
-from .bitsets import bits_of, bools_of
+from .bitsets import bits_of
 
 __all__ = [
     "SinrLog",
@@ -48,6 +48,7 @@ __all__ = [
     "SlotSinr",
     "associate",
     "dbm_to_mw",
+    "interference_matrix",
     "pair_loss_db",
     "rx_power_mw",
     "served_rates",
@@ -85,16 +86,22 @@ def rx_power_mw(tx_dbm: float, loss_db: np.ndarray) -> np.ndarray:
     return dbm_to_mw(tx_dbm - loss_db)
 
 
-def sinr(
-    rx_mw: np.ndarray, channels: np.ndarray, active: np.ndarray, noise_mw: float
-) -> np.ndarray:
-    """(K, M) linear SINR of every UAV at every user: ``rx[k] / (noise + Σ rx[j])`` over the
-    active UAVs j ≠ k with ``channels[j] == channels[k]``; 0 for an inactive UAV k."""
+def interference_matrix(channels: np.ndarray, active: np.ndarray) -> np.ndarray:
+    """(K, K) float64: 1 where UAV j interferes with UAV k's users (j ≠ k, j active, the same
+    channel), else 0."""
     same = channels[:, None] == channels[None, :]
     np.fill_diagonal(same, False)
-    mix = (same & active[None, :]).astype(np.float64)
-    interference = mix @ rx_mw
-    return np.where(active[:, None], rx_mw / (noise_mw + interference), 0.0)
+    return (same & active[None, :]).astype(np.float64)
+
+
+def sinr(rx_mw: np.ndarray, mix: np.ndarray, active: np.ndarray, noise_mw: float) -> np.ndarray:
+    """(K, M) linear SINR of every UAV at every user: ``rx[k] / (noise + Σ_j mix[k, j]·rx[j])``
+    (``mix``: :func:`interference_matrix` of the UAVs' channels and ``active``); 0 for an
+    inactive UAV k."""
+    out = rx_mw / (noise_mw + mix @ rx_mw)
+    if not active.all():
+        out[~active] = 0.0
+    return out
 
 
 def associate(sinr_lin: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -126,6 +133,18 @@ class SinrModel:
     reuse: int
     min_sinr_db: float | None  # exactly one of the two criteria
     min_rate_bps: float | None
+    #: :func:`interference_matrix` per (K, which UAVs are active), computed on first use
+    _mix: dict[tuple[bool, ...], np.ndarray] = field(
+        default_factory=dict, init=False, repr=False, compare=False
+    )
+
+    def mix(self, active: tuple[bool, ...]) -> np.ndarray:
+        """:func:`interference_matrix` of UAVs on channels ``i mod reuse`` with ``active``."""
+        m = self._mix.get(active)
+        if m is None:
+            chans = np.arange(len(active)) % self.reuse
+            m = self._mix[active] = interference_matrix(chans, np.array(active, dtype=bool))
+        return m
 
     @classmethod
     def from_scenario(cls, scenario: Any) -> SinrModel | None:
@@ -175,22 +194,21 @@ def slot_sinr(
     ``snr_cov`` (K bitsets; an inactive UAV's is 0), the UAVs' ground points (K, 2) and levels,
     which UAVs transmit, the users' positions (N, 2) and the slot's LoS draws ((N,) or None)."""
     k, n = len(snr_cov), user_xy.shape[0]
-    reach = 0
-    for c in snr_cov:
-        reach |= c
-    if not reach:
+    if not any(snr_cov):
         empty = np.zeros(0)
         return SlotSinr([0] * k, empty, empty.astype(bool))
-    idx = np.flatnonzero(bools_of(reach, n))
-    users = user_xy[idx]
-    h = np.array([model.altitudes[lv] for lv in levels], dtype=np.float64)
-    loss = pair_loss_db(uav_xy, h, users, model.channel, None if los_u is None else los_u[idx])
-    on = np.array(active, dtype=bool)
-    chans = np.arange(k) % model.reuse
-    s = sinr(rx_power_mw(model.tx_dbm, loss), chans, on, model.noise_mw)
+    nb = (n + 7) // 8
+    raw = np.frombuffer(b"".join(c.to_bytes(nb, "little") for c in snr_cov), dtype=np.uint8)
+    disk = np.unpackbits(raw.reshape(k, nb), axis=1, count=n, bitorder="little").view(bool)
+    idx = np.flatnonzero(disk.any(axis=0))
+    h = np.asarray(model.altitudes, dtype=np.float64)[levels]
+    loss = pair_loss_db(
+        uav_xy, h, user_xy[idx], model.channel, None if los_u is None else los_u[idx]
+    )
+    on = tuple(active)
+    s = sinr(rx_power_mw(model.tx_dbm, loss), model.mix(on), np.array(on), model.noise_mw)
     best, best_s = associate(s)
-    in_disk = np.stack([bools_of(c, n)[idx] for c in snr_cov])[best, np.arange(idx.size)]
-    sharing = in_disk & model.sharing(best_s)
+    sharing = disk[best, idx] & model.sharing(best_s)
     _, rates = served_rates(best, best_s, sharing, k, model.bandwidth_hz)
     covered = sharing if model.min_rate_bps is None else sharing & (rates >= model.min_rate_bps)
     mask = np.zeros((k, n), dtype=bool)
