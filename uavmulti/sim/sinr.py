@@ -16,9 +16,8 @@ figures (:class:`SinrLog`). The model (``docs/radio.md``):
 - **Association.** Each user listens to the UAV of its best SINR (ties: the lower index).
 - **Served users.** User n is served by its UAV k when n lies in k's interference-free (SNR)
   disk (the per-node coverage of the ``a2g`` rule at the threshold ``P_tx − N₀ − γ₀``) and
-  ``SINR_kn ≥ γ₀``, where γ₀ is ``min_sinr_db``, or with ``min_rate_bps`` the SINR at which a
-  user alone on its UAV reaches that rate (``B·log2(1 + γ₀) = min_rate``; the test is done as
-  ``B·log2(1 + SINR) ≥ min_rate``). Since ``SINR ≤ SNR``, the disk is implied up to rounding;
+  ``SINR_kn ≥ γ₀`` (linear), where γ₀ is ``10^(min_sinr_db / 10)``, or with ``min_rate_bps`` the
+  SINR at which a user alone on its UAV reaches that rate, ``2^(min_rate / B) − 1``. Since ``SINR ≤ SNR``, the disk is implied up to rounding;
   it is part of the rule so that the SINR-served users are *exactly* a subset of the SNR disk.
 - **Rate.** UAV k's bandwidth B is shared equally among the ``n_k`` users it serves:
   ``rate_n = B / n_k · log2(1 + SINR_kn)``; a user not served has rate 0. One pass, no fixed
@@ -40,7 +39,6 @@ from typing import Any, NamedTuple
 import numpy as np
 
 from ..channel import Channel, elevation_deg, los_probability, path_loss_db
-from .bitsets import bits_of
 
 __all__ = [
     "SinrLog",
@@ -117,8 +115,9 @@ def served_rates(
     the users with ``sharing`` associated to it, each getting ``B / n_k · log2(1 + SINR)``; 0 for
     a user not sharing."""
     n_k = np.bincount(best[sharing], minlength=n_uavs)
-    share = bandwidth_hz / np.maximum(n_k[best], 1)
-    return n_k, np.where(sharing, share * np.log2(1.0 + best_sinr), 0.0)
+    rates = (bandwidth_hz / np.maximum(n_k, 1))[best] * np.log2(1.0 + best_sinr)
+    rates *= sharing
+    return n_k, rates
 
 
 @dataclass(frozen=True)
@@ -133,18 +132,35 @@ class SinrModel:
     reuse: int
     min_sinr_db: float | None  # exactly one of the two criteria
     min_rate_bps: float | None
-    #: :func:`interference_matrix` per (K, which UAVs are active), computed on first use
-    _mix: dict[tuple[bool, ...], np.ndarray] = field(
+    #: γ₀, linear: ``10^(min_sinr_db / 10)``, or ``2^(min_rate / B) − 1`` (set from the above)
+    gamma0: float = field(init=False, repr=False)
+    #: per tuple of flags (which UAVs are active): :func:`interference_matrix` and the flags as an
+    #: array; per tuple of levels: the altitudes; computed on first use
+    _mix: dict[tuple[bool, ...], tuple[np.ndarray, np.ndarray]] = field(
+        default_factory=dict, init=False, repr=False, compare=False
+    )
+    _heights: dict[tuple[int, ...], np.ndarray] = field(
         default_factory=dict, init=False, repr=False, compare=False
     )
 
-    def mix(self, active: tuple[bool, ...]) -> np.ndarray:
-        """:func:`interference_matrix` of UAVs on channels ``i mod reuse`` with ``active``."""
+    def mix(self, active: tuple[bool, ...]) -> tuple[np.ndarray, np.ndarray]:
+        """:func:`interference_matrix` of UAVs on channels ``i mod reuse`` with ``active``, and
+        ``active`` as a bool array (do not edit them)."""
         m = self._mix.get(active)
         if m is None:
+            on = np.array(active, dtype=bool)
             chans = np.arange(len(active)) % self.reuse
-            m = self._mix[active] = interference_matrix(chans, np.array(active, dtype=bool))
+            m = self._mix[active] = (interference_matrix(chans, on), on)
         return m
+
+    def heights(self, levels: tuple[int, ...]) -> np.ndarray:
+        """(K,) the altitudes (metres) of UAVs at ``levels`` (do not edit it)."""
+        h = self._heights.get(levels)
+        if h is None:
+            h = self._heights[levels] = np.array(
+                [self.altitudes[lv] for lv in levels], dtype=np.float64
+            )
+        return h
 
     @classmethod
     def from_scenario(cls, scenario: Any) -> SinrModel | None:
@@ -163,13 +179,17 @@ class SinrModel:
             min_rate_bps=None if cov.min_rate_bps is None else float(cov.min_rate_bps),
         )
 
+    def __post_init__(self) -> None:
+        if self.min_sinr_db is not None:
+            gamma0 = 10.0 ** (self.min_sinr_db / 10.0)
+        else:
+            assert self.min_rate_bps is not None
+            gamma0 = math.expm1(self.min_rate_bps / self.bandwidth_hz * math.log(2.0))
+        object.__setattr__(self, "gamma0", gamma0)
+
     def sharing(self, best_sinr: np.ndarray) -> np.ndarray:
         """(M,) bool: the users whose SINR reaches γ₀ (module docstring)."""
-        if self.min_sinr_db is not None:
-            with np.errstate(divide="ignore"):
-                return 10.0 * np.log10(best_sinr) >= self.min_sinr_db
-        assert self.min_rate_bps is not None
-        return self.bandwidth_hz * np.log2(1.0 + best_sinr) >= self.min_rate_bps
+        return best_sinr >= self.gamma0
 
 
 class SlotSinr(NamedTuple):
@@ -201,19 +221,21 @@ def slot_sinr(
     raw = np.frombuffer(b"".join(c.to_bytes(nb, "little") for c in snr_cov), dtype=np.uint8)
     disk = np.unpackbits(raw.reshape(k, nb), axis=1, count=n, bitorder="little").view(bool)
     idx = np.flatnonzero(disk.any(axis=0))
-    h = np.asarray(model.altitudes, dtype=np.float64)[levels]
+    h = model.heights(tuple(levels))
     loss = pair_loss_db(
         uav_xy, h, user_xy[idx], model.channel, None if los_u is None else los_u[idx]
     )
     on = tuple(active)
-    s = sinr(rx_power_mw(model.tx_dbm, loss), model.mix(on), np.array(on), model.noise_mw)
+    mix, on_arr = model.mix(on)
+    s = sinr(rx_power_mw(model.tx_dbm, loss), mix, on_arr, model.noise_mw)
     best, best_s = associate(s)
     sharing = disk[best, idx] & model.sharing(best_s)
     _, rates = served_rates(best, best_s, sharing, k, model.bandwidth_hz)
     covered = sharing if model.min_rate_bps is None else sharing & (rates >= model.min_rate_bps)
-    mask = np.zeros((k, n), dtype=bool)
-    mask[best[covered], idx[covered]] = True
-    return SlotSinr(bits_of(mask), rates, covered)
+    out = [0] * k
+    for user, uav in zip(idx[covered].tolist(), best[covered].tolist(), strict=True):
+        out[uav] |= 1 << user
+    return SlotSinr(out, rates, covered)
 
 
 @dataclass
