@@ -70,8 +70,7 @@ def pair_loss_db(
     """(K, M) path loss, dB, from K UAVs ((K, 2) ground points, (K,) altitudes, metres) to M
     users ((M, 2)): the mean loss, or with ``los_u`` ((M,) draws in [0, 1)) the LoS loss where
     ``u < P_LoS(θ)`` and the NLoS loss elsewhere."""
-    d = uav_xy[:, None, :] - user_xy[None, :, :]
-    r = np.hypot(d[..., 0], d[..., 1])
+    r = np.hypot(uav_xy[:, 0:1] - user_xy[:, 0], uav_xy[:, 1:2] - user_xy[:, 1])
     h = np.asarray(uav_h, dtype=np.float64)[:, None]
     if los_u is None:
         return path_loss_db(r, h, ch, "mean")
