@@ -251,7 +251,12 @@ REFUSED: dict[str, tuple[str, str, str]] = {
 
 @pytest.mark.parametrize("case", sorted(REFUSED))
 def test_refused_in_one_line_naming_file_and_field(tmp_path, capsys, case):
-    text, field, phrase = REFUSED[case]
+    assert_refused(tmp_path, capsys, *REFUSED[case])
+
+
+def assert_refused(tmp_path: Path, capsys: Any, text: str, field: str, phrase: str) -> None:
+    """The file ``text`` is refused in one line starting with the file and ``field`` and holding
+    ``phrase``, by the loader and by ``uavmulti validate`` (exit 2, the same line)."""
     path = write(tmp_path, text)
     with pytest.raises(ScenarioError) as info:
         load_scenario(path)

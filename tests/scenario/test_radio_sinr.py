@@ -8,10 +8,10 @@ import math
 from pathlib import Path
 
 import pytest
+from test_radio_schema import assert_refused
 
 from uavmulti import ScenarioError, load_scenario
 from uavmulti.channel import Channel, ground_radius
-from uavmulti.cli import app as cli
 
 CLUSTER = "    - {weight: 1.0, mean: [500, 500], variance: 100}\n"
 
@@ -120,19 +120,9 @@ REFUSED: dict[str, tuple[str, str | None, str, str]] = {
 @pytest.mark.parametrize("case", sorted(REFUSED))
 def test_refused_in_one_line_naming_file_and_field(tmp_path: Path, capsys, case: str) -> None:
     coverage, uavs, field, phrase = REFUSED[case]
-    path = tmp_path / "s.yaml"
-    path.write_text(text(coverage, uavs) if uavs else text(coverage), encoding="utf-8")
-    with pytest.raises(ScenarioError) as info:
-        load_scenario(path)
-    msg = str(info.value)
-    assert "\n" not in msg
-    assert msg.startswith(f"{path}: {field}"), msg
-    assert phrase in msg, msg
-    capsys.readouterr()
-    assert cli.main(["validate", str(path)]) == 2
-    err = capsys.readouterr().err
-    assert "Traceback" not in err
-    assert err.strip() == f"uavmulti: error: {msg}"
+    assert_refused(
+        tmp_path, capsys, text(coverage, uavs) if uavs else text(coverage), field, phrase
+    )
 
 
 def test_reuse_checked_again_after_a_team_override(tmp_path: Path) -> None:
