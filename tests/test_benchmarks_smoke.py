@@ -78,6 +78,14 @@ CASES: dict[str, tuple[list[str], list[str]]] = {
         ["--repeats", "1", "--steps", "50"],
         ["| disk ", "| sinr reuse 1 ", "| sinr reuse 4 ", "sinr >= 0.3x disk"],
     ),
+    "pyramid_speed.py": (
+        ["--repeats", "1", "--steps", "50"],
+        ["| city/downtown_5km_k16  | demand_pyramid |", "| paper/large_var_k4     | demand "],
+    ),
+    "city_bound.py": (
+        ["--episodes", "1", "multi/k8_four_uavs"],
+        ["| world | seed | coordinated | oracle plan |", "| multi/k8_four_uavs | 0 |"],
+    ),
     "sweep_speed.py": (
         ["--repeats", "1", "--episodes", "1", "--dqn-episodes", "1", "--backends", "w1,w2,ray"]
         + ["--from", "tests/experiments/data/paper_results"],

@@ -118,7 +118,7 @@ def test_validate_every_bundled_scenario():
     for name, line in zip(names, lines, strict=True):
         assert line.startswith(f"{name}: ")
         assert "slots" in line and "R = " in line and "users" in line
-        assert ("mobile users" in line) == ("mobile" in name), line
+        assert ("mobile users" in line) == ("mobile" in name or "moving" in name), line
     assert proc.stderr == ""
 
 
