@@ -14,6 +14,7 @@ from uavmulti.rl.config import TrainConfig, preset, run_dir_for, validate_config
 from uavmulti.rl.learners import (
     ALGOS,
     DQN_ONLY,
+    MARL_ALGOS,
     PLANNED,
     LearnerSettings,
     check_algo,
@@ -21,13 +22,22 @@ from uavmulti.rl.learners import (
 )
 
 
-def test_the_learners_that_train_and_the_reserved_names() -> None:
-    assert ALGOS == ("dqn", "ppo")
-    assert set(PLANNED) == {"maskable_ppo", "mappo", "ippo", "qmix", "vdn", "iql"}
-    for name in ALGOS:
+@pytest.fixture
+def no_benchmarl(monkeypatch: pytest.MonkeyPatch) -> None:
+    """BenchMARL hidden, installed or not (an import of it raises ImportError)."""
+    monkeypatch.setitem(__import__("sys").modules, "benchmarl", None)
+
+
+def test_the_learners_that_train_and_the_reserved_names(no_benchmarl: None) -> None:
+    assert ALGOS == ("dqn", "ppo", "mappo", "ippo", "qmix", "vdn", "iql")
+    assert MARL_ALGOS == ("mappo", "ippo", "qmix", "vdn", "iql")
+    assert set(PLANNED) == {"maskable_ppo"}
+    for name in ("dqn", "ppo"):
         assert check_algo(name) == name
-    with pytest.raises(ValueError, match=r"^--algo mappo: not available yet"):
-        check_algo("mappo", "--algo")
+    for name in MARL_ALGOS:  # without BenchMARL: one line saying how to install it
+        with pytest.raises(ValueError) as err:
+            check_algo(name, "--algo")
+        assert str(err.value) == f'--algo {name} needs BenchMARL: pip install "uavmulti[marl]"'
     with pytest.raises(ValueError, match=r"^algo maskable_ppo: needs sb3-contrib"):
         check_algo("maskable_ppo")
     with pytest.raises(ValueError, match="unknown learner 'a2c'"):
@@ -51,7 +61,7 @@ def test_ppo_fields_have_their_defaults_once() -> None:
 @pytest.mark.parametrize(
     ("field", "value", "match"),
     [
-        ("algo", "qmix", "algo qmix: not available yet"),
+        ("algo", "a2c", "algo: unknown learner 'a2c'"),
         ("ppo_n_steps", 0, "ppo_n_steps: expected a positive number or None"),
         ("ppo_batch_size", 1, "ppo_batch_size: expected at least 2"),
         ("ppo_batch_size", 2.5, "ppo_batch_size: expected a positive number"),
@@ -85,13 +95,15 @@ def test_demonstrations_are_for_the_dqn() -> None:
 @pytest.mark.parametrize(
     ("algo", "match"),
     [
-        ("mappo", "uavmulti: error: --algo mappo: not available yet"),
-        ("iql", "uavmulti: error: --algo iql: not available yet"),
+        ("mappo", 'uavmulti: error: --algo mappo needs BenchMARL: pip install "uavmulti[marl]"'),
+        ("iql", 'uavmulti: error: --algo iql needs BenchMARL: pip install "uavmulti[marl]"'),
         ("maskable_ppo", "uavmulti: error: --algo maskable_ppo: needs sb3-contrib"),
         ("nope", "uavmulti: error: --algo: unknown learner 'nope'"),
     ],
 )
-def test_algo_errors_are_one_line_exit_2(algo: str, match: str, tmp_path: Path, capsys) -> None:
+def test_algo_errors_are_one_line_exit_2(
+    algo: str, match: str, tmp_path: Path, capsys, no_benchmarl: None
+) -> None:
     argv = ["train", "paper/large_var_k4", "--algo", algo, "--timesteps", "10"]
     assert main([*argv, "--out", str(tmp_path / "run")]) == 2
     err = capsys.readouterr().err.strip()

@@ -3,7 +3,9 @@
 :class:`~uavmulti.rl.config.TrainConfig` takes its ``algo`` field and the ``ppo_*`` fields from
 :class:`LearnerSettings` (their defaults live here, once). Learners by name (:data:`ALGOS`):
 ``dqn`` (SB3's DQN, :mod:`uavmulti.rl.dqn`) and ``ppo`` (SB3's PPO, :mod:`uavmulti.rl.ppo`) are
-implemented, each with one network shared by every UAV; the other names are reserved
+implemented, each with one network shared by every UAV; ``mappo``, ``ippo``, ``qmix``, ``vdn``
+and ``iql`` (:data:`MARL_ALGOS`) are BenchMARL's, trained by :mod:`uavmulti.rl.marl` when the
+``marl`` extra is installed (else refused in one line); the other names are reserved
 (:data:`PLANNED`) and refused in one line.
 
 PPO counts like the DQN: ``timesteps`` are transitions over all UAVs and env copies; a rollout
@@ -24,26 +26,28 @@ from typing import Any
 __all__ = [
     "ALGOS",
     "DQN_ONLY",
+    "MARL_ALGOS",
+    "MARL_ON_POLICY",
     "PLANNED",
     "ROLLOUT_EPISODES",
     "LearnerSettings",
     "check_algo",
+    "marl_installed",
     "check_learner",
     "ppo_batch_size",
     "ppo_rollout_steps",
     "unused_fields",
 ]
 
+#: BenchMARL's multi-agent learners (the ``marl`` extra): one network shared by the UAVs.
+MARL_ALGOS: tuple[str, ...] = ("mappo", "ippo", "qmix", "vdn", "iql")
+#: The on-policy ones among them (an actor and a critic; the others learn Q-values).
+MARL_ON_POLICY: tuple[str, ...] = ("mappo", "ippo")
 #: The learners that train today.
-ALGOS: tuple[str, ...] = ("dqn", "ppo")
+ALGOS: tuple[str, ...] = ("dqn", "ppo", *MARL_ALGOS)
 #: Names reserved for learners to come -> why they are not here yet.
 PLANNED: dict[str, str] = {
     "maskable_ppo": "needs sb3-contrib (pip install 'sb3-contrib==2.9.2'), not installed with uavmulti",
-    "mappo": "not available yet (a centralised critic; use --algo ppo, one shared network)",
-    "ippo": "not available yet (use --algo ppo: PPO with one network shared by the UAVs)",
-    "qmix": "not available yet (use --algo dqn)",
-    "vdn": "not available yet (use --algo dqn)",
-    "iql": "not available yet (use --algo dqn: one Q-network shared by the UAVs)",
 }
 #: Episodes of every env copy in a PPO rollout when ``ppo_n_steps`` is None.
 ROLLOUT_EPISODES = 4
@@ -111,9 +115,20 @@ def unused_fields(algo: str) -> tuple[str, ...]:
     return DQN_ONLY
 
 
+def marl_installed() -> bool:
+    """Whether BenchMARL (the ``marl`` extra) can be imported."""
+    try:
+        import benchmarl  # noqa: F401
+    except ImportError:
+        return False
+    return True
+
+
 def check_algo(name: Any, where: str = "algo") -> str:
-    """``name`` when it is a learner of :data:`ALGOS`; else a one-line ValueError
-    (``<where> mappo: not available yet ...``)."""
+    """``name`` when it is a learner of :data:`ALGOS` that can run here; else a one-line
+    ValueError (``<where> maskable_ppo: needs ...``; ``<where> mappo needs BenchMARL: ...``)."""
+    if name in MARL_ALGOS and not marl_installed():
+        raise ValueError(f'{where} {name} needs BenchMARL: pip install "uavmulti[marl]"')
     if name in ALGOS:
         return str(name)
     if name in PLANNED:
