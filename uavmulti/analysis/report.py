@@ -78,6 +78,11 @@ def observation_kind(mode: str) -> str:
 LEARNERS = {
     "dqn": ("dqn", "DQN", "argmax Q"),
     "ppo": ("ppo", "PPO", "the actor's likeliest action"),
+    "mappo": ("mappo", "MAPPO", "the actor's likeliest action"),
+    "ippo": ("ippo", "IPPO", "the actor's likeliest action"),
+    "qmix": ("qmix", "QMIX", "argmax of the agent Q-network"),
+    "vdn": ("vdn", "VDN", "argmax of the agent Q-network"),
+    "iql": ("iql", "IQL", "argmax Q"),
 }
 
 

@@ -1,4 +1,5 @@
-"""``learned``: any model the project trains (a DQN or a PPO), one network shared by all UAVs.
+"""``learned``: any model the project trains (a DQN, a PPO or a BenchMARL learner's), one
+network shared by all UAVs.
 
 ``make_policy("learned", model="runs/x/model.zip")`` reads the model's ``uavmulti.json``
 (through the safe loader, :mod:`uavmulti.rl.loader`: nothing in the file is unpickled) and
@@ -11,6 +12,11 @@ ties: the lowest action index) or samples the actor's distribution with the poli
 generator (``deterministic=False``); with ``observation.action_mask`` on, only among the legal
 actions (the most probable legal one, or a sample of the legal ones in the actor's
 proportions).
+
+A BenchMARL model (``--algo mappo|ippo|qmix|vdn|iql``) runs without BenchMARL: MAPPO's and
+IPPO's actor as :class:`PPOPolicy` does (:class:`MarlActorPolicy`), the agent Q-network of
+QMIX, VDN and IQL as the DQN's argmax (:class:`MarlQPolicy`; ε 0 when not deterministic: the
+greedy action); the same refusals.
 """
 
 from __future__ import annotations
@@ -26,7 +32,7 @@ from .dqn import DQNPolicy, batch_observations
 if TYPE_CHECKING:
     from ..envs.coverage import CoverageParallelEnv
 
-__all__ = ["PPOPolicy", "make_learned"]
+__all__ = ["MarlActorPolicy", "MarlQPolicy", "PPOPolicy", "make_learned"]
 
 
 class PPOPolicy(DQNPolicy):
@@ -61,6 +67,31 @@ class PPOPolicy(DQNPolicy):
         return dict(zip(agents, acts, strict=True))
 
 
+def _read_marl(model: str | Path) -> tuple[Path, dict[str, Any], Any, float]:
+    from ..rl.loader import load_marl_model
+
+    loaded = load_marl_model(model)  # tensors and JSON only
+    return loaded.path, loaded.meta, loaded.net, 0.0
+
+
+class MarlActorPolicy(PPOPolicy):
+    """A MAPPO or IPPO model's actor (as :class:`PPOPolicy`)."""
+
+    name = "marl-actor"
+
+    def _read(self, model: str | Path) -> tuple[Path, dict[str, Any], Any, float]:
+        return _read_marl(model)
+
+
+class MarlQPolicy(DQNPolicy):
+    """A QMIX, VDN or IQL model's agent Q-network: the argmax of its Q-values."""
+
+    name = "marl-q"
+
+    def _read(self, model: str | Path) -> tuple[Path, dict[str, Any], Any, float]:
+        return _read_marl(model)
+
+
 @register_policy("learned")
 def make_learned(
     model: str | Path | None = None, deterministic: bool = True, **kwargs: Any
@@ -72,5 +103,8 @@ def make_learned(
     from ..rl.model_zip import MODEL_KINDS
 
     kind = read_metadata(model)["kind"]
-    cls = PPOPolicy if kind == MODEL_KINDS["ppo"] else DQNPolicy
+    classes = {MODEL_KINDS["ppo"]: PPOPolicy, MODEL_KINDS["dqn"]: DQNPolicy}
+    classes |= {MODEL_KINDS[a]: MarlActorPolicy for a in ("mappo", "ippo")}
+    classes |= {MODEL_KINDS[a]: MarlQPolicy for a in ("qmix", "vdn", "iql")}
+    cls = classes[kind]
     return cls(model=model, deterministic=deterministic, **kwargs)

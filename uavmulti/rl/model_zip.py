@@ -22,6 +22,8 @@ import zlib
 from collections import Counter
 from pathlib import Path
 
+from .learners import MARL_ALGOS
+
 __all__ = [
     "METADATA_NAME",
     "METADATA_FORMAT",
@@ -40,7 +42,11 @@ __all__ = [
 #: Name of the metadata file inside a model zip (written by :mod:`uavmulti.rl.artifacts`).
 METADATA_NAME = "uavmulti.json"
 #: The metadata's ``kind`` of a model by the learner that trained it (``TrainConfig.algo``).
-MODEL_KINDS = {"dqn": "uavmulti-dqn", "ppo": "uavmulti-ppo"}
+MODEL_KINDS = {"dqn": "uavmulti-dqn", "ppo": "uavmulti-ppo"} | {
+    # BenchMARL's learners (:mod:`uavmulti.rl.marl`): one shared network, ``marl_network``
+    algo: f"uavmulti-{algo}"
+    for algo in MARL_ALGOS
+}
 #: Version of the metadata layout (fields added later are optional: a reader must not need them).
 METADATA_FORMAT = 1
 #: Largest model file, largest decompressed member, largest sum of decompressed members.

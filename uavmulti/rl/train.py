@@ -60,6 +60,7 @@ from .callbacks import RunCallback, StopTraining, write_curve
 from .config import TrainConfig, training_overrides
 from .device import torch_threads
 from .dqn import UavDQN, new_dqn
+from .learners import MARL_ALGOS
 from .networks import policy_kwargs_for
 from .ppo import UavPPO, new_ppo
 from .pretraining import demonstrations_of_a_resumed_run, learn_from_demonstrations
@@ -247,6 +248,10 @@ def train_run(cfg: TrainConfig) -> TrainOutcome:
     Bad input (configuration, scenario, a resume folder that does not match its ``state.json``
     or whose settings differ) raises a one-line ValueError.
     """
+    if cfg.algo in MARL_ALGOS:  # BenchMARL's learners
+        from .marl import train_marl_run
+
+        return train_marl_run(cfg)
     run = resolve_run(cfg)
     with _process_state(run.cfg.threads):
         return _phases(run)
