@@ -67,10 +67,12 @@ class PPOPolicy(DQNPolicy):
         return dict(zip(agents, acts, strict=True))
 
 
-def _read_marl(model: str | Path) -> tuple[Path, dict[str, Any], Any, float]:
+def _read_marl(policy: Policy, model: str | Path) -> tuple[Path, dict[str, Any], Any, float]:
+    """The BenchMARL model's network (ε 0); the policy is named after its learner."""
     from ..rl.loader import load_marl_model
 
     loaded = load_marl_model(model)  # tensors and JSON only
+    policy.name = loaded.meta["kind"].removeprefix("uavmulti-")
     return loaded.path, loaded.meta, loaded.net, 0.0
 
 
@@ -80,7 +82,7 @@ class MarlActorPolicy(PPOPolicy):
     name = "marl-actor"
 
     def _read(self, model: str | Path) -> tuple[Path, dict[str, Any], Any, float]:
-        return _read_marl(model)
+        return _read_marl(self, model)
 
 
 class MarlQPolicy(DQNPolicy):
@@ -89,7 +91,7 @@ class MarlQPolicy(DQNPolicy):
     name = "marl-q"
 
     def _read(self, model: str | Path) -> tuple[Path, dict[str, Any], Any, float]:
-        return _read_marl(model)
+        return _read_marl(self, model)
 
 
 @register_policy("learned")

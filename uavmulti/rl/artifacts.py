@@ -70,11 +70,11 @@ def model_metadata(
     """What a model was made for: scenario, observation mode and shape, actions, network, version
     (``env``: the run's probe env; ``base``: ``cfg.scenario`` already loaded; ``extra``: more
     fields)."""
-    space = env.observation_space(env.possible_agents[0])
+    space = env.obs_mode.space  # the observation without its action mask (BenchMARL's runs)
     # the same scenario with one more UAV (a start list fits one N only: the start does not
     # change the observation's shape, so probe from the centre)
     other = CoverageParallelEnv(env.scenario.replace(start="center"), n_uavs=env.n_uavs + 1)
-    depends = tuple(other.observation_space(other.possible_agents[0]).shape) != tuple(space.shape)
+    depends = tuple(other.obs_mode.space.shape) != tuple(space.shape)
     return {
         "format": METADATA_FORMAT,
         "kind": MODEL_KINDS[cfg.algo],

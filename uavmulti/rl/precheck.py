@@ -16,6 +16,7 @@ from ..scenario import Scenario, ScenarioFamily
 from ..scenario.limits import _fmt_bytes
 from .config import TrainConfig, copy_teams, scenario_overrides, validate_config, varying_team
 from .device import resolve_device
+from .learners import MARL_ALGOS
 
 __all__ = ["check_config", "replay_memory_bytes"]
 
@@ -39,7 +40,8 @@ def check_config(
 ) -> TrainConfig:
     """Everything about ``cfg`` that can be checked before training starts, with a one-line
     ValueError naming the field: :func:`validate_config`, a scenario family whose team size
-    varies without ``n_uavs`` or ``all_teams``, ``observation.action_mask: true``, ``device: cuda`` without a CUDA GPU, and a replay
+    varies without ``n_uavs`` or ``all_teams``, ``observation.action_mask: true`` (but for
+    BenchMARL's learners), ``device: cuda`` without a CUDA GPU, and a replay
     buffer that would not fit in this machine's memory (:func:`replay_memory_bytes` with the
     scenario's observation; a run that shares the machine can still run short). ``scenario``:
     ``cfg.scenario`` already loaded (None: loaded here)."""
@@ -55,12 +57,13 @@ def check_config(
     teams = copy_teams(cfg, scenario) or [cfg.n_uavs]
     largest = max(teams, key=lambda k: -1 if k is None else k)
     env = CoverageParallelEnv(scenario or cfg.scenario, n_uavs=largest, **scenario_overrides(cfg))
-    if env.masked:  # dict observations: the DQN's network reads plain arrays
+    # dict observations: the DQN's network reads plain arrays (BenchMARL's learners read masks)
+    if env.masked and cfg.algo not in MARL_ALGOS:
         raise ValueError(
             "observation.action_mask: the DQN trains on plain observations; set it false "
             "(a model trained without masks is evaluated with them, masked)"
         )
-    space = env.observation_space(env.possible_agents[0])
+    space = env.obs_mode.space  # the observation without its mask
     need = replay_memory_bytes(cfg, int(space.dtype.itemsize) * math.prod(space.shape))
     have = _physical_memory()
     if have is not None and need > have:
