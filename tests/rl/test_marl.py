@@ -20,13 +20,13 @@ from uavmulti.envs.coverage import CoverageParallelEnv  # noqa: E402
 from uavmulti.policies import make_policy  # noqa: E402
 from uavmulti.rl.artifacts import model_metadata  # noqa: E402
 from uavmulti.rl.config import preset  # noqa: E402
-from uavmulti.rl.loader import load_marl_model  # noqa: E402
 from uavmulti.rl.marl import (  # noqa: E402
     benchmarl_network,
     build_experiment,
     experiment_config,
     export_marl_model,
 )
+from uavmulti.rl.marl_loader import load_marl_model  # noqa: E402
 from uavmulti.rl.marl_task import GROUP, CurveCallback, FlatObservations  # noqa: E402
 from uavmulti.rl.training_run import resolve_run  # noqa: E402
 

@@ -69,7 +69,7 @@ class PPOPolicy(DQNPolicy):
 
 def _read_marl(policy: Policy, model: str | Path) -> tuple[Path, dict[str, Any], Any, float]:
     """The BenchMARL model's network (ε 0); the policy is named after its learner."""
-    from ..rl.loader import load_marl_model
+    from ..rl.marl_loader import load_marl_model
 
     loaded = load_marl_model(model)  # tensors and JSON only
     policy.name = loaded.meta["kind"].removeprefix("uavmulti-")

@@ -34,6 +34,7 @@ from pathlib import Path
 from typing import Any
 
 from .model_zip import (
+    MARL_KINDS,
     MAX_METADATA_BYTES,
     MAX_MODEL_BYTES,
     MAX_NETWORK_PARAMETERS,
@@ -54,8 +55,6 @@ __all__ = [
     "load_model",
     "LoadedPPO",
     "load_ppo_model",
-    "MARL_KINDS",
-    "load_marl_model",
     "read_metadata",
     "MAX_MODEL_BYTES",
     "MAX_METADATA_BYTES",
@@ -251,8 +250,10 @@ def declared_parameters(meta: dict[str, Any], path: Path) -> int:
     import gymnasium as gym
     import numpy as np
 
-    if meta["kind"] in MARL_KINDS:
-        return _marl_parameters(meta, path)
+    if meta["kind"] in MARL_KINDS:  # a BenchMARL model's plain MLP
+        from .marl_net import declared_marl_parameters
+
+        return declared_marl_parameters(meta, path)
 
     shape = tuple(meta["obs_shape"])
     space = gym.spaces.Box(-np.inf, np.inf, shape=shape, dtype=np.float32)
@@ -489,62 +490,4 @@ def load_ppo_model(path: str | Path) -> LoadedPPO:
     actor-critic (CPU, eval mode); a one-line :class:`ModelFileError` otherwise."""
     path = Path(path)
     meta, net = _load_network(path, "ppo", "not a PPO one", _build_actor_critic, _match_ppo)
-    return LoadedPPO(path=path, meta=meta, net=net)
-
-
-# ---------------------------------------------------------------------------------- BenchMARL
-
-#: The metadata kinds of BenchMARL's learners' models (:mod:`uavmulti.rl.marl`).
-MARL_KINDS = frozenset(MODEL_KINDS[a] for a in ("mappo", "ippo", "qmix", "vdn", "iql"))
-
-
-def _marl_parameters(meta: dict[str, Any], path: Path) -> int:
-    """Parameters of the ``marl_network`` a BenchMARL model's metadata declares (checked
-    against its observation and actions; within :data:`MAX_NETWORK_PARAMETERS`)."""
-    from .marl_net import check_record, n_inputs, record_parameters
-
-    record = meta.get("marl_network")
-    wrong = check_record(record, n_inputs(meta["obs_shape"]), meta["n_actions"])
-    if wrong is not None:
-        raise fail(path, f"{METADATA_NAME}: marl_network.{wrong}")
-    total = record_parameters(record)
-    if total > MAX_NETWORK_PARAMETERS:
-        raise fail(
-            path,
-            f"{METADATA_NAME}: marl_network.sizes: {record['sizes']} declares a network of "
-            f"{total} parameters, over the limit of {MAX_NETWORK_PARAMETERS}",
-        )
-    return total
-
-
-def _build_marl(meta: dict[str, Any], path: Path) -> Any:
-    from .marl_net import build_marl_net
-
-    return build_marl_net(meta["marl_network"], "meta")
-
-
-def _match_marl(state: dict[str, Any], net: Any, path: Path) -> dict[str, Any]:
-    _check_tensors(state, net, path, "", f"the recorded network {meta_sizes(net)}")
-    return state
-
-
-def meta_sizes(net: Any) -> str:
-    """``(sizes [...])`` of a :class:`~uavmulti.rl.marl_net.MarlNet` (for error messages)."""
-    from torch import nn
-
-    linears = [m for m in net.mlp if isinstance(m, nn.Linear)]
-    return f"(sizes {[linears[0].in_features, *(m.out_features for m in linears)]})"
-
-
-def load_marl_model(path: str | Path) -> LoadedPPO:
-    """Read a BenchMARL model ``path`` safely (as :func:`load_model` reads a DQN): its metadata
-    and its network, :class:`~uavmulti.rl.marl_net.MarlNet` (CPU, eval mode: the actor's logits
-    or the agent Q-network's values); a one-line :class:`ModelFileError` otherwise."""
-    path = Path(path)
-    with open_model_zip(path) as zf:
-        kind = _parse_metadata(read_member(zf, METADATA_NAME, path), path)["kind"]
-    if kind not in MARL_KINDS:
-        raise fail(path, f"a {kind} model, not a BenchMARL one")
-    algo = kind.removeprefix("uavmulti-")
-    meta, net = _load_network(path, algo, "not a BenchMARL one", _build_marl, _match_marl)
     return LoadedPPO(path=path, meta=meta, net=net)

@@ -1,7 +1,7 @@
-"""Training with BenchMARL: MAPPO, IPPO, QMIX, VDN and IQL (:func:`train_marl_run`).
+"""Training with BenchMARL: MAPPO, IPPO, QMIX, VDN and IQL (:func:`train_marl`).
 
 ``uavmulti train SCEN --algo mappo`` (or ``ippo``, ``qmix``, ``vdn``, ``iql``) comes here from
-:func:`uavmulti.rl.train.train_run` when BenchMARL (the ``marl`` extra) is installed. The
+:func:`uavmulti.rl.train.train_run` (:func:`train_marl`) when BenchMARL (the ``marl`` extra) is installed. The
 scenario becomes a BenchMARL task (:mod:`uavmulti.rl.marl_task`): every UAV in one group that
 shares one network (BenchMARL's MLP, ``net_arch`` hidden layers, default [64, 64], tanh), the
 env's ``state()`` as the global state of MAPPO's critic and QMIX's mixer, and the action masks
@@ -30,7 +30,6 @@ from __future__ import annotations
 import contextlib
 import io
 import json
-import sys
 import time
 import warnings
 import zipfile
@@ -45,7 +44,7 @@ from .learners import MARL_ON_POLICY, ppo_batch_size, ppo_rollout_steps
 from .marl_net import marl_record
 from .model_zip import METADATA_NAME, WEIGHTS_NAME
 from .training_reward import training_reward
-from .training_run import TrainingRun, resolve_run
+from .training_run import TrainingRun
 
 __all__ = [
     "DEFAULT_NET_ARCH",
@@ -53,7 +52,7 @@ __all__ = [
     "check_marl_config",
     "experiment_config",
     "export_marl_model",
-    "train_marl_run",
+    "train_marl",
 ]
 
 #: Hidden layers of the shared network when ``net_arch`` is None.
@@ -262,22 +261,17 @@ def build_experiment(run: TrainingRun, sink: list[dict[str, Any]], callbacks: li
     )
 
 
-def train_marl_run(cfg: TrainConfig) -> Any:
-    """Train a BenchMARL learner per ``cfg`` (module docstring); a
-    :class:`~uavmulti.rl.train.TrainOutcome`. One-line ValueErrors for what it cannot do."""
+def train_marl(run: TrainingRun) -> tuple[list[dict[str, Any]], float]:
+    """Train a BenchMARL learner on a resolved run (module docstring; checked by
+    :func:`check_marl_config` first) and write its folder: ``(learning curve, seconds)``."""
     from . import checkpoints
     from .artifacts import model_metadata
     from .callbacks import write_curve
     from .device import torch_threads
-    from .train import TrainOutcome, identical_observation_warning
 
-    check_marl_config(cfg)
-    run = resolve_run(cfg)
+    cfg = run.cfg
     if run.teams and len(set(run.teams)) > 1:
         raise ValueError(f"all_teams: --algo {cfg.algo} trains one team size (give --n-uavs)")
-    warning = identical_observation_warning(run)
-    if warning:
-        print(warning, file=sys.stderr)
     meta = model_metadata(run.cfg, run.env, base=run.scenario, train_device=run.device)
     meta["network"] = None  # the SB3 record does not apply: ``marl_network`` describes it
     t0 = time.perf_counter()
@@ -308,6 +302,4 @@ def train_marl_run(cfg: TrainConfig) -> Any:
     export_marl_model(experiment, folder / "model.zip", meta_final)
     write_curve(folder / "learning_curve.csv", curve.curve)
     write_json(folder / "train_info.json", {**meta_final, "probes": [], "interrupted": False})
-    return TrainOutcome(
-        folder, "finished", run.cfg, curve=curve.curve, train_wall_s=wall, title=run.title
-    )
+    return curve.curve, wall

@@ -18,8 +18,11 @@ from typing import Any
 import torch as th
 from torch import nn
 
+from .model_zip import MAX_NETWORK_PARAMETERS, METADATA_NAME, fail
+
 __all__ = [
     "ACTIVATIONS",
+    "declared_marl_parameters",
     "MarlNet",
     "build_marl_net",
     "check_record",
@@ -63,22 +66,23 @@ def marl_record(sizes: list[int], activation: str, outputs: str) -> dict[str, An
 
 def check_record(record: Any, n_inputs: int, n_actions: int) -> str | None:
     """What is wrong with a ``marl_network`` record for ``n_inputs`` observation floats and
-    ``n_actions`` actions (None: nothing)."""
+    ``n_actions`` actions, to follow the record's name (``: expected ...``, ``.sizes: ...``);
+    None: nothing."""
     if not isinstance(record, dict) or set(record) != {"sizes", "activation", "outputs"}:
-        return "expected an object with sizes, activation, outputs"
+        return ": expected an object with sizes, activation, outputs"
     sizes = record["sizes"]
     ok = isinstance(sizes, list) and 2 <= len(sizes) <= _MAX_LAYERS
     if not ok or not all(type(s) is int and 1 <= s <= _MAX_WIDTH for s in sizes):
-        return f"sizes: expected a list of 2 to {_MAX_LAYERS} positive sizes"
+        return f".sizes: expected a list of 2 to {_MAX_LAYERS} positive sizes"
     if sizes[0] != n_inputs or sizes[-1] != n_actions:
         return (
-            f"sizes: {sizes[0]} inputs and {sizes[-1]} outputs, the model's observation has "
+            f".sizes: {sizes[0]} inputs and {sizes[-1]} outputs, the model's observation has "
             f"{n_inputs} floats and {n_actions} actions"
         )
     if record["activation"] not in ACTIVATIONS:
-        return f"activation: expected one of {', '.join(ACTIVATIONS)}"
+        return f".activation: expected one of {', '.join(ACTIVATIONS)}"
     if record["outputs"] not in ("logits", "q_values"):
-        return "outputs: expected 'logits' or 'q_values'"
+        return ".outputs: expected 'logits' or 'q_values'"
     return None
 
 
@@ -97,3 +101,22 @@ def build_marl_net(record: dict[str, Any], device: Any = "cpu") -> MarlNet:
 def n_inputs(obs_shape: list[int]) -> int:
     """Floats of a flattened observation of ``obs_shape``."""
     return math.prod(obs_shape)
+
+
+def declared_marl_parameters(meta: dict[str, Any], path: Any) -> int:
+    """Parameters of the ``marl_network`` a BenchMARL model's (checked) metadata declares,
+    checked against its observation and actions and within the loader's
+    :data:`~uavmulti.rl.model_zip.MAX_NETWORK_PARAMETERS`; a one-line ``ModelFileError``
+    naming the field otherwise."""
+    record = meta.get("marl_network")
+    wrong = check_record(record, n_inputs(meta["obs_shape"]), meta["n_actions"])
+    if wrong is not None:
+        raise fail(path, f"{METADATA_NAME}: marl_network{wrong}")
+    total = record_parameters(record)
+    if total > MAX_NETWORK_PARAMETERS:
+        raise fail(
+            path,
+            f"{METADATA_NAME}: marl_network.sizes: {record['sizes']} declares a network of "
+            f"{total} parameters, over the limit of {MAX_NETWORK_PARAMETERS}",
+        )
+    return total

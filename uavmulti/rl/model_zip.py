@@ -30,6 +30,7 @@ __all__ = [
     "ModelFileError",
     "MAX_MODEL_BYTES",
     "MAX_METADATA_BYTES",
+    "MARL_KINDS",
     "MAX_NETWORK_PARAMETERS",
     "MODEL_KINDS",
     "MODEL_MEMBERS",
@@ -47,6 +48,8 @@ MODEL_KINDS = {"dqn": "uavmulti-dqn", "ppo": "uavmulti-ppo"} | {
     algo: f"uavmulti-{algo}"
     for algo in MARL_ALGOS
 }
+#: The kinds of BenchMARL's learners' models (:mod:`uavmulti.rl.marl_loader`).
+MARL_KINDS = frozenset(MODEL_KINDS[a] for a in MARL_ALGOS)
 #: Version of the metadata layout (fields added later are optional: a reader must not need them).
 METADATA_FORMAT = 1
 #: Largest model file, largest decompressed member, largest sum of decompressed members.

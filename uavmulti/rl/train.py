@@ -248,10 +248,16 @@ def train_run(cfg: TrainConfig) -> TrainOutcome:
     Bad input (configuration, scenario, a resume folder that does not match its ``state.json``
     or whose settings differ) raises a one-line ValueError.
     """
-    if cfg.algo in MARL_ALGOS:  # BenchMARL's learners
-        from .marl import train_marl_run
+    if cfg.algo in MARL_ALGOS:  # BenchMARL's learners (the ``marl`` extra)
+        from .marl import check_marl_config, train_marl
 
-        return train_marl_run(cfg)
+        check_marl_config(cfg)
+        run = resolve_run(cfg)
+        warning = identical_observation_warning(run)
+        if warning:
+            print(warning, file=sys.stderr)
+        curve, wall = train_marl(run)
+        return TrainOutcome(run.folder, "finished", run.cfg, curve, wall, run.title)
     run = resolve_run(cfg)
     with _process_state(run.cfg.threads):
         return _phases(run)
