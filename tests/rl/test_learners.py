@@ -15,6 +15,7 @@ from uavmulti.rl.learners import (
     ALGOS,
     DQN_ONLY,
     MARL_ALGOS,
+    MARL_Q_FIELDS,
     PLANNED,
     LearnerSettings,
     check_algo,
@@ -127,3 +128,8 @@ def test_each_learner_leaves_out_the_others_fields() -> None:
     assert set(unused_fields("ppo")) == set(DQN_ONLY)
     shared = {"gamma", "net", "net_arch", "n_envs", "seed", "eval_every", "keep_best", "reward"}
     assert not shared & (set(unused_fields("dqn")) | set(unused_fields("ppo")))
+    assert unused_fields("mappo") == unused_fields("ippo") == unused_fields("ppo")
+    q = set(unused_fields("qmix"))
+    assert q == set(unused_fields("vdn")) == set(unused_fields("iql"))
+    assert q == set(unused_fields("dqn")) | (set(DQN_ONLY) - set(MARL_Q_FIELDS))
+    assert {"lr", "buffer_size", "exploration_final_eps"} <= set(MARL_Q_FIELDS) - q

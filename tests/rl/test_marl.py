@@ -20,6 +20,7 @@ from uavmulti.envs.coverage import CoverageParallelEnv  # noqa: E402
 from uavmulti.policies import make_policy  # noqa: E402
 from uavmulti.rl.artifacts import model_metadata  # noqa: E402
 from uavmulti.rl.config import preset  # noqa: E402
+from uavmulti.rl.learners import MARL_Q_FIELDS  # noqa: E402
 from uavmulti.rl.marl import (  # noqa: E402
     benchmarl_network,
     build_experiment,
@@ -106,6 +107,26 @@ def test_the_budget_counts_transitions_over_all_uavs(tmp_path: Path) -> None:
     assert ec.off_policy_collected_frames_per_batch == slots * 2
     assert ec.off_policy_memory_size == q.cfg.buffer_size // k and ec.lr == q.cfg.lr
     assert ec.exploration_eps_end == q.cfg.exploration_final_eps
+
+
+@pytest.mark.parametrize(
+    ("algo", "changes"),
+    [
+        ("qmix", {f: None for f in MARL_Q_FIELDS}),
+        ("mappo", {"ppo_lr": 1e-4, "ppo_epochs": 3, "ppo_n_steps": 5, "ppo_max_grad_norm": 2.0}),
+    ],
+)
+def test_every_field_a_learner_reads_reaches_benchmarl(
+    tmp_path: Path, algo: str, changes: dict
+) -> None:
+    bumped = {"learning_starts": 4000, "buffer_size": 8000, "batch_size": 64, "lr": 5e-4}
+    bumped |= {"exploration_fraction": 0.5, "exploration_initial_eps": 0.5}
+    bumped |= {"exploration_final_eps": 0.1, "max_grad_norm": 3.0}
+    base = experiment_config(resolve_run(_cfg(tmp_path, algo)), tmp_path)
+    for name, value in changes.items():
+        value = bumped[name] if value is None else value
+        got = experiment_config(resolve_run(_cfg(tmp_path, algo, **{name: value})), tmp_path)
+        assert got != base, name
 
 
 @pytest.mark.parametrize("flag", [["--resume"], ["--net", "cnn"]])

@@ -28,6 +28,7 @@ __all__ = [
     "DQN_ONLY",
     "MARL_ALGOS",
     "MARL_ON_POLICY",
+    "MARL_Q_FIELDS",
     "PLANNED",
     "ROLLOUT_EPISODES",
     "LearnerSettings",
@@ -107,11 +108,28 @@ DQN_ONLY: tuple[str, ...] = (
 )
 
 
+#: The DQN's fields that BenchMARL's QMIX, VDN and IQL read too (:mod:`uavmulti.rl.marl`).
+MARL_Q_FIELDS: tuple[str, ...] = (
+    "lr",
+    "buffer_size",
+    "batch_size",
+    "learning_starts",
+    "exploration_fraction",
+    "exploration_initial_eps",
+    "exploration_final_eps",
+    "max_grad_norm",
+)
+
+
 def unused_fields(algo: str) -> tuple[str, ...]:
     """The ``TrainConfig`` fields a run of learner ``algo`` does not read (a report leaves
-    them out): PPO's for the DQN, the DQN's own for PPO."""
+    them out): PPO's for the DQN, the DQN's own for PPO, MAPPO and IPPO, both but
+    :data:`MARL_Q_FIELDS` for QMIX, VDN and IQL."""
+    ppo = tuple(f.name for f in fields(LearnerSettings) if f.name != "algo")
     if algo == "dqn":
-        return tuple(f.name for f in fields(LearnerSettings) if f.name != "algo")
+        return ppo
+    if algo in MARL_ALGOS and algo not in MARL_ON_POLICY:  # BenchMARL's Q-learners
+        return ppo + tuple(f for f in DQN_ONLY if f not in MARL_Q_FIELDS)
     return DQN_ONLY
 
 
