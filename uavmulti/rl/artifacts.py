@@ -38,6 +38,7 @@ __all__ = [
     "METADATA_FORMAT",
     "model_metadata",
     "save_model",
+    "write_model_zip",
     "read_model_metadata",
 ]
 
@@ -122,9 +123,6 @@ def export_policy(src: str | Path, dst: str | Path) -> Path:
     read through the safe loader; the metadata gains ``exported_from`` (the source's sha256).
     The same source gives the same bytes."""
     import hashlib
-    import io
-
-    import torch
 
     from .loader import load_model, load_ppo_model
     from .model_zip import MODEL_KINDS, WEIGHTS_NAME
@@ -145,6 +143,20 @@ def export_policy(src: str | Path, dst: str | Path) -> Path:
             "kept": [METADATA_NAME, kept],
         },
     }
+    return write_model_zip(dst, meta, state)
+
+
+def write_model_zip(dst: str | Path, meta: dict[str, Any], state: dict[str, Any]) -> Path:
+    """Write ``dst`` (atomically): ``uavmulti.json`` (``meta``) and ``policy.pth`` (the tensors
+    ``state``, saved with ``torch.save``), deflated, with fixed dates (the same input gives the
+    same bytes): what evaluation reads of a model."""
+    import io
+
+    import torch
+
+    from .model_zip import WEIGHTS_NAME
+
+    dst = Path(dst)
     weights = io.BytesIO()
     torch.save(state, weights)
     with atomic_path(dst, suffix=".zip") as tmp:

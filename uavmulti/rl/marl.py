@@ -28,21 +28,17 @@ probes and keeping the best weights (the final weights are the model), networks 
 from __future__ import annotations
 
 import contextlib
-import io
-import json
 import time
 import warnings
-import zipfile
 from collections.abc import Iterator
 from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
-from ..io import atomic_path, write_json
+from ..io import write_json
 from .config import TrainConfig, training_overrides
 from .learners import MARL_ON_POLICY, ppo_batch_size, ppo_rollout_steps
 from .marl_net import marl_record
-from .model_zip import METADATA_NAME, WEIGHTS_NAME
 from .training_reward import training_reward
 from .training_run import TrainingRun
 
@@ -185,8 +181,9 @@ def export_marl_model(experiment: Any, path: Path, meta: dict[str, Any]) -> Path
     """Write the experiment's shared network to ``path`` (atomically) in the project's safe
     format: ``uavmulti.json`` (``meta`` with ``marl_network``) and its tensors, named as
     :class:`~uavmulti.rl.marl_net.MarlNet` has them."""
-    import torch
     from torch import nn
+
+    from .artifacts import write_model_zip
 
     net = benchmarl_network(experiment).mlp.get_stateful_net(copy=True)
     linears = [m for m in net if isinstance(m, nn.Linear)]
@@ -194,18 +191,7 @@ def export_marl_model(experiment: Any, path: Path, meta: dict[str, Any]) -> Path
     outputs = "logits" if meta["config"]["algo"] in MARL_ON_POLICY else "q_values"
     meta = {**meta, "marl_network": marl_record(sizes, "tanh", outputs)}
     state = {f"mlp.{k}": v.detach().cpu().clone().contiguous() for k, v in net.state_dict().items()}
-    weights = io.BytesIO()
-    torch.save(state, weights)
-    with atomic_path(path, suffix=".zip") as tmp:
-        with zipfile.ZipFile(tmp, "w") as zf:
-            for name, data in (
-                (METADATA_NAME, json.dumps(meta, indent=1, default=str).encode("utf-8")),
-                (WEIGHTS_NAME, weights.getvalue()),
-            ):
-                info = zipfile.ZipInfo(name, date_time=(1980, 1, 1, 0, 0, 0))
-                info.compress_type = zipfile.ZIP_DEFLATED
-                zf.writestr(info, data)
-    return path
+    return write_model_zip(path, meta, state)
 
 
 @contextlib.contextmanager

@@ -132,6 +132,16 @@ class _EnvFactory:
             )
 
 
+def _group_entry(env: EnvBase, name: str) -> Composite:
+    """The env's observation spec with the group's entry ``name`` only (no state)."""
+    spec = env.observation_spec.clone()
+    for key in list(spec[GROUP].keys()):
+        if key != name:
+            del spec[GROUP][key]
+    del spec["state"]
+    return spec
+
+
 class UavTask(TaskClass):
     """A uavmulti scenario as a BenchMARL task. ``make``: a function giving a training env
     (:class:`CoverageParallelEnv`); ``config``: ``slots`` (episode length), ``reward_scale``,
@@ -178,20 +188,10 @@ class UavTask(TaskClass):
     def action_mask_spec(self, env: EnvBase) -> Composite | None:
         if (GROUP, "action_mask") not in env.observation_spec.keys(True, True):
             return None
-        spec = env.observation_spec.clone()
-        for key in list(spec[GROUP].keys()):
-            if key != "action_mask":
-                del spec[GROUP][key]
-        del spec["state"]
-        return spec
+        return _group_entry(env, "action_mask")
 
     def observation_spec(self, env: EnvBase) -> Composite:
-        spec = env.observation_spec.clone()
-        for key in list(spec[GROUP].keys()):
-            if key != "observation":
-                del spec[GROUP][key]
-        del spec["state"]
-        return spec
+        return _group_entry(env, "observation")
 
     def info_spec(self, env: EnvBase) -> Composite | None:
         return None
