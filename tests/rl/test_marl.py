@@ -237,3 +237,19 @@ def test_train_mappo_from_the_cli_then_evaluate_and_refuse(tmp_path: Path, capsy
     assert main([*other, "--out", str(tmp_path / "ev2.json")]) == 2
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1 and "made for scenario 'multi/k4_two_uavs'" in err, err
+
+
+@pytest.mark.slow
+def test_a_family_trains_one_team_size_and_its_model_runs_inside_the_family(
+    tmp_path: Path,
+) -> None:
+    out = tmp_path / "fam"
+    argv = ["train", "families/mixed", "--algo", "ippo", "--timesteps", "300", "--n-uavs", "2"]
+    assert main([*argv, "--n-envs", "2", "--eval-episodes", "0", "--out", str(out)]) == 0
+    meta = json.loads(zipfile.ZipFile(out / "model.zip").read("uavmulti.json"))
+    assert meta["kind"] == "uavmulti-ippo" and "family" in meta
+    pol = make_policy("learned", model=str(out / "model.zip"))
+    env = CoverageParallelEnv("paper/large_var_k4", n_uavs=2, **pol.env_overrides(None))
+    pol.reset(env, 0)  # a scenario inside the family: accepted
+    obs, _ = env.reset(seed=0)
+    assert set(pol.act(env, obs)) == set(env.agents)
