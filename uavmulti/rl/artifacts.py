@@ -38,6 +38,7 @@ __all__ = [
     "METADATA_FORMAT",
     "model_metadata",
     "save_model",
+    "write_model_zip",
     "read_model_metadata",
 ]
 
@@ -70,11 +71,11 @@ def model_metadata(
     """What a model was made for: scenario, observation mode and shape, actions, network, version
     (``env``: the run's probe env; ``base``: ``cfg.scenario`` already loaded; ``extra``: more
     fields)."""
-    space = env.observation_space(env.possible_agents[0])
+    space = env.obs_mode.space  # the observation without its action mask (BenchMARL's runs)
     # the same scenario with one more UAV (a start list fits one N only: the start does not
     # change the observation's shape, so probe from the centre)
     other = CoverageParallelEnv(env.scenario.replace(start="center"), n_uavs=env.n_uavs + 1)
-    depends = tuple(other.observation_space(other.possible_agents[0]).shape) != tuple(space.shape)
+    depends = tuple(other.obs_mode.space.shape) != tuple(space.shape)
     return {
         "format": METADATA_FORMAT,
         "kind": MODEL_KINDS[cfg.algo],
@@ -122,9 +123,6 @@ def export_policy(src: str | Path, dst: str | Path) -> Path:
     read through the safe loader; the metadata gains ``exported_from`` (the source's sha256).
     The same source gives the same bytes."""
     import hashlib
-    import io
-
-    import torch
 
     from .loader import load_model, load_ppo_model
     from .model_zip import MODEL_KINDS, WEIGHTS_NAME
@@ -145,6 +143,20 @@ def export_policy(src: str | Path, dst: str | Path) -> Path:
             "kept": [METADATA_NAME, kept],
         },
     }
+    return write_model_zip(dst, meta, state)
+
+
+def write_model_zip(dst: str | Path, meta: dict[str, Any], state: dict[str, Any]) -> Path:
+    """Write ``dst`` (atomically): ``uavmulti.json`` (``meta``) and ``policy.pth`` (the tensors
+    ``state``, saved with ``torch.save``), deflated, with fixed dates (the same input gives the
+    same bytes): what evaluation reads of a model."""
+    import io
+
+    import torch
+
+    from .model_zip import WEIGHTS_NAME
+
+    dst = Path(dst)
     weights = io.BytesIO()
     torch.save(state, weights)
     with atomic_path(dst, suffix=".zip") as tmp:

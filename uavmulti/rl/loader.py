@@ -34,6 +34,7 @@ from pathlib import Path
 from typing import Any
 
 from .model_zip import (
+    MARL_KINDS,
     MAX_METADATA_BYTES,
     MAX_MODEL_BYTES,
     MAX_NETWORK_PARAMETERS,
@@ -248,6 +249,11 @@ def declared_parameters(meta: dict[str, Any], path: Path) -> int:
     :data:`MAX_NETWORK_PARAMETERS`."""
     import gymnasium as gym
     import numpy as np
+
+    if meta["kind"] in MARL_KINDS:  # a BenchMARL model's plain MLP
+        from .marl_net import declared_marl_parameters
+
+        return declared_marl_parameters(meta, path)
 
     shape = tuple(meta["obs_shape"])
     space = gym.spaces.Box(-np.inf, np.inf, shape=shape, dtype=np.float32)
