@@ -17,7 +17,9 @@ $(STAMP): pyproject.toml
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install -q --upgrade pip
 	$(PY) -m pip install -q "$(TORCH_SPEC)" $(if $(TORCH_INDEX),--index-url "$(TORCH_INDEX)")
-	$(PY) -m pip install -q -e ".[dev,ray]"
+	# the extras may not pull another torch (BenchMARL's TorchRL would take the CUDA build)
+	echo "$(TORCH_SPEC)" > $(VENV)/torch-constraint.txt
+	$(PY) -m pip install -q -c $(VENV)/torch-constraint.txt -e ".[dev,ray,marl]"
 	touch $(STAMP)
 
 # The main job: train DQN on the default scenario beside the greedy and random baselines,
