@@ -314,6 +314,7 @@ def test_a_loose_bound_is_reported_not_optimal(monkeypatch) -> None:
     monkeypatch.setattr(
         solve_mod, "milp_solve", lambda inst, *a: (inst.n_users + 5, None, False, 0)
     )
+    monkeypatch.setattr(solve_mod, "_tighten", lambda inst, users, ub, by: (ub, by))  # no LP
     sol = solve_episode(env)
     assert sol.upper_bound == env.n_users + 5 > sol.distinct_users
     assert not sol.optimal
@@ -421,7 +422,8 @@ def test_a_plan_the_local_search_found_is_named_and_the_search_gets_the_clock(mo
     )
     env = _two_uav_env()
     sol = solve_episode(env, time_limit=1000.0)
-    assert sol.method == "beam+local/trivial" and sol.distinct_users > 0
+    # the loose stubbed bounds leave the arrival LP to prove the bound
+    assert sol.method == "beam+local/lp" and sol.distinct_users > 0
     assert clocks and all(isinstance(c, Clock) and c.left() is not None for c in clocks)
 
 

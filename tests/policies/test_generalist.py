@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import hashlib
 import json
-from dataclasses import asdict
+from dataclasses import asdict, fields
 from pathlib import Path
 
 import pytest
@@ -20,6 +20,7 @@ from uavmulti.policies import make_policy
 from uavmulti.policies.generalist import BUNDLED_MODEL, bundled_model_path
 from uavmulti.rl.config import TrainConfig
 from uavmulti.rl.device import torch_threads
+from uavmulti.rl.learners import LearnerSettings
 from uavmulti.rl.loader import read_metadata
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -56,9 +57,12 @@ def test_the_card_command_is_the_recorded_training_run() -> None:
     assert (meta["scenario"], meta["preset"], meta["seed"]) == ("families/mixed", "generalist", 0)
     recorded = meta["config"]
     learning = sorted(set(expected) - NOT_LEARNING)
-    # a setting added since the recording must keep its default (the recorded run's behaviour)
+    # the learner's fields came after the file: a DQN's, they are PPO's settings and unused
+    later = {f.name for f in fields(LearnerSettings)}
+    assert expected["algo"] == "dqn"
+    # any other setting added since the recording must keep its default (the recorded behaviour)
     defaults = asdict(TrainConfig())
-    newer = sorted(set(learning) - set(recorded))
+    newer = sorted(set(learning) - set(recorded) - later)
     assert {k: expected[k] for k in newer} == {k: defaults[k] for k in newer}
     kept = [k for k in learning if k in recorded]
     assert {k: recorded[k] for k in kept} == {k: expected[k] for k in kept}

@@ -1,4 +1,5 @@
-"""The coordinating planner: destinations for the whole team by a min-cost assignment, then
+"""The coordinating planner: destinations for the whole team, valued by the users a UAV can
+still collect there per slot spent and handed out with claims over each region's users, then
 claimed, move-by-move coverage (the ``coordinated`` policy's core,
 :class:`uavmulti.policies.coordinated.CoordinatedPolicy`).
 
@@ -6,38 +7,47 @@ Every slot it replans from the env's current state, in three steps.
 
 1. **Demand.** For every UAV state (grid node, and altitude level where there are levels) the
    number of users it would newly cover in the next slot (:class:`~.planning.PlanningView`: the
-   episode's own coverage, so the channel, the levels and moving users are the env's). The
-   *regional mass* of a state is the sum of those counts over the hover points within
-   ``region`` cells (a box, at the same level): a UAV sent there finds that much to cover
-   around it, not only under it.
-2. **Destinations.** The hover states with demand, in order of regional mass, thinned so that
-   two kept ones are at least ``spacing`` metres apart on the ground (default 2R, the diameter
-   of a UAV's footprint: two UAVs there never cover the same user), at most ``3K`` of them. UAV i
-   values destination j at ``M_j / (1 + d_ij)``: its mass discounted by the slots ``d_ij`` the
-   UAV needs to get there (the lattice's moves: ``d = (|Δhx| + |Δhy|) / 2`` in half cells, plus
-   the level difference), zero when it cannot get there before the battery ends; a destination
-   within ``region`` cells of the UAV's previous one is worth ``keep`` times more (so that a UAV
-   does not turn back and forth between two equal regions). Destinations are repeated when there
-   are fewer than K (the k-th copy worth 1/k), and
-   ``scipy.optimize.linear_sum_assignment`` gives each UAV one, maximising the total value.
+   episode's own coverage, so the channel, the levels and moving users are the env's).
+2. **Destinations.** The hover states with demand, in order of the demand within ``region``
+   cells around them (default 1), thinned so that two kept ones are at least ``spacing`` metres apart on the
+   ground (default 2R, the diameter of a UAV's footprint), at most
+   max(:data:`MIN_DESTINATIONS`, 3K) of them. Destination j's *region* is the uncovered users
+   within ``reach`` metres of it (default 300 m) and its demand points within ``reach``
+   (same level). A UAV ``d`` slots away (the lattice's moves: ``d = (|Δhx| + |Δhy|) / 2`` in
+   half cells, plus the level difference) has ``s = T − t − d + 1`` slots there before the
+   battery ends; it can collect ``g = min(unclaimed users of the region, the s best demand
+   points' counts)`` (nothing when it cannot get there in time) and needs ``w`` slots for them
+   (the fewest best points whose counts reach ``g``). Its value is the users per slot spent,
+   ``g / (d + w)^power`` (power 1 by default), times ``keep`` within ``region`` cells of the
+   UAV's previous destination. The assignment is greedy: the best (UAV, destination) pair
+   takes its destination and claims the ``g`` region users nearest it, the other values are
+   recomputed with what is left, until every UAV has one or nothing is worth anything. So two
+   UAVs share a region only when one cannot collect it before the battery ends, and a far
+   target that leaves too few slots there is dropped for a nearer one.
 3. **Moves.** UAVs decide one after another (``uav_0`` first); each treats what the earlier ones
-   claimed as covered. A UAV within ``region`` cells of its destination covers: it takes the
-   best two-slot plan of the look-ahead search (:func:`~.lookahead.search`: the most unclaimed
-   users, earlier first, then nearer the closest uncovered user) and claims the users of that
-   plan. A UAV farther away, or whose plan covers nobody, travels: of the moves that bring it
-   one slot nearer its destination, the one that covers the most unclaimed users on the way
-   (ties: the lowest action), and claims them.
+   claimed as covered. A UAV takes the best two-slot plan of the look-ahead search
+   (:func:`~.lookahead.search`: the most unclaimed users, earlier first, then nearer the closest
+   uncovered user) and claims its users when the plan covers someone and either the UAV is
+   within ``region`` cells of its destination or the plan pays at least ``detour`` (default
+   0.3) times the users per slot it expects at the destination; otherwise it travels: of the
+   moves that bring it one slot nearer its destination, the one that covers the most unclaimed
+   users on the way (ties: the lowest action), and claims them. A UAV so dwells at its
+   destination only while it still covers new users there.
 
 A UAV never idles while some user is still uncovered: every slot it covers new users or gets one
-slot nearer a destination with demand; when no user is reachable before the battery ends it
-heads for the nearest uncovered user anyway; only when every user is covered does it stay.
+slot nearer a destination; one left without a destination (nothing worth anything before the
+battery ends) heads for the nearest uncovered user anyway; only when every user is covered does
+it stay.
 
 With a capacity the counts and plans are the users the env would serve
 (:meth:`~.planning.PlanningView.serve`). The planner is privileged (it reads every user's
-position, as the look-ahead and the greedy baselines do) and draws no random numbers.
+position, as the look-ahead and the greedy baselines do) and draws no random numbers. Regions
+are taken at the users' positions of the next slot (moving users are where they are now, not
+where they will be when a UAV arrives).
 
 Cost per slot: one pass over the states' coverage words (states × ⌈N/64⌉), a box filter, the
-thinning, a K × 3K assignment and, per UAV, the look-ahead's 9 + 81 candidates.
+thinning, J × N distances for the regions, K rounds of the greedy assignment over K × J values
+and, per UAV, the look-ahead's 9 + 81 candidates.
 """
 
 from __future__ import annotations
@@ -47,19 +57,33 @@ from dataclasses import dataclass, field
 
 import numpy as np
 from scipy.ndimage import uniform_filter
-from scipy.optimize import linear_sum_assignment
 
 from .lookahead import search
 from .planning import PlanningView, unpack_users, words_of
 
-__all__ = ["CoordinatedPlanner", "Decision", "DEFAULT_KEEP", "DEFAULT_POWER", "DEFAULT_REGION"]
+__all__ = [
+    "CoordinatedPlanner",
+    "Decision",
+    "DEFAULT_DETOUR",
+    "DEFAULT_KEEP",
+    "DEFAULT_POWER",
+    "DEFAULT_REACH",
+    "DEFAULT_REGION",
+    "MIN_DESTINATIONS",
+]
 
-#: Cells around a destination that count as its region (its mass, "near it").
+#: Cells around a point whose demand orders the destinations; "near" a destination.
 DEFAULT_REGION = 1
 #: The value factor of a destination near the UAV's previous one.
 DEFAULT_KEEP = 1.0
 #: The exponent of the distance discount of a destination's value.
-DEFAULT_POWER = 2.0
+DEFAULT_POWER = 1.0
+#: Metres around a destination whose users count as its region's.
+DEFAULT_REACH = 300.0
+#: A UAV away from its destination covers on the way only where that pays this share of its rate there.
+DEFAULT_DETOUR = 0.3
+#: Destinations kept at least (else 3K).
+MIN_DESTINATIONS = 48
 #: Slots of the look-ahead plan a UAV near its destination takes.
 _HORIZON = 2
 
@@ -83,6 +107,8 @@ class CoordinatedPlanner:
     spacing: float | None = None  # metres; None: 2R
     radius: float = 0.0
     power: float = DEFAULT_POWER
+    reach: float = DEFAULT_REACH
+    detour: float = DEFAULT_DETOUR
     targets: list[int | None] = field(default_factory=list)
 
     def __post_init__(self) -> None:
@@ -94,8 +120,9 @@ class CoordinatedPlanner:
         node = states % g
         self.level = states // g
         self.hx, self.hy = node // side, node % side
-        #: hover points: corners and centres (both half coordinates of one parity)
-        self.valid = (self.hx - self.hy) % 2 == 0
+        #: hover points: corners and centres (both half coordinates of one parity), outside
+        #: the no-fly zones
+        self.valid = ((self.hx - self.hy) % 2 == 0) & ~v.forbidden
         self.ground = v.grid_xy
         if self.spacing is None:
             self.spacing = 2.0 * self.radius
@@ -127,7 +154,7 @@ class CoordinatedPlanner:
         mass[counts == 0] = 0.0
         order = np.flatnonzero(mass > 0)
         order = order[np.argsort(-mass[order], kind="stable")]
-        k_max = 3 * len(self.view.states())
+        k_max = max(MIN_DESTINATIONS, 3 * len(self.view.states()))
         picked: list[int] = []
         xy = self.ground
         sp2 = float(self.spacing) ** 2
@@ -145,27 +172,58 @@ class CoordinatedPlanner:
         return sel, mass[sel]
 
     def _assign(
-        self, states: np.ndarray, dest: np.ndarray, mass: np.ndarray, left: int
-    ) -> list[int | None]:
+        self, states: np.ndarray, dest: np.ndarray, counts: np.ndarray, free: np.ndarray, t: int
+    ) -> tuple[list[int | None], np.ndarray]:
+        """Each UAV's destination and the users per slot it expects there (module docstring)."""
         k = len(states)
+        rates = np.zeros(k)
         if dest.size == 0:
-            return [None] * k
-        copies = max(1, -(-k // dest.size))
+            return [None] * k, rates
+        v = self.view
+        left = v.slots - t
+        users = v.users(t + 1)[unpack_users(free, v.n_users)]
+        rho2 = float(self.reach) ** 2
+        dxy = self.ground[dest][:, None, :] - users[None, :, :]
+        du2 = (dxy * dxy).sum(axis=2)
+        member = du2 <= rho2  # (J, n): the users of each region
+        near = np.argsort(du2, axis=1, kind="stable")  # nearest first: the order of claims
+        # the demand points of each region, best first: what a UAV collects slot by slot
+        pts = np.flatnonzero(counts > 0)
+        pxy = self.ground[pts][None, :, :] - self.ground[dest][:, None, :]
+        inside = ((pxy * pxy).sum(axis=2) <= rho2) & (
+            self.level[pts][None, :] == self.level[dest][:, None]
+        )
+        sweep = np.where(inside, counts[pts][None, :], 0)
+        sweep = -np.sort(-sweep, axis=1)
+        prefix = np.concatenate([np.zeros((len(dest), 1)), np.cumsum(sweep, axis=1)], axis=1)
+        n_pts = inside.sum(axis=1)
         d = self.dist(states[:, None], dest[None, :])  # (K, J)
-        value = mass[None, :] / (1.0 + d) ** self.power
-        value[d > left] = 0.0
-        for i, prev in enumerate(self.targets[:k] if self.targets else []):
-            if prev is not None:
-                near = self.dist(np.int64(prev), dest) <= self.region
-                value[i, near] *= self.keep
-        if copies > 1:
-            value = np.concatenate([value / (c + 1) for c in range(copies)], axis=1)
-        rows, cols = linear_sum_assignment(value, maximize=True)
+        dwell_max = np.clip(left - d + 1, 0, None)
+        cap = np.take_along_axis(prefix, np.minimum(dwell_max, n_pts[None, :]).T, axis=1).T
+        open_ = np.ones(member.shape[1], dtype=bool)
+        todo = np.ones(k, dtype=bool)
         out: list[int | None] = [None] * k
-        for r, c in zip(rows, cols, strict=True):
-            if value[r, c] > 0:
-                out[int(r)] = int(dest[c % dest.size])
-        return out
+        prev = self.targets if len(self.targets) == k else [None] * k
+        bonus = np.ones((k, len(dest)))
+        for i, p in enumerate(prev):
+            if p is not None and self.keep != 1.0:
+                bonus[i, self.dist(np.int64(p), dest) <= self.region] = self.keep
+        for _ in range(k):
+            g = (member & open_[None, :]).sum(axis=1)  # (J,) users still unclaimed
+            gain = np.minimum(g[None, :], cap)
+            # slots to collect it: the fewest best points whose counts reach the gain
+            dwell = np.empty_like(gain)
+            for j in range(len(dest)):
+                dwell[:, j] = np.searchsorted(prefix[j], gain[:, j], side="left")
+            value = gain / (d + np.maximum(dwell, 1)) ** self.power * bonus
+            value[~todo] = -1.0
+            i, j = np.unravel_index(int(np.argmax(value)), value.shape)
+            if value[i, j] <= 0:
+                break
+            out[int(i)], rates[i], todo[i] = int(dest[j]), gain[i, j] / max(dwell[i, j], 1), False
+            mine = near[j][member[j][near[j]] & open_[near[j]]][: int(gain[i, j])]
+            open_[mine] = False
+        return out, rates
 
     def decide(self, t: int) -> list[Decision]:
         """Every UAV's action for slot ``t + 1`` (the env's ``world.t`` is ``t``)."""
@@ -174,21 +232,23 @@ class CoordinatedPlanner:
         states = np.array(v.states(), dtype=np.int64)
         free = ~words_of(v.covered(), v.words)
         counts = self._counts(free, t + 1)
-        dest, mass = self._destinations(counts)
-        targets = self._assign(states, dest, mass, left)
+        dest, _ = self._destinations(counts)
+        targets, rates = self._assign(states, dest, counts, free, t)
         claimed = np.zeros(v.words, dtype=np.uint64)
         h = min(_HORIZON, left)
         out: list[Decision] = []
         for i, s in enumerate(states.tolist()):
             target = targets[i]
-            if target is None:
+            if target is None:  # the nearest user nobody claimed, else the nearest uncovered one
                 target = self._nearest_free(s, free & ~claimed, t + 1)
+                target = self._nearest_free(s, free, t + 1) if target is None else target
             if target is None:
                 out.append(Decision(0, None, "done"))
                 continue
             avail = free & ~claimed
             plan = search(v, s, t, h, ~avail)
-            if plan.covers:
+            got = sum(plan.new_per_slot)
+            if got and (got >= self.detour * rates[i] * h or self.dist(s, target) <= self.region):
                 claimed |= words_of(plan.covers, v.words)
                 out.append(Decision(plan.actions[0], target, "cover"))
                 continue

@@ -1,13 +1,19 @@
-"""``coordinated``: the team planner that gives every UAV a destination by a min-cost assignment
-and covers with claims passed from UAV to UAV (:mod:`uavmulti.planners.coordinated`).
+"""``coordinated``: the team planner that gives every UAV a destination worth the most users per
+slot spent, with claims over each region's users, and covers with claims passed from UAV to UAV
+(:mod:`uavmulti.planners.coordinated`).
 
 **Information.** Privileged like ``lookahead``, the greedy baselines and the oracle: it reads the
 users' positions in the coming slots and the set of users covered so far from the env's state.
 It draws no random numbers: an episode depends only on its seed through the env.
 
-Options (``--set coordinated.region=3`` on the command line): ``region`` (cells around a
-destination that count as its region, 1 to 10, default 1) and ``keep`` (the value factor of a
-destination near the UAV's previous one, 1 to 10, default 1: off).
+Options (``--set coordinated.reach=500`` on the command line): ``reach`` (metres around a
+destination whose users are its region's, 0 to 5000, default 300), ``detour`` (a UAV away from
+its destination covers on the way only where that pays this share of the users per slot it
+expects there, 0 to 10, default 0.3; 0: whenever it can), ``power`` (the exponent of the slots
+spent in a destination's value, 0 to 4, default 1), ``region`` (cells around a point whose
+demand orders the destinations, and within which a UAV is near its destination, 1 to 10,
+default 1) and ``keep`` (the value factor of a destination near the UAV's previous one, 1 to
+10, default 1: off).
 """
 
 from __future__ import annotations
@@ -18,8 +24,10 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from ..planners.coordinated import (
+    DEFAULT_DETOUR,
     DEFAULT_KEEP,
     DEFAULT_POWER,
+    DEFAULT_REACH,
     DEFAULT_REGION,
     CoordinatedPlanner,
     Decision,
@@ -53,15 +61,19 @@ class CoordinatedPolicy(Policy):
         region: int = DEFAULT_REGION,
         keep: float = DEFAULT_KEEP,
         power: float = DEFAULT_POWER,
+        reach: float = DEFAULT_REACH,
+        detour: float = DEFAULT_DETOUR,
         **unknown: Any,
     ) -> None:
         if unknown:
             raise ValueError(
-                f"coordinated: unknown option {sorted(unknown)[0]!r} (known: keep, power, region)"
+                f"coordinated: unknown option {sorted(unknown)[0]!r} (known: detour, keep, power, reach, region)"
             )
         self.region = _option("region", region, 1, 10, integer=True)
         self.keep = _option("keep", keep, 1, 10, integer=False)
         self.power = _option("power", power, 0, 4, integer=False)
+        self.reach = _option("reach", reach, 0, 5000, integer=False)
+        self.detour = _option("detour", detour, 0, 10, integer=False)
         self._planner: CoordinatedPlanner | None = None
         #: The decisions behind the last :meth:`act` (one per UAV), for inspection and tests.
         self.last_decisions: list[Decision] = []
@@ -74,6 +86,8 @@ class CoordinatedPolicy(Policy):
                 region=self.region,
                 keep=self.keep,
                 power=self.power,
+                reach=self.reach,
+                detour=self.detour,
                 radius=env.rules.radius,
             )
         return p
@@ -90,7 +104,8 @@ class CoordinatedPolicy(Policy):
         if world.t >= env.slots:
             raise RuntimeError("the episode is over: call reset()")
         dec = self.last_decisions = self._episode(env).decide(world.t)
-        return {a: d.action for a, d in zip(env.agents, dec, strict=True)}
+        acts = [0 if down else d.action for d, down in zip(dec, world.landed(), strict=True)]
+        return dict(zip(env.agents, acts, strict=True))  # a landed UAV (uavs.energy) stays
 
     def describe(self) -> dict[str, Any]:
         return {
@@ -98,5 +113,7 @@ class CoordinatedPolicy(Policy):
             "region": self.region,
             "keep": self.keep,
             "power": self.power,
+            "reach": self.reach,
+            "detour": self.detour,
             "planning": "assignment, then sequential claims",
         }

@@ -34,11 +34,13 @@ from pathlib import Path
 from typing import Any
 
 from .model_zip import (
+    MARL_KINDS,
     MAX_METADATA_BYTES,
     MAX_MODEL_BYTES,
     MAX_NETWORK_PARAMETERS,
     METADATA_FORMAT,
     METADATA_NAME,
+    MODEL_KINDS,
     MODEL_MEMBERS,
     WEIGHTS_NAME,
     ModelFileError,
@@ -51,6 +53,8 @@ __all__ = [
     "ModelFileError",
     "LoadedModel",
     "load_model",
+    "LoadedPPO",
+    "load_ppo_model",
     "read_metadata",
     "MAX_MODEL_BYTES",
     "MAX_METADATA_BYTES",
@@ -105,8 +109,8 @@ def _check_metadata(meta: Any, path: Path) -> dict[str, Any]:
 
     if not isinstance(meta, dict):
         raise fail(path, f"{METADATA_NAME}: expected a JSON object, got {type(meta).__name__}")
-    if meta.get("kind") != "uavmulti-dqn":
-        raise bad("kind", "'uavmulti-dqn'")
+    if meta.get("kind") not in MODEL_KINDS.values():
+        raise bad("kind", " or ".join(repr(k) for k in MODEL_KINDS.values()))
     if not _int(meta.get("format"), 1, METADATA_FORMAT):
         raise bad("format", f"a layout version from 1 to {METADATA_FORMAT}")
     if not isinstance(meta.get("scenario"), str) or not meta["scenario"]:
@@ -246,6 +250,11 @@ def declared_parameters(meta: dict[str, Any], path: Path) -> int:
     import gymnasium as gym
     import numpy as np
 
+    if meta["kind"] in MARL_KINDS:  # a BenchMARL model's plain MLP
+        from .marl_net import declared_marl_parameters
+
+        return declared_marl_parameters(meta, path)
+
     shape = tuple(meta["obs_shape"])
     space = gym.spaces.Box(-np.inf, np.inf, shape=shape, dtype=np.float32)
     pkw = _policy_kwargs(meta, space, path)
@@ -256,8 +265,12 @@ def declared_parameters(meta: dict[str, Any], path: Path) -> int:
         raise fail(
             path, f"{METADATA_NAME}: network.extractor_kwargs: sizes of an unexpected form"
         ) from None
-    sizes = [features, *pkw["net_arch"], meta["n_actions"]]
-    head = sum(_linear(a, b) for a, b in zip(sizes, sizes[1:], strict=False))
+    # a DQN's Q-head; a PPO model's actor and critic heads
+    outputs = [meta["n_actions"]] + ([1] if meta["kind"] == MODEL_KINDS["ppo"] else [])
+    head = 0
+    for out in outputs:
+        sizes = [features, *pkw["net_arch"], out]
+        head += sum(_linear(a, b) for a, b in zip(sizes, sizes[1:], strict=False))
     total = extractor + head
     if total > MAX_NETWORK_PARAMETERS:
         network = meta.get("network") or {}
@@ -340,42 +353,47 @@ def _load_tensors(raw: bytes, path: Path) -> dict[str, Any]:
     return state
 
 
+def _check_tensors(
+    tensors: dict[str, Any], net: Any, path: Path, prefix: str, network: str
+) -> None:
+    """``tensors`` (named as in ``net``'s state dict) have exactly ``net``'s names, shapes and
+    dtypes, and finite values; the errors name a tensor as ``prefix + name`` and the network
+    as ``network``."""
+    import torch
+
+    expected = {k: (tuple(v.shape), v.dtype) for k, v in net.state_dict().items()}
+    for what, names in (
+        ("no tensor", set(expected) - set(tensors)),
+        ("unexpected tensor", set(tensors) - set(expected)),
+    ):
+        if names:
+            raise fail(path, f"{WEIGHTS_NAME}: {what} {prefix}{min(names)} (not {network})")
+    for key, (shape, dtype) in expected.items():
+        got = tensors[key]
+        if tuple(got.shape) != shape or got.dtype != dtype:
+            raise fail(
+                path,
+                f"{WEIGHTS_NAME}: {prefix}{key} has shape {tuple(got.shape)} {got.dtype}, "
+                f"{network} needs {shape} {dtype}",
+            )
+        if not bool(torch.isfinite(got).all()):
+            raise fail(path, f"{WEIGHTS_NAME}: {prefix}{key} holds NaN or infinite values")
+
+
 def _match(state: dict[str, Any], q_net: Any, path: Path) -> dict[str, Any]:
     """The ``q_net.*`` tensors of ``state``, checked against the network's names, shapes, dtypes.
 
     ``q_net_target.*`` (SB3 saves the target network too) must be absent or mirror ``q_net``."""
-    import torch
-
-    expected = {k: (tuple(v.shape), v.dtype) for k, v in q_net.state_dict().items()}
     groups: dict[str, dict[str, Any]] = {"q_net": {}, "q_net_target": {}}
     for key, value in state.items():
         head, _, rest = key.partition(".")
         if head not in groups or not rest:
             raise fail(path, f"{WEIGHTS_NAME}: unexpected tensor {key!r}")
         groups[head][rest] = value
+    network = f"the recorded network {_net_desc(q_net)}"
     for head, tensors in groups.items():
-        if head == "q_net_target" and not tensors:
-            continue
-        for what, names in (
-            ("no tensor", set(expected) - set(tensors)),
-            ("unexpected tensor", set(tensors) - set(expected)),
-        ):
-            if names:
-                raise fail(
-                    path,
-                    f"{WEIGHTS_NAME}: {what} {head}.{min(names)} (not the recorded network "
-                    f"{_net_desc(q_net)})",
-                )
-        for key, (shape, dtype) in expected.items():
-            got = tensors[key]
-            if tuple(got.shape) != shape or got.dtype != dtype:
-                raise fail(
-                    path,
-                    f"{WEIGHTS_NAME}: {head}.{key} has shape {tuple(got.shape)} {got.dtype}, the "
-                    f"recorded network {_net_desc(q_net)} needs {shape} {dtype}",
-                )
-            if not bool(torch.isfinite(got).all()):
-                raise fail(path, f"{WEIGHTS_NAME}: {head}.{key} holds NaN or infinite values")
+        if head != "q_net_target" or tensors:
+            _check_tensors(tensors, q_net, path, f"{head}.", network)
     return groups["q_net"]
 
 
@@ -392,12 +410,84 @@ def load_model(path: str | Path) -> LoadedModel:
     process's global state (torch threads, random generators) alone.
     """
     path = Path(path)
+    why = "not a DQN (evaluate it with --policy learned)"
+    meta, q_net = _load_network(path, "dqn", why, _build_q_net, _match)
+    return LoadedModel(path=path, meta=meta, q_net=q_net)
+
+
+def _load_network(
+    path: Path, learner: str, refusal: str, build: Any, match: Any
+) -> tuple[dict[str, Any], Any]:
+    """``(metadata, network)`` of model ``path`` of ``learner``'s kind (else ``refusal``): the
+    network ``build(meta, path)`` makes on the meta device, filled on the CPU with the tensors
+    ``match(state, net, path)`` accepts, in eval mode."""
     with open_model_zip(path) as zf:
         meta = _parse_metadata(read_member(zf, METADATA_NAME, path), path)
         raw = read_member(zf, WEIGHTS_NAME, path)
-    q_net = _build_q_net(meta, path)
-    tensors = _match(_load_tensors(raw, path), q_net, path)
-    q_net = q_net.to_empty(device="cpu")
-    q_net.load_state_dict(tensors, strict=True)
-    q_net.train(False)
-    return LoadedModel(path=path, meta=meta, q_net=q_net)
+    if meta["kind"] != MODEL_KINDS[learner]:
+        raise fail(path, f"a {meta['kind']} model, {refusal}")
+    net = build(meta, path)
+    tensors = match(_load_tensors(raw, path), net, path)
+    net = net.to_empty(device="cpu")
+    net.load_state_dict(tensors, strict=True)
+    net.train(False)
+    return meta, net
+
+
+# ---------------------------------------------------------------------------------- PPO
+
+
+@dataclass(frozen=True)
+class LoadedPPO:
+    """A PPO model read by :func:`load_ppo_model`: its metadata and its actor-critic (eval mode)."""
+
+    path: Path
+    meta: dict[str, Any]
+    net: Any
+    """:class:`uavmulti.rl.ppo.ActorCritic`: observations -> action logits (``net.value``: values)."""
+
+
+#: Copies of the feature extractor that SB3's PPO policy saves beside ``features_extractor``.
+_EXTRACTOR_COPIES = ("pi_features_extractor", "vf_features_extractor")
+
+
+def _build_actor_critic(meta: dict[str, Any], path: Path) -> Any:
+    """The recorded actor-critic on torch's ``meta`` device (shapes only, no memory, no RNG)."""
+    import gymnasium as gym
+    import numpy as np
+    import torch
+
+    from .ppo import build_actor_critic
+
+    space = gym.spaces.Box(-np.inf, np.inf, shape=tuple(meta["obs_shape"]), dtype=np.float32)
+    pkw = _policy_kwargs(meta, space, path)
+    try:
+        with torch.device("meta"):
+            extractor = pkw["features_extractor_class"](
+                space, **pkw.get("features_extractor_kwargs", {})
+            )
+            return build_actor_critic(extractor, pkw["net_arch"], meta["n_actions"], "meta")
+    except (ValueError, TypeError, RuntimeError) as exc:
+        raise fail(path, f"cannot build its network {meta['net']!r} ({exc})") from None
+
+
+def _match_ppo(state: dict[str, Any], net: Any, path: Path) -> dict[str, Any]:
+    """The tensors of ``state`` the actor-critic takes, checked against its names, shapes and
+    dtypes; SB3's copies of the extractor must be absent or equal to ``features_extractor``."""
+    import torch
+
+    own = {k: v for k, v in state.items() if k.partition(".")[0] not in _EXTRACTOR_COPIES}
+    _check_tensors(own, net, path, "", "the recorded network")
+    for key in sorted(set(state) - set(own)):
+        twin = "features_extractor." + key.partition(".")[2]
+        if twin not in own or not torch.equal(state[key], own[twin]):
+            raise fail(path, f"{WEIGHTS_NAME}: {key} is not a copy of {twin}")
+    return own
+
+
+def load_ppo_model(path: str | Path) -> LoadedPPO:
+    """Read PPO model ``path`` safely (as :func:`load_model` reads a DQN): its metadata and its
+    actor-critic (CPU, eval mode); a one-line :class:`ModelFileError` otherwise."""
+    path = Path(path)
+    meta, net = _load_network(path, "ppo", "not a PPO one", _build_actor_critic, _match_ppo)
+    return LoadedPPO(path=path, meta=meta, net=net)

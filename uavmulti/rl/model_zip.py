@@ -22,13 +22,17 @@ import zlib
 from collections import Counter
 from pathlib import Path
 
+from .learners import MARL_ALGOS
+
 __all__ = [
     "METADATA_NAME",
     "METADATA_FORMAT",
     "ModelFileError",
     "MAX_MODEL_BYTES",
     "MAX_METADATA_BYTES",
+    "MARL_KINDS",
     "MAX_NETWORK_PARAMETERS",
+    "MODEL_KINDS",
     "MODEL_MEMBERS",
     "WEIGHTS_NAME",
     "fail",
@@ -38,6 +42,14 @@ __all__ = [
 
 #: Name of the metadata file inside a model zip (written by :mod:`uavmulti.rl.artifacts`).
 METADATA_NAME = "uavmulti.json"
+#: The metadata's ``kind`` of a model by the learner that trained it (``TrainConfig.algo``).
+MODEL_KINDS = {"dqn": "uavmulti-dqn", "ppo": "uavmulti-ppo"} | {
+    # BenchMARL's learners (:mod:`uavmulti.rl.marl`): one shared network, ``marl_network``
+    algo: f"uavmulti-{algo}"
+    for algo in MARL_ALGOS
+}
+#: The kinds of BenchMARL's learners' models (:mod:`uavmulti.rl.marl_loader`).
+MARL_KINDS = frozenset(MODEL_KINDS[a] for a in MARL_ALGOS)
 #: Version of the metadata layout (fields added later are optional: a reader must not need them).
 METADATA_FORMAT = 1
 #: Largest model file, largest decompressed member, largest sum of decompressed members.
