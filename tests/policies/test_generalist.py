@@ -18,6 +18,7 @@ from uavmulti import load_scenario, parallel_env
 from uavmulti.analysis.evaluation import evaluate
 from uavmulti.policies import make_policy
 from uavmulti.policies.generalist import BUNDLED_MODEL, bundled_model_path
+from uavmulti.rl.config import TrainConfig
 from uavmulti.rl.device import torch_threads
 from uavmulti.rl.learners import LearnerSettings
 from uavmulti.rl.loader import read_metadata
@@ -58,10 +59,13 @@ def test_the_card_command_is_the_recorded_training_run() -> None:
     learning = sorted(set(expected) - NOT_LEARNING)
     # the learner's fields came after the file: a DQN's, they are PPO's settings and unused
     later = {f.name for f in fields(LearnerSettings)}
-    assert expected["algo"] == "dqn" and set(learning) - set(recorded) <= later
-    learning = [k for k in learning if k in recorded]
-    assert set(learning) >= set(expected) - NOT_LEARNING - later
-    assert {k: recorded[k] for k in learning} == {k: expected[k] for k in learning}
+    assert expected["algo"] == "dqn"
+    # any other setting added since the recording must keep its default (the recorded behaviour)
+    defaults = asdict(TrainConfig())
+    newer = sorted(set(learning) - set(recorded) - later)
+    assert {k: expected[k] for k in newer} == {k: defaults[k] for k in newer}
+    kept = [k for k in learning if k in recorded]
+    assert {k: recorded[k] for k in kept} == {k: expected[k] for k in kept}
 
 
 def test_the_card_documents_the_bundled_file() -> None:

@@ -1,8 +1,10 @@
-"""Demonstrations from the look-ahead planner, for a DQN that learns from them first (DQfD).
+"""Demonstrations from a planner, for a DQN that learns from them first (DQfD).
 
-The ``generalist`` preset does not start from random weights: it first collects episodes of the
-``lookahead`` planner (h = ``demo_horizon``, :mod:`uavmulti.planners.lookahead`) on the training
-scenario or family, for every team size the run will see, and pre-trains the Q-network on them
+The ``generalist`` preset does not start from random weights: it first collects episodes of a
+planner — ``demo_expert``: the ``lookahead`` planner (h = ``demo_horizon``,
+:mod:`uavmulti.planners.lookahead`) or the ``coordinated`` team planner
+(:mod:`uavmulti.planners.coordinated`) — on the training scenario or family, for every team size
+the run's env copies have, and pre-trains the Q-network on them
 (:meth:`uavmulti.rl.dqn.UavDQN.pretrain`); during the DQN's own training a minibatch of
 demonstrations joins every gradient step. This is Hester et al.'s *Deep Q-learning from
 Demonstrations* (AAAI 2018) without its prioritised replay: the loss on a demonstration is the
@@ -12,19 +14,22 @@ n-step double-Q TD error plus a large-margin term,
 
 which pushes the planner's action a_E at least ``m`` above every other action.
 
-**What is collected.** Team size K in ``teams``, episode e = 0 .. ``episodes`` − 1: the scenario
+**What is collected.** Team size K in ``teams``, episode e = 0 .. ``episodes`` − 1 (with a
+budget of ``transitions`` rows per team size: no more episodes once it is reached): the scenario
 (a family draws one) and users of seed :func:`demo_seed` (far from the training copies', the
 probes' and the evaluation's seeds). Every UAV's observation, the planner's action a_E, the action
 carried out and the training reward (the run's training env: its reward overrides and scale).
-Odd episodes carry out a uniform random action instead of a_E with probability ``noise`` per UAV
-and slot (a generator seeded by ``(seed, K)``), so the demonstrations also show the planner's
-choice from states it would not reach itself; the label stays a_E. Per UAV and slot the n-step
-return ``R = Σ_{i<k} γ^i r_{t+i}`` (k = min(n, slots left)), the row of the observation k slots
-later and ``γ^k`` (0 where the episode ended within the n slots).
+The actions carried out are the planner's, or in a DAgger round the learner's (``actor``); odd
+episodes replace each by a uniform random action with probability ``noise`` per UAV and slot (a
+generator seeded by ``(seed, K)``), so the demonstrations also show the planner's choice from
+states it would not reach itself; the label stays a_E. Per UAV and slot the n-step return
+``R = Σ_{i<k} γ^i r_{t+i}`` (k = min(n, slots left)), the row of the observation k slots later
+and ``γ^k`` (0 where the episode ended within the n slots).
 
-Collection is deterministic: the same arguments give the same arrays (a resumed run collects them
-again instead of storing them). Memory: ``M × F × 4`` bytes for M transitions of F floats (the
-demand observation: 733 floats, ≈ 2.9 kB a transition).
+Collection is deterministic: the same arguments give the same arrays (a run keeps them in its
+folder for a resume, :mod:`uavmulti.rl.demo_store`). Memory: ``M × F × 4`` bytes for M
+transitions of F floats (the demand observation: 733 floats, ≈ 2.9 kB a transition;
+``demand_pyramid``: 1,017 floats, ≈ 4.1 kB).
 """
 
 from __future__ import annotations
@@ -36,13 +41,15 @@ from typing import Any
 import numpy as np
 
 from ..envs.coverage import CoverageParallelEnv
+from ..planners.coordinated import CoordinatedPlanner
 from ..planners.lookahead import check_horizon, plan_team
 from ..planners.planning import PlanningView
-from .config import TrainConfig, training_overrides
+from .config import TrainConfig, check_demo_expert, training_overrides
 from .training_reward import training_reward
 
 __all__ = [
     "DEMO_SEED_BASE",
+    "DEMO_SEED_BASE_LARGE",
     "Demonstrations",
     "collect_demonstrations",
     "demo_seed",
@@ -55,10 +62,32 @@ __all__ = [
 DEMO_SEED_BASE = 1_000_000_000
 
 
+#: Demonstration episode seeds of teams of 10 or more UAVs start here.
+DEMO_SEED_BASE_LARGE = 1_000_000_000_000
+
+
 def demo_seed(seed: int, team: int, episode: int) -> int:
     """The episode seed of demonstration ``episode`` with ``team`` UAVs in a run of ``seed``:
-    ``1e9 + 1e7 · seed + 1e6 · team + episode`` (episode < 1e6, team < 10)."""
-    return DEMO_SEED_BASE + 10_000_000 * int(seed) + 1_000_000 * int(team) + int(episode)
+    ``1e9 + 1e7 · seed + 1e6 · team + episode`` for a team of fewer than 10 UAVs, else
+    ``1e12 + 1e9 · seed + 1e6 · team + episode`` (team < 1000; episode < 1e6 in both)."""
+    if int(team) < 10:
+        return DEMO_SEED_BASE + 10_000_000 * int(seed) + 1_000_000 * int(team) + int(episode)
+    return DEMO_SEED_BASE_LARGE + 1_000_000_000 * int(seed) + 1_000_000 * int(team) + int(episode)
+
+
+def _expert(env: CoverageParallelEnv, name: str, horizon: int) -> Callable[[], np.ndarray]:
+    """The planner ``name`` for the episode ``env`` has just been reset to: a function giving
+    every live UAV's action for the coming slot (``uav_0`` first)."""
+    view = PlanningView(env)
+    if name == "coordinated":
+        planner = CoordinatedPlanner(view, radius=env.rules.radius)
+
+        def coordinated() -> np.ndarray:
+            assert env.world is not None
+            return np.array([d.action for d in planner.decide(env.world.t)])
+
+        return coordinated
+    return lambda: np.array([p.actions[0] for p in plan_team(env, view, horizon)])
 
 
 @dataclass(frozen=True)
@@ -126,16 +155,26 @@ def collect_demonstrations(
     progress: Callable[[int], None] | None = None,
     actor: Callable[[np.ndarray], np.ndarray] | None = None,
     first_episode: int = 0,
+    expert: str = "lookahead",
+    transitions: int = 0,
 ) -> Demonstrations:
-    """Run the look-ahead planner ``episodes`` times per team size in ``teams`` and return the
+    """Run the planner ``expert`` ``episodes`` times per team size in ``teams`` and return the
     transitions (see the module docstring). ``overrides``: the training env's scenario overrides;
     ``reward_scale`` multiplies its rewards (the vector env's scale). ``progress(k)`` is called
     after each episode with the episodes done so far.
 
     ``actor`` (DAgger): the actions carried out are ``actor(obs)`` for the (K, F) observations
     (the learner's) instead of the planner's, which stay the labels; ``first_episode``: episode
-    indices (and seeds) start there, so that rounds draw other episodes."""
+    indices (and seeds) start there, so that rounds draw other episodes.
+
+    ``expert``: the planner whose actions are the labels (:data:`~uavmulti.rl.config.DEMO_EXPERTS`: ``lookahead`` with
+    h = ``horizon``, or ``coordinated`` with its default options). ``transitions`` > 0: per team
+    size, no more episodes once that many rows are collected (at most ``episodes`` episodes;
+    a budget in rows for a family whose teams and episodes are large)."""
     horizon = check_horizon(horizon)
+    expert_name = check_demo_expert(expert)
+    if transitions < 0:
+        raise ValueError(f"demo_transitions: expected a number >= 0, got {transitions}")
     if episodes < 1:
         raise ValueError(f"demo_episodes: expected a positive number, got {episodes}")
     if not 0 <= noise <= 1:
@@ -153,21 +192,24 @@ def collect_demonstrations(
         env = CoverageParallelEnv(scenario, n_uavs=int(team), **(overrides or {}))
         n_act = env.action_space(env.possible_agents[0]).n
         rng = np.random.default_rng([int(seed), int(team)])
+        team_rows = 0
         for e in range(first_episode, first_episode + episodes):
+            if transitions and team_rows >= transitions:
+                break
             obs, _ = env.reset(seed=demo_seed(seed, int(team), e))
-            view = PlanningView(env)
+            label = _expert(env, expert_name, horizon)
             eps = noise if e % 2 else 0.0
             ep_obs: list[np.ndarray] = []
             ep_rew: list[np.ndarray] = []
             while env.agents:
                 agents = list(env.agents)
-                expert = np.array([p.actions[0] for p in plan_team(env, view, horizon)])
+                expert = label()
                 stacked = np.stack([obs[a] for a in agents])
                 acted = expert.copy() if actor is None else np.asarray(actor(stacked))
                 if eps > 0:
                     flip = rng.random(len(agents)) < eps
                     draws = rng.integers(0, n_act, size=len(agents))
-                    acted = np.where(flip, draws, expert)
+                    acted = np.where(flip, draws, acted)
                 ep_obs.append(stacked)
                 act_rows.append(acted.astype(np.int64))
                 exp_rows.append(expert.astype(np.int64))
@@ -179,6 +221,7 @@ def collect_demonstrations(
             nxt_rows.append(nxt)
             disc_rows.append(disc)
             offset += ret.shape[0]
+            team_rows += ret.shape[0]
             if eps == 0 and actor is None:
                 assert env.world is not None
                 clean_users.append(int(env.world.distinct_users))
@@ -218,7 +261,7 @@ def demonstrations_for(
     round_: int = 0,
 ) -> Demonstrations | None:
     """The demonstrations a run of ``cfg`` learns from (None without ``demo_episodes``): the
-    planner on the training env (its reward overrides and scale, the run's γ and n) for every
+    planner ``cfg.demo_expert`` on the training env (its reward overrides and scale, the run's γ and n) for every
     team size in ``teams`` (:attr:`uavmulti.rl.training_run.TrainingRun.demo_teams`); DAgger round ``round_`` ≥ 1 with the
     learner's ``actor`` flying (episodes ``round_ · demo_episodes`` on)."""
     if not cfg.demo_episodes:
@@ -236,4 +279,6 @@ def demonstrations_for(
         reward_scale=training_reward(cfg.reward).scale,
         actor=actor,
         first_episode=round_ * cfg.demo_episodes,
+        expert=cfg.demo_expert,
+        transitions=cfg.demo_transitions,
     )

@@ -105,6 +105,8 @@ DQN_ONLY: tuple[str, ...] = (
     "demo_batch",
     "demo_margin",
     "demo_weight",
+    "demo_expert",
+    "demo_transitions",
 )
 
 

@@ -1,19 +1,22 @@
-"""Learning from the look-ahead planner before the DQN's own training: demonstrations,
-pre-training and DAgger rounds (:mod:`uavmulti.rl.demonstrations` collects, this module runs
-the steps in order and reports them).
+"""Learning from a planner before the DQN's own training: demonstrations, pre-training and
+DAgger rounds (:mod:`uavmulti.rl.demonstrations` collects, this module runs the steps in order
+and reports them).
 
-1. Collect ``demo_episodes`` planner episodes per team size; the model keeps them
-   (:meth:`~uavmulti.rl.dqn.UavDQN.use_demonstrations`) for every later gradient step.
+1. Collect ``demo_episodes`` planner episodes per team size (``demo_expert``'s labels); the
+   model keeps them (:meth:`~uavmulti.rl.dqn.UavDQN.use_demonstrations`) for every later
+   gradient step.
 2. Pre-train ``pretrain_steps`` gradient steps on them alone.
 3. ``dagger_rounds`` times: the pre-trained network flies ``demo_episodes`` more episodes per team
-   size (every other one with the ε noise), the planner labels every state it visits (Ross et
-   al.'s DAgger, AISTATS 2011: the learner's own mistakes become training states), the rows join
-   the demonstrations, and ``pretrain_steps`` more steps run on all of them.
+   size (every other one with the ε noise on its own actions), the planner labels every state it
+   visits (Ross et al.'s DAgger, AISTATS 2011: the learner's own mistakes become training
+   states), the rows join the demonstrations, and ``pretrain_steps`` more steps run on all of
+   them.
 
 Everything is deterministic for a given configuration and seed. A resumed run needs the same
-demonstrations but not the weights (its checkpoint has them): without DAgger it collects them
-again; with DAgger the rounds depend on the pre-trained weights, so it replays steps 1–3 on a
-scratch model built from the same seed (:func:`demonstrations_of_a_resumed_run`).
+demonstrations but not the weights (its checkpoint has them): it reads them from its folder
+(:mod:`uavmulti.rl.demo_store`); where it cannot, without DAgger it collects them again; with
+DAgger the rounds depend on the pre-trained weights, so it replays steps 1–3 on a scratch model
+built from the same seed (:func:`demonstrations_of_a_resumed_run`).
 """
 
 from __future__ import annotations
@@ -61,12 +64,12 @@ def _collected(cfg: TrainConfig, teams: list[int]) -> tuple[Demonstrations, dict
     demos = demonstrations_for(cfg, teams)
     if demos is None:
         return None
-    info: dict[str, Any] = {
-        "planner": f"lookahead h={cfg.demo_horizon}",
-        "planner_users": round(demos.users, 3),
-    }
+    planner = (
+        f"lookahead h={cfg.demo_horizon}" if cfg.demo_expert == "lookahead" else cfg.demo_expert
+    )
+    info: dict[str, Any] = {"planner": planner, "planner_users": round(demos.users, 3)}
     _say(
-        f"demonstrations: {demos.episodes} episodes of lookahead h={cfg.demo_horizon}, "
+        f"demonstrations: {demos.episodes} episodes of {planner}, "
         f"{len(demos)} transitions, {demos.users:.1f} users per clean episode "
         f"({time.perf_counter() - t0:.0f} s)"
     )
@@ -117,7 +120,8 @@ def demonstrations_of_a_resumed_run(
     its pre-trained weights)."""
     if cfg.dagger_rounds:
         model = scratch()
-        return model.demos, learn_from_demonstrations(cfg, model, teams)
+        info = learn_from_demonstrations(cfg, model, teams)  # first: it sets model.demos
+        return model.demos, info
     t0 = time.perf_counter()
     collected = _collected(cfg, teams)
     if collected is None:

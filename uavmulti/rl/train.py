@@ -14,15 +14,16 @@ scenario as it is. ``cfg.device`` picks the torch device (:mod:`uavmulti.rl.devi
 
 A run folder (``runs/<scenario>__<algo>-<net>__<seed>/`` or ``out``) gets ``model.zip`` (with
 ``uavmulti.json``, see :mod:`uavmulti.rl.artifacts`), ``checkpoints/``
-(:mod:`uavmulti.rl.checkpoints`), ``learning_curve.csv``, ``train_info.json`` and ``tb/``
-(TensorBoard, when installed). :func:`train_run` does not evaluate: its caller writes the figures
+(:mod:`uavmulti.rl.checkpoints`), ``learning_curve.csv``, ``train_info.json``, ``tb/``
+(TensorBoard, when installed) and, for a run that learns from a planner, ``demonstrations.npz``
+(:mod:`uavmulti.rl.demo_store`: what a resume reads instead of planning again). :func:`train_run` does not evaluate: its caller writes the figures
 and the report (``uavmulti train`` and the ``train/`` scripts call
 :func:`uavmulti.cli.train_args.train_and_report`).
 
 A run is resolved once (:func:`uavmulti.rl.training_run.resolve_run`: scenario, team sizes,
 budget, device, folder, probe envs) and then goes through four phases that read it: resume (the
-checkpoint, or the end of a finished run), demonstrations (collected, pre-trained on, or rebuilt
-for a resumed run), learning (SB3's loop under the Ctrl-C handler) and finishing (the last probe,
+checkpoint, or the end of a finished run), demonstrations (collected, pre-trained on and kept in
+the folder, or read back by a resumed run), learning (SB3's loop under the Ctrl-C handler) and finishing (the last probe,
 the kept weights, ``model.zip``, the curve, ``train_info.json``).
 
 Ctrl-C during training stops at the end of the current episode with a checkpoint (a second
@@ -58,6 +59,13 @@ from . import checkpoints
 from .artifacts import model_metadata, read_model_metadata, save_model
 from .callbacks import RunCallback, StopTraining, write_curve
 from .config import TrainConfig, training_overrides
+from .demo_store import (
+    DEMOS_NAME,
+    DemonstrationFileError,
+    load_demonstrations,
+    save_demonstrations,
+)
+from .demonstrations import Demonstrations
 from .device import torch_threads
 from .dqn import UavDQN, new_dqn
 from .learners import MARL_ALGOS
@@ -310,7 +318,12 @@ def _model_and_demonstrations(
     cfg = run.cfg
     demos, info = None, None
     if state and cfg.demo_episodes:
-        demos, info = demonstrations_of_a_resumed_run(cfg, run.demo_teams, lambda: _scratch(run))
+        demos, info = _stored_demonstrations(run)
+        if demos is None:
+            demos, info = demonstrations_of_a_resumed_run(
+                cfg, run.demo_teams, lambda: _scratch(run)
+            )
+            _store_demonstrations(run, demos, info)
     model, venv = build_model(
         run, checkpoint=state or None, tensorboard_log=_tensorboard_folder(run)
     )
@@ -325,6 +338,30 @@ def _model_and_demonstrations(
     elif not state and cfg.algo == "dqn":
         info = learn_from_demonstrations(cfg, model, run.demo_teams)
     return model, venv, info
+
+
+def _stored_demonstrations(
+    run: TrainingRun,
+) -> tuple[Demonstrations | None, dict[str, Any] | None]:
+    """The demonstrations a resumed run kept in its folder (:mod:`uavmulti.rl.demo_store`), or
+    ``(None, None)``: no file, or one it cannot use (said in one line: they are collected again)."""
+    try:
+        stored = load_demonstrations(run.folder, run.cfg)
+    except DemonstrationFileError as exc:
+        print(f"resume: {exc}; collecting the demonstrations again", file=sys.stderr)
+        return None, None
+    if stored is None:
+        return None, None
+    print(f"resume: demonstrations read from {run.folder / DEMOS_NAME}", file=sys.stderr)
+    return stored
+
+
+def _store_demonstrations(
+    run: TrainingRun, demos: Demonstrations | None, info: dict[str, Any] | None
+) -> None:
+    """Keep the demonstrations just collected in the run folder, for a resume."""
+    if demos is not None:
+        save_demonstrations(run.folder, demos, info, run.cfg)
 
 
 def _scratch(run: TrainingRun) -> UavDQN:
@@ -437,6 +474,8 @@ def _phases(run: TrainingRun) -> TrainOutcome:
     meta = model_metadata(cfg, run.env, base=run.scenario, train_device=run.device)
     model, venv, demo_info = _model_and_demonstrations(run, state)
     folder.mkdir(parents=True, exist_ok=True)  # all checked and built: the folder is used now
+    if not state and isinstance(model, UavDQN):
+        _store_demonstrations(run, model.demos, demo_info)
     cb = RunCallback(
         cfg,
         state,
