@@ -100,7 +100,7 @@ class TrainArgs:
     algo: str = field(default=_BASE.algo, metadata={"help_values": lambda: _ALGO_HELP})
     """learner, one network shared by every UAV: {done} ({planned}: not available yet, refused)"""
     preset: str = field(default=_BASE.preset, metadata={"choices": sorted(PRESETS), **_QUOTES})
-    """hyperparameter preset: default (ours, measured), paper (the paper's CNN, lr {paper.lr:g}, {paper.episodes} episodes) or generalist (an informed DQN on the {generalist.obs} observation that learns from the look-ahead planner first: {generalist.demo_episodes} planner episodes per team size, {generalist.pretrain_steps:,} pre-training steps, {generalist.dagger_rounds} DAgger rounds; then {generalist.timesteps:,} transitions on every team size of a family)"""
+    """hyperparameter preset: default (ours, measured), paper (the paper's CNN, lr {paper.lr:g}, {paper.episodes} episodes) or generalist (an informed DQN on the {generalist.obs} observation that learns from a planner first — the look-ahead, or the coordinated planner on a family whose lattice varies (docs/generalist.md): {generalist.demo_episodes} planner episodes per team size, {generalist.pretrain_steps:,} pre-training steps, {generalist.dagger_rounds} DAgger rounds; then {generalist.timesteps:,} transitions on every team size of a family)"""
     net: str | None = field(default=None, metadata={"choices": NET_CHOICES, **_QUOTES})
     """network: mlp, cnn (the paper's), rnn (GRU over the history) or map (CNN over map grids); default: the preset's, {by.net}"""
     episodes: int | None = field(default=None, metadata={"type": positive_int, **_QUOTES})
@@ -132,7 +132,7 @@ class TrainArgs:
     progress: bool = _BASE.progress
     """report progress on stderr: a bar on a terminal, plain lines in a pipe or a log"""
     demo_episodes: int | None = field(default=None, metadata={"type": non_negative_int, **_QUOTES})
-    """look-ahead planner episodes per team size to learn from first (0: none; default: the preset's, {by.demo_episodes})"""
+    """planner (demo_expert) episodes per team size to learn from first (0: none; default: the preset's, {by.demo_episodes})"""
     pretrain_steps: int | None = field(default=None, metadata={"type": non_negative_int, **_QUOTES})
     """gradient steps on the demonstrations alone before the DQN's own training, and again after each DAgger round (default: the preset's, {by.pretrain_steps})"""
     device: str = field(default=_BASE.device, metadata={"choices": list(DEVICES)})
