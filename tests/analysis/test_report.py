@@ -204,3 +204,16 @@ def test_one_scenario_report_counts_in_the_singular_for_one(tmp_path) -> None:
     text = _report(tmp_path, "default", "paper", 80.0)
     assert text.splitlines()[2].startswith("1 UAV, 100 users, 67 slots. Evaluation: 10 episodes")
     assert "Pr(U = 100) 0.20 vs 0.00" in text
+
+
+def test_the_files_section_lists_only_the_folders_the_run_has(tmp_path) -> None:
+    # A BenchMARL run keeps neither checkpoints nor TensorBoard logs; a DQN run keeps both.
+    text = _report(tmp_path, "default", "paper", 80.0)
+    assert "- `model.zip` (with `uavmulti.json`)\n" in text
+    assert "checkpoints/" not in text and "tb/" not in text
+    (tmp_path / "checkpoints").mkdir()
+    text = _report(tmp_path, "default", "paper", 80.0)
+    assert "- `model.zip` (with `uavmulti.json`), `checkpoints/`\n" in text
+    (tmp_path / "tb").mkdir()
+    text = _report(tmp_path, "default", "paper", 80.0)
+    assert "- `model.zip` (with `uavmulti.json`), `checkpoints/`, `tb/` (TensorBoard)\n" in text

@@ -249,10 +249,12 @@ def _wall_time(train_info: dict[str, Any], timings: dict[str, float]) -> list[st
 
 
 def _files(run: Path, results: dict[str, dict[str, Any]], figures: list[str]) -> list[str]:
+    folders = [("checkpoints", "`checkpoints/`"), ("tb", "`tb/` (TensorBoard)")]
+    kept = [text for name, text in folders if (run / name).is_dir()]  # not every learner keeps them
     lines = [
         "## Files",
         "",
-        "- `model.zip` (with `uavmulti.json`), `checkpoints/`, `tb/` (TensorBoard)",
+        "- " + ", ".join(["`model.zip` (with `uavmulti.json`)", *kept]),
         "- `learning_curve.csv`, `learning_curve.png` (distinct users per training episode, Fig. 2)",
     ]
     lines += [f"- `results_{n}.json`" for n in results]
