@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import argparse
 import math
+from collections.abc import Callable
 
 __all__ = ["non_negative_float", "non_negative_int", "positive_float", "positive_int"]
 
@@ -37,23 +38,22 @@ def non_negative_int(text: str) -> int:
     return v
 
 
-def positive_float(text: str) -> float:
-    """A finite number > 0."""
+def _float(text: str, parse_what: str, range_what: str, ok: Callable[[float], bool]) -> float:
+    """``text`` as a finite float for which ``ok`` holds (NaN fails every comparison)."""
     try:
         v = float(text)
     except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a positive number, got {text!r}") from None
-    if not v > 0 or math.isinf(v):
-        raise argparse.ArgumentTypeError(f"expected a positive number, got {text!r}")
+        raise argparse.ArgumentTypeError(f"expected {parse_what}, got {text!r}") from None
+    if not ok(v) or math.isinf(v):
+        raise argparse.ArgumentTypeError(f"expected {range_what}, got {text!r}")
     return v
+
+
+def positive_float(text: str) -> float:
+    """A finite number > 0."""
+    return _float(text, "a positive number", "a positive number", lambda v: v > 0)
 
 
 def non_negative_float(text: str) -> float:
     """A finite number >= 0 (a weight that may be zero)."""
-    try:
-        v = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a number >= 0, got {text!r}") from None
-    if not v >= 0 or math.isinf(v):
-        raise argparse.ArgumentTypeError(f"expected a finite number >= 0, got {text!r}")
-    return v
+    return _float(text, "a number >= 0", "a finite number >= 0", lambda v: v >= 0)
