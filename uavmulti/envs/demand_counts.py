@@ -120,7 +120,7 @@ class DemandCounter:
         self.version += 1
         nn = self.n_nodes
         cover = state.coverages[self.level]
-        if state.track is not None or state.los_u is not None:
+        if state.track is not None or not cover.disk:  # tracks, LoS draws, buildings
             self.strategy = "bitsets"
             self._cover = cover
             self._full = (1 << n) - 1

@@ -29,7 +29,15 @@ from .errors import FieldRuleError
 #: A :class:`~uavmulti.scenario.schema.Scenario` (not imported: the schema imports this module).
 Scenario = Any
 
-__all__ = ["MAX_VERTICES", "MAX_ZONES", "check_no_fly", "inside_zones", "no_fly_nodes", "rings"]
+__all__ = [
+    "MAX_VERTICES",
+    "MAX_ZONES",
+    "check_no_fly",
+    "check_ring",
+    "inside_zones",
+    "no_fly_nodes",
+    "rings",
+]
 
 #: The most zones and the most vertices per zone a scenario may list (the pairwise edge test
 #: is quadratic in the vertices).
@@ -98,12 +106,14 @@ def _first_crossing(ring: Ring) -> tuple[int, int] | None:
     return None if hit.size == 0 else (int(i[hit[0]]), int(j[hit[0]]))
 
 
-def _check_ring(k: int, poly: Any, side: float) -> None:
-    field = f"area.no_fly[{k}]"
+def check_ring(field: str, poly: Any, side: float, what: str = "a zone") -> None:
+    """The polygon rules of the module docstring for one polygon (a no-fly zone, or a building's
+    footprint: ``what`` names it in the messages), each a :class:`FieldRuleError` starting with
+    ``field``."""
     ring = rings([poly])[0]
     if len(ring) < 3:
         raise FieldRuleError(
-            f"{field}: a zone needs at least 3 vertices, got {len(ring)} (a closing vertex "
+            f"{field}: {what} needs at least 3 vertices, got {len(ring)} (a closing vertex "
             "equal to the first does not count)"
         )
     for i, (x, y) in enumerate(ring):
@@ -123,7 +133,7 @@ def _check_ring(k: int, poly: Any, side: float) -> None:
         e, f = crossing
         raise FieldRuleError(
             f"{field}: the polygon crosses or touches itself (its edges {e} and {f}, edge i "
-            "running from vertex i to the next); a zone must be a simple polygon"
+            f"running from vertex i to the next); {what} must be a simple polygon"
         )
     v = np.array(ring)
     if float(np.abs(_cross(np.zeros(2), v, np.roll(v, -1, axis=0)).sum())) == 0.0:
@@ -188,7 +198,7 @@ def check_no_fly(scn: Scenario) -> None:
         return
     side = float(scn.area.side)
     for k, poly in enumerate(polygons):
-        _check_ring(k, poly, side)
+        check_ring(f"area.no_fly[{k}]", poly, side)
     zones = rings(polygons)
     lat = Lattice(side, scn.area.cells_per_side)
     start = scn.uavs.start

@@ -33,9 +33,9 @@ def coverage_radii(scn: Scenario) -> tuple[float, ...]:
 
 
 def los_radii_of(scn: Scenario) -> tuple[tuple[float, float], ...] | None:
-    """``los: random``: ``(R_LoS, R_NLoS)`` per level; None otherwise."""
+    """``los: random`` or buildings: ``(R_LoS, R_NLoS)`` per level; None otherwise."""
     ch = scn.channel
-    if ch is None or scn.coverage.los != "random" or not scn.altitude_levels:
+    if ch is None or scn.los_model == "mean" or not scn.altitude_levels:
         return None
     levels = scn.altitude_levels
     return tuple(zip(radii_of(ch, levels, "los"), radii_of(ch, levels, "nlos"), strict=True))

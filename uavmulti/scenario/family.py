@@ -223,6 +223,10 @@ class ScenarioFamily(_Model):
             raise FieldRuleError(
                 "area.no_fly: a family draws no no-fly zones; give them in a scenario"
             )
+        if self.area.buildings is not None:
+            raise FieldRuleError(
+                "area.buildings: a family draws no buildings; give them in a scenario"
+            )
         cells = self.family.cells_per_side
         if cells is not None and cells.high > self.area.cells_per_side:
             raise FieldRuleError(

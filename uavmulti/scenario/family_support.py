@@ -42,6 +42,8 @@ def _fixed_parts(fam: Any, scn: Any) -> str | None:
     a, b = scn.area, fam.area
     if a.no_fly:
         return "area.no_fly: the scenario has no-fly zones, a family draws none"
+    if a.buildings is not None:
+        return "area.buildings: the scenario has buildings, a family draws none"
     cells = fam.family.cells_per_side
     if cells is not None:  # a drawn lattice: the family's cell side, a drawn count of cells
         why = cells.why_not(a.cells_per_side)

@@ -28,7 +28,7 @@ lattice tables    1000·G + 120·P  (per grid node: its moves, out-of-area flags
 users             150·N  (draws, positions, clusters, velocities)
 coverage table    stationary users: 45·N·C + 72·N·h + 8·G + min(G, N·h)·B, where
                   C = (2⌈r⌉+2)² nodes are tested per user and h = min(C, G, π(r+½)²) are hit;
-                  one table per altitude level, at that level's radius
+                  one table per altitude level, at that level's radius (R_LoS with buildings)
 moving coverage   drifting users without jitter, per altitude level: 80·N·S²
                   + 20·N·h'·(T+1) + N·h'·(130 + B/2) + min(G, 9·K·(T+1))·(T+1)·(8 + B);
                   S = min(n+1, ⌈(v·T + 2R)/(l/2)⌉ + 2) is the side, in nodes, of the box a
@@ -37,7 +37,8 @@ moving coverage   drifting users without jitter, per altitude level: 80·N·S²
                   A and p the area and half perimeter, in half cells, of that strip along a
                   path of length min(v·T, √2·(L + 2R))
 jitter            36·N·(T+1) + 600·N  (the cumulative random walk of every user)
-tables per slot   users on tracks (``random_waypoint``, ``gauss_markov``), ``los: random``, or jitter:
+tables per slot   users on tracks (``random_waypoint``, ``gauss_markov``), ``los: random``,
+                  moving users among buildings (``area.buildings``), or jitter:
                   a table per slot and level, (T+1)·Σ_levels (8·G + min(G, N·h)·B), plus
                   one table's building, at the widest radius (R_LoS for ``los: random``);
                   plus 48·N·(T+1) for the tracks, (56 + 8·L)·N·(T+1) for the LoS draws
@@ -191,11 +192,13 @@ def _table(N: int, G: int, r: float, B: float) -> tuple[float, float]:
 
 
 def _per_slot(scn: Scenario) -> bool:
-    """Whether the coverage is built per slot (users on tracks, a LoS draw per slot, or users
-    with a random walk, whose slots are memoised as they are asked for)."""
+    """Whether the coverage is built per slot (users on tracks, a LoS draw per slot, moving
+    users among buildings, or users with a random walk, whose slots are memoised as they are
+    asked for)."""
     m = scn.users.mobility
     tracks = m is not None and m.model != "drift"
-    return tracks or scn.coverage.los == "random" or _jitter(scn) > 0.0
+    shaded = scn.los_model == "buildings" and scn.users.moving
+    return tracks or shaded or scn.coverage.los == "random" or _jitter(scn) > 0.0
 
 
 def _coverage_parts(
@@ -230,7 +233,8 @@ def _coverage_parts(
         return parts
     if not u.moving:
         table = 0.0
-        for R in radii:
+        los = scn.los_radii  # buildings: the table reaches R_LoS
+        for R in radii if los is None else [max(pair) for pair in los]:
             build, keep = _table(N, G, R / half, B)
             table += build + keep
         fields = ("users.count", "uavs.coverage_radius", *levels, "area.cells_per_side")

@@ -5,7 +5,8 @@ raises :class:`ScenarioError` with a one-line message naming the file, the field
 was expected. Every check of the schema runs here (the file is read by :mod:`.yamlfile`), so a
 file that loads is one that an episode can run. A file with a ``family:`` section is a scenario
 family (:mod:`.family`): :func:`load_scenario` returns a :class:`~.family.ScenarioFamily` for it;
-bundled families live in ``scenarios/families/`` (:func:`bundled_families`).
+bundled families live in ``scenarios/families/`` (:func:`bundled_families`), and the maps of
+``area.buildings`` in ``scenarios/maps/`` (no scenarios).
 """
 
 from __future__ import annotations
@@ -13,9 +14,11 @@ from __future__ import annotations
 import os
 from pathlib import Path
 
+from .buildings import MAPS_FOLDER
 from .errors import ScenarioError
 from .family import ScenarioFamily, build_family, is_family_data
 from .schema import Scenario, build_scenario
+from .sources import SCENARIO_DIR
 from .yamlfile import read_yaml_file
 
 __all__ = [
@@ -27,14 +30,13 @@ __all__ = [
     "resolve_scenario_path",
 ]
 
-#: Folder of the bundled scenario files (``scenarios/`` in the repository links here).
-SCENARIO_DIR = Path(__file__).resolve().parent.parent / "scenarios"
 #: The folder of ``SCENARIO_DIR`` that holds the bundled scenario families.
 FAMILY_FOLDER = "families"
 
 
 def _bundled(families: bool) -> list[str]:
     names = (p.relative_to(SCENARIO_DIR).with_suffix("") for p in SCENARIO_DIR.rglob("*.yaml"))
+    names = (n for n in names if n.parts[0] != MAPS_FOLDER)  # buildings maps (area.buildings)
     return sorted(str(n) for n in names if (n.parts[0] == FAMILY_FOLDER) == families)
 
 

@@ -73,7 +73,7 @@ def _check_threshold(scn: Scenario) -> None:
     cov, ch = scn.coverage, scn.channel
     if ch is None:
         return
-    kind = "los" if cov.los == "random" else "mean"
+    kind = "los" if scn.los_model != "mean" else "mean"
     reach = reach_log10(ch, kind)
     if reach > math.log10(MAX_LENGTH):
         raise FieldRuleError(

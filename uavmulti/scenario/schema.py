@@ -12,21 +12,26 @@ Python API) is checked the same.
 from __future__ import annotations
 
 import math
+import os
 from collections.abc import Mapping
+from pathlib import Path
 from typing import Annotated, Any, Literal
 
 from pydantic import (
     BeforeValidator,
     Field,
+    PrivateAttr,
     StrictBool,
     StrictStr,
     ValidationError,
+    ValidationInfo,
     field_validator,
     model_validator,
 )
 
 from ..channel import Channel
 from .airspace import MAX_VERTICES, MAX_ZONES, no_fly_nodes
+from .buildings import BuildingsConfig, check_buildings
 from .checks import check_scenario
 from .derived import coverage_radii, los_radii_of
 from .errors import ScenarioError, validation_message
@@ -44,6 +49,7 @@ from .fields import (
 from .mobility import GaussMarkov, Mobility, MobilityConfig, RandomWaypoint
 from .overrides import override_data, override_source
 from .radio import CoverageConfig, Environment
+from .raycast import Footprints
 from .sources import remember_source, source_of
 
 #: The base of every section (kept under its old name for the modules that import it).
@@ -87,6 +93,9 @@ class Area(_Model):
     ) = None
     """No-fly zones: polygons of ``[x, y]`` vertices in metres (:mod:`.airspace`); a move onto a
     hover point inside one (its boundary included) is refused. ``None``: none (the paper)."""
+    buildings: BuildingsConfig | None = None
+    """A map of buildings (:mod:`.buildings`) whose prisms decide the line of sight of the
+    air-to-ground channel; ``None``: none (the channel's LoS probability)."""
 
     @property
     def cell(self) -> float:
@@ -233,11 +242,27 @@ class Scenario(_Model):
     reward: RewardConfig = RewardConfig()
     observation: ObservationConfig = ObservationConfig()
     coverage: CoverageConfig = CoverageConfig()
+    #: the footprints of ``area.buildings`` (set by the checks; None without)
+    _buildings: Footprints | None = PrivateAttr(default=None)
 
     @model_validator(mode="after")
-    def _cross_checks(self) -> Scenario:
+    def _cross_checks(self, info: ValidationInfo) -> Scenario:
         check_scenario(self)
+        base = (info.context or {}).get("base") if isinstance(info.context, dict) else None
+        self._buildings = check_buildings(self, base)
         return self
+
+    @property
+    def buildings(self) -> Footprints | None:
+        """The buildings of ``area.buildings`` (:class:`~.raycast.Footprints`), None without."""
+        return self._buildings
+
+    @property
+    def los_model(self) -> str:
+        """How the channel decides a line of sight: ``"mean"`` (the LoS probability averaged
+        into the path loss), ``"random"`` (a draw per user and slot) or ``"buildings"`` (ray
+        casting through ``area.buildings``); ``"mean"`` for the disk model too."""
+        return "buildings" if self.area.buildings is not None else self.coverage.los
 
     # -- derived quantities -------------------------------------------------------------
     @property
@@ -291,8 +316,9 @@ class Scenario(_Model):
 
     @property
     def los_radii(self) -> tuple[tuple[float, float], ...] | None:
-        """For ``los: random``, per level ``(R_LoS, R_NLoS)``: where the LoS and the NLoS path
-        loss reach the threshold (0.0: nobody, see :mod:`uavmulti.channel`); None otherwise."""
+        """For ``los: random`` and buildings, per level ``(R_LoS, R_NLoS)``: where the LoS and
+        the NLoS path loss reach the threshold (0.0: nobody, see :mod:`uavmulti.channel`); None
+        otherwise."""
         return los_radii_of(self)
 
     @property
@@ -338,8 +364,9 @@ def validated(cls: Any, data: Mapping[str, Any], source: str, origin: str | None
     """``cls.model_validate(data)`` with every failure as a one-line :class:`ScenarioError`
     naming ``source``; the result remembers ``origin`` (default ``source``) as its file.
     Shared by scenarios and scenario families."""
+    base = Path(origin or source).parent if os.path.isfile(origin or source) else None
     try:
-        obj = cls.model_validate(dict(data))
+        obj = cls.model_validate(dict(data), context={"base": base})
     except ValidationError as exc:
         raise ScenarioError(validation_message(exc, source, cls)) from None
     except (ArithmeticError, RecursionError) as exc:  # a safety net: never a traceback

@@ -4,8 +4,12 @@ still names the file. Keyed by object identity; an entry leaves with its scenari
 from __future__ import annotations
 
 import weakref
+from pathlib import Path
 
-__all__ = ["remember_source", "source_of"]
+__all__ = ["SCENARIO_DIR", "remember_source", "source_of"]
+
+#: Folder of the bundled scenario files (``scenarios/`` in the repository links here).
+SCENARIO_DIR = Path(__file__).resolve().parent.parent / "scenarios"
 
 _SOURCES: dict[int, str] = {}
 

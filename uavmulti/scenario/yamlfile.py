@@ -152,28 +152,29 @@ def parse_value(raw: str, source: str) -> Any:
     return parse_text(raw, source)
 
 
-def read_yaml_file(path: Path) -> Any:
-    """The YAML document of the regular file ``path`` (module docstring)."""
+def read_yaml_file(path: Path, max_bytes: int = MAX_FILE_BYTES, what: str = "scenario file") -> Any:
+    """The YAML document of the regular file ``path`` (module docstring); ``max_bytes`` and
+    ``what`` for other files read with the same rules (a buildings map)."""
     try:
         st = os.stat(path)
     except OSError as exc:
         raise ScenarioError(f"{path}: cannot read file ({exc.strerror or exc})") from None
     if stat.S_ISDIR(st.st_mode):
-        raise ScenarioError(f"{path}: is a directory, not a scenario file")
+        raise ScenarioError(f"{path}: is a directory, not a {what}")
     if not stat.S_ISREG(st.st_mode):
         raise ScenarioError(f"{path}: not a regular file (a device, pipe or socket)")
-    if st.st_size > MAX_FILE_BYTES:
+    if st.st_size > max_bytes:
         raise ScenarioError(
-            f"{path}: the file has {st.st_size} bytes, more than a scenario file may have "
-            f"({MAX_FILE_BYTES} bytes)"
+            f"{path}: the file has {st.st_size} bytes, more than a {what} may have "
+            f"({max_bytes} bytes)"
         )
     try:
         with open(path, "rb") as fh:
-            data = fh.read(MAX_FILE_BYTES + 1)
+            data = fh.read(max_bytes + 1)
     except OSError as exc:
         raise ScenarioError(f"{path}: cannot read file ({exc.strerror or exc})") from None
-    if len(data) > MAX_FILE_BYTES:  # the file grew after stat
-        raise ScenarioError(f"{path}: more than {MAX_FILE_BYTES} bytes")
+    if len(data) > max_bytes:  # the file grew after stat
+        raise ScenarioError(f"{path}: more than {max_bytes} bytes")
     try:
         text = data.decode("utf-8-sig")
     except UnicodeDecodeError as exc:

@@ -21,6 +21,7 @@ import numpy as np
 from ..lattice import Lattice, node_id
 from .bitsets import bits_of
 from .motion_events import moving_coverage_events, node_timeline
+from .shading import ShadeLevel
 from .tables import coverage_table, coverage_tables, grid_floats, row_bits
 from .users import users_at
 
@@ -95,6 +96,7 @@ class EpisodeCoverage:
         "_n_nodes",
         "_lines",
         "_zero",
+        "shade",
     )
 
     def __init__(
@@ -110,6 +112,7 @@ class EpisodeCoverage:
         radii: np.ndarray | None = None,
         cached: bool = True,
         table: list[int] | None = None,
+        shade: ShadeLevel | None = None,
     ) -> None:
         self.lattice, self.radius, self.slots = lattice, radius, slots
         self.xy0, self.velocity, self.jitter_cum = xy0, velocity, jitter_cum
@@ -117,14 +120,17 @@ class EpisodeCoverage:
         self.track = track
         #: per-user radii: (T+1, N) metres per slot, else None (``radius`` for everyone)
         self.radii = radii
+        #: buildings: the level's coverage among them (tables built by it; ``radius`` is its
+        #: R_LoS, the farthest a user is covered), else None
+        self.shade = shade
         #: stationary users: the coverage bitset of every grid node (node order), else None
         self.table: list[int] | None = None
         #: moving users without jitter: per node its (first, last, bit) intervals, else None
         self.events: dict[int, list[tuple[int, int, int]]] | None = None
         if cached and track is None and radii is None and jitter_cum is None:
             if velocity is None:  # ``table``: this one, computed by the caller
-                self.table = coverage_table(lattice, xy0, radius) if table is None else table
-            else:
+                self.table = self._table_of(xy0, radius) if table is None else table
+            elif shade is None:  # users on lines: intervals (among buildings: per slot instead)
                 self.events = moving_coverage_events(lattice, xy0, velocity, slots, radius)
         #: tracks, per-user radii, a random walk: answered slot by slot, with a memo per slot
         self._per_slot = cached and self.table is None and self.events is None
@@ -137,6 +143,26 @@ class EpisodeCoverage:
         self._n1, self._n_nodes = lattice.n + 1, lattice.n_nodes
         self._lines: dict[int, list[int]] = {}
         self._zero = [0] * (slots + 1)
+
+    def _table_of(self, users: np.ndarray, radius: float | np.ndarray) -> list[int]:
+        """The coverage table of users ``users`` (N, 2): the disk of ``radius``, or the
+        buildings' rule (:mod:`uavmulti.sim.shading`)."""
+        shade = self.shade
+        return coverage_table(self.lattice, users, radius) if shade is None else shade.table(users)
+
+    def _bits_at(self, uav_xy: np.ndarray, t: int) -> list[int]:
+        """Coverage bitsets of UAVs at ground points ``uav_xy`` (K, 2), metres, in slot t."""
+        users = self.users_at(t)
+        shade = self.shade
+        if shade is not None:
+            return shade.bits(uav_xy, users)
+        return bits_of(coverage(uav_xy, users, self.radius_at(t)))
+
+    @property
+    def disk(self) -> bool:
+        """True when a node covers exactly the users within ``radius`` of it (no per-user radii,
+        no buildings)."""
+        return self.radii is None and self.shade is None
 
     @property
     def static(self) -> bool:
@@ -160,6 +186,7 @@ class EpisodeCoverage:
             track=self.track,
             radii=self.radii,
             cached=False,
+            shade=self.shade,
         )
 
     def users_at(self, t: int) -> np.ndarray:
@@ -189,9 +216,7 @@ class EpisodeCoverage:
             return self.nodes(range(self.lattice.n_nodes), t)
         tab = self._tables.get(s)
         if tab is None:
-            tab = self._tables[s] = coverage_table(
-                self.lattice, self.users_at(s), self.radius_at(s)
-            )
+            tab = self._tables[s] = self._table_of(self.users_at(s), self.radius_at(s))
         return tab
 
     def nodes(self, nodes: Sequence[int], t: int) -> list[int]:
@@ -227,7 +252,7 @@ class EpisodeCoverage:
                 return [tab[p] for p in nodes]
         n1 = self._n1
         h = np.array([divmod(p, n1) for p in nodes], dtype=np.float64).reshape(-1, 2)
-        return bits_of(coverage(h * self.lattice.half, self.users_at(t), self.radius_at(t)))
+        return self._bits_at(h * self.lattice.half, t)
 
     def _few(self, nodes: Sequence[int], s: int) -> list[int]:
         """Per-slot mode, slot s without its table: the nodes not tested yet in this slot are
@@ -325,6 +350,10 @@ class EpisodeCoverage:
         over x and y, against radius² (the user's own with per-user radii)."""
         xs, ys = self._cols or self._columns()
         ux, uy = xs[s], ys[s]
+        if self.shade is not None:
+            gx, gy = self._grid  # type: ignore[misc]
+            at = np.array([[gx[p], gy[p]] for p in nodes], dtype=np.float64)
+            return self.shade.bits(at, np.stack([ux, uy], axis=1))
         r2 = self._r2
         lim = self.radius * self.radius if r2 is None else r2[s]
         gx, gy = self._grid  # type: ignore[misc]
@@ -350,7 +379,7 @@ class EpisodeCoverage:
         if all(0 <= x <= n and 0 <= y <= n for x, y in pos):
             return self.nodes([node_id(x, y, n) for x, y in pos], t)
         xy = np.array(pos, dtype=np.float64).reshape(-1, 2) * self.lattice.half
-        return bits_of(coverage(xy, self.users_at(t), self.radius_at(t)))
+        return self._bits_at(xy, t)
 
     def timeline(self, node: int) -> list[int]:
         """The coverage bitset of ``node`` in every slot 0..T (moving users without jitter)."""

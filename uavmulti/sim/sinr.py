@@ -7,7 +7,8 @@ figures (:class:`SinrLog`). The model (``docs/radio.md``):
   ``P_kn = P_tx − PL(r_kn, h_k)`` dBm, ``PL`` the air-to-ground path loss of
   :mod:`uavmulti.channel`: the mean loss with ``los: mean``; with ``los: random`` the LoS loss
   where the user's draw of the slot ``u[t, n] < P_LoS(θ_kn)``, else the NLoS loss (the rule of
-  the ``a2g`` model, one draw per user and slot for every UAV). Powers add in milliwatts.
+  the ``a2g`` model, one draw per user and slot for every UAV); with buildings the LoS loss
+  where no building blocks the link (:mod:`uavmulti.sim.shading`). Powers add in milliwatts.
 - **Full buffer.** Every flying UAV transmits in every slot, whether it serves anyone or not; a
   landed UAV (empty battery) neither serves nor interferes. UAV k transmits on channel
   ``k mod reuse``.
@@ -33,6 +34,7 @@ figures (:class:`SinrLog`). The model (``docs/radio.md``):
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any, NamedTuple
 
@@ -66,15 +68,18 @@ def pair_loss_db(
     user_xy: np.ndarray,
     ch: Channel,
     los_u: np.ndarray | None = None,
+    los: np.ndarray | None = None,
 ) -> np.ndarray:
     """(K, M) path loss, dB, from K UAVs ((K, 2) ground points, (K,) altitudes, metres) to M
     users ((M, 2)): the mean loss, or with ``los_u`` ((M,) draws in [0, 1)) the LoS loss where
-    ``u < P_LoS(θ)`` and the NLoS loss elsewhere."""
+    ``u < P_LoS(θ)`` and the NLoS loss elsewhere, or with ``los`` ((K, M) bool, buildings) the
+    LoS loss where it is true."""
     r = np.hypot(uav_xy[:, 0:1] - user_xy[:, 0], uav_xy[:, 1:2] - user_xy[:, 1])
     h = np.asarray(uav_h, dtype=np.float64)[:, None]
-    if los_u is None:
+    if los_u is None and los is None:
         return path_loss_db(r, h, ch, "mean")
-    los = los_u[None, :] < los_probability(elevation_deg(r, h), ch.a, ch.b)
+    if los is None:
+        los = los_u[None, :] < los_probability(elevation_deg(r, h), ch.a, ch.b)
     return np.where(los, path_loss_db(r, h, ch, "los"), path_loss_db(r, h, ch, "nlos"))
 
 
@@ -208,10 +213,12 @@ def slot_sinr(
     active: list[bool],
     user_xy: np.ndarray,
     los_u: np.ndarray | None,
+    los_of: Callable[[np.ndarray, np.ndarray, np.ndarray], np.ndarray] | None = None,
 ) -> SlotSinr:
     """The slot's SINR coverage (module docstring) from the interference-free coverage
     ``snr_cov`` (K bitsets; an inactive UAV's is 0), the UAVs' ground points (K, 2) and levels,
-    which UAVs transmit, the users' positions (N, 2) and the slot's LoS draws ((N,) or None)."""
+    which UAVs transmit, the users' positions (N, 2) and the slot's LoS draws ((N,) or None);
+    with buildings, ``los_of(uav_xy, altitudes, users)`` gives the (K, M) line of sight."""
     k, n = len(snr_cov), user_xy.shape[0]
     if not any(snr_cov):
         empty = np.zeros(0)
@@ -221,9 +228,9 @@ def slot_sinr(
     disk = np.unpackbits(raw.reshape(k, nb), axis=1, count=n, bitorder="little").view(bool)
     idx = np.flatnonzero(disk.any(axis=0))
     h = model.heights(tuple(levels))
-    loss = pair_loss_db(
-        uav_xy, h, user_xy[idx], model.channel, None if los_u is None else los_u[idx]
-    )
+    users = user_xy[idx]
+    los = None if los_of is None else los_of(uav_xy, h, users)
+    loss = pair_loss_db(uav_xy, h, users, model.channel, None if los_u is None else los_u[idx], los)
     on = tuple(active)
     mix, on_arr = model.mix(on)
     s = sinr(rx_power_mw(model.tx_dbm, loss), mix, on_arr, model.noise_mw)

@@ -51,6 +51,7 @@ from .rewards import (
     overlap_flags,
     slot_rewards,
 )
+from .shading import BuildingShade
 from .sinr import SinrModel, slot_sinr
 from .state import WorldState
 
@@ -99,6 +100,7 @@ class SlotRule:
     refusals: tuple[tuple[tuple[bool, ...], ...], ...]
     energy: EnergyModel | None  # the batteries (None: none)
     sinr: SinrModel | None  # ``coverage.model: sinr`` (None: coverage without interference)
+    shade: BuildingShade | None  # ``area.buildings`` (None: no buildings)
 
     # ------------------------------------------------------------------ one slot
     def step(self, world: WorldState, actions: Sequence[int]) -> SlotRewards:
@@ -238,7 +240,9 @@ class SlotRule:
         uav_xy = np.array([node_halfcell[q] for q in nodes], dtype=np.float64) * self.lattice.half
         active = [True] * len(nodes) if landed is None else [not d for d in landed]
         los_u = None if world.los_u is None else world.los_u[min(t, world.slots)]
-        out = slot_sinr(self.sinr, cov, uav_xy, levels, active, world.users_at(t), los_u)
+        los_of = None if self.shade is None else self.shade.los
+        users = world.users_at(t)
+        out = slot_sinr(self.sinr, cov, uav_xy, levels, active, users, los_u, los_of)
         if world.sinr_log is not None:
             world.sinr_log.add(out)
         return out.cov

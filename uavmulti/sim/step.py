@@ -30,6 +30,7 @@ from .energy import EnergyModel
 from .legality import ground_masks, legal_move_table, mask_table, refusal_table
 from .mobility import draw_track
 from .rewards import RewardCoefficients, Tally
+from .shading import BuildingShade
 from .sinr import SinrLog, SinrModel
 from .slot import CLIMB, DESCEND, SlotRule, action_names
 from .state import WorldState
@@ -83,7 +84,7 @@ def _radio_and_mobility(scenario: Scenario) -> _RadioAndMobility:
         start_level=scenario.start_level,
         capacity=scenario.capacity,
         channel=scenario.channel,
-        los_radii=scenario.los_radii,
+        los_radii=scenario.los_radii if scenario.los_model == "random" else None,
         track_mobility=mob if mob is not None and mob.model != "drift" else None,
     )
 
@@ -120,6 +121,8 @@ class WorldRules(SlotRule):
     no_fly: tuple[int, ...] = ()
     energy: EnergyModel | None = None  # ``uavs.energy``: the batteries (None: none)
     sinr: SinrModel | None = None  # ``coverage.model: sinr`` (None: no interference)
+    #: ``area.buildings``: the line of sight by ray casting, per level (None: no buildings)
+    shade: BuildingShade | None = None
     #: set from the lattice and the levels (:func:`uavmulti.sim.legality.refusal_table`)
     refusals: tuple[tuple[tuple[bool, ...], ...], ...] = field(default=(), init=False)
 
@@ -176,6 +179,7 @@ class WorldRules(SlotRule):
             no_fly=no_fly,
             energy=_energy_model(scenario, lattice),
             sinr=SinrModel.from_scenario(scenario),
+            shade=BuildingShade.of(scenario, lattice),
         )
 
     def for_scenario(self, scenario: Scenario) -> WorldRules:
@@ -292,6 +296,18 @@ class WorldRules(SlotRule):
         """One :class:`EpisodeCoverage` per altitude level for these users (what :meth:`reset`
         builds; tests build hand-made worlds with it)."""
         lat, T = self.lattice, self.slots
+        shade = self.shade
+        if shade is not None:  # among buildings: R_LoS is the farthest a user is covered
+            reach = [s.r_los for s in shade.levels]
+            if track is None and velocity is None and jitter is None:  # a table per level
+                return tuple(
+                    EpisodeCoverage(lat, r, T, xy0, None, None, table=tab, shade=s)
+                    for r, tab, s in zip(reach, shade.tables(xy0), shade.levels, strict=True)
+                )
+            return tuple(
+                EpisodeCoverage(lat, r, T, xy0, velocity, jitter, track=track, shade=s)
+                for r, s in zip(reach, shade.levels, strict=True)
+            )
         if los_u is None:
             if track is None and self.n_levels == 1:
                 return (EpisodeCoverage(lat, self.radii[0], T, xy0, velocity, jitter),)

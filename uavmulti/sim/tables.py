@@ -18,7 +18,14 @@ import numpy as np
 from ..lattice import Lattice, node_id
 from .bitsets import bits_of
 
-__all__ = ["coverage_table", "coverage_tables", "grid_floats", "row_bits"]
+__all__ = [
+    "coverage_table",
+    "coverage_tables",
+    "fill_table",
+    "grid_floats",
+    "near_pairs",
+    "row_bits",
+]
 
 
 @functools.lru_cache(maxsize=16)
@@ -35,7 +42,7 @@ _DENSE_HITS = 512
 _DENSE_CELLS = 1 << 22
 
 
-def _fill(table: list[int], users: np.ndarray, nodes: np.ndarray, n_users: int) -> None:
+def fill_table(table: list[int], users: np.ndarray, nodes: np.ndarray, n_users: int) -> None:
     """``table[nodes[i]] |= 1 << users[i]`` for every hit i."""
     n_nodes = len(table)
     if users.size <= _DENSE_HITS or n_nodes * n_users > _DENSE_CELLS:
@@ -63,22 +70,23 @@ def row_bits(mask: np.ndarray) -> list[int]:
 
 
 @functools.lru_cache(maxsize=16)
-def _grid_xy(lattice: Lattice) -> tuple[np.ndarray, np.ndarray]:
+def grid_xy(lattice: Lattice) -> tuple[np.ndarray, np.ndarray]:
+    """The grid nodes' x and y in metres, ((n+1)², 1) each, node order (do not edit them)."""
     h = lattice.grid_h() * lattice.half
     return np.ascontiguousarray(h[:, 0:1]), np.ascontiguousarray(h[:, 1:2])
 
 
 @functools.lru_cache(maxsize=16)
 def grid_floats(lattice: Lattice) -> tuple[list[float], list[float]]:
-    """The grid nodes' x and y in metres as Python floats (the values of :func:`_grid_xy`)."""
-    gx, gy = _grid_xy(lattice)
+    """The grid nodes' x and y in metres as Python floats (the values of :func:`grid_xy`)."""
+    gx, gy = grid_xy(lattice)
     return gx[:, 0].tolist(), gy[:, 0].tolist()
 
 
 def _grid_table(lattice: Lattice, user_xy: np.ndarray, radius: float | np.ndarray) -> list[int]:
     """:func:`coverage_table` by testing every (node, user) pair: ``bits_of(coverage(...))``
     with x and y as separate arrays (faster when the radius spans much of the grid)."""
-    gx, gy = _grid_xy(lattice)
+    gx, gy = grid_xy(lattice)
     dx = gx - user_xy[:, 0]  # (nodes, N): coverage()'s (uav − user), squared and summed
     dy = gy - user_xy[:, 1]
     dx *= dx
@@ -114,7 +122,7 @@ def coverage_table(lattice: Lattice, user_xy: np.ndarray, radius: float | np.nda
     hit = close & (cx >= 0) & (cx <= n) & (cy >= 0) & (cy <= n)
     users = np.nonzero(hit)[0]
     table = [0] * lattice.n_nodes
-    _fill(table, users, node_id(cx[hit], cy[hit], n), int(user_xy.shape[0]))
+    fill_table(table, users, node_id(cx[hit], cy[hit], n), int(user_xy.shape[0]))
     return table
 
 
@@ -137,6 +145,28 @@ def _box_pairs(
     return cx, cy, dx
 
 
+def near_pairs(
+    lattice: Lattice, user_xy: np.ndarray, radius: float
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``(users, nodes, d2)``: every (user, grid node) pair with squared distance ``d2 ≤
+    radius²`` (:func:`uavmulti.sim.coverage.coverage`'s float operations), sorted by user."""
+    half, n = lattice.half, lattice.n
+    m = int(np.ceil(radius / half))
+    if 4 * (2 * m + 2) ** 2 >= lattice.n_nodes:  # the boxes span much of the grid: every node
+        gx, gy = grid_xy(lattice)
+        dx = gx[:, 0] - user_xy[:, 0:1]  # (N, nodes)
+        dy = gy[:, 0] - user_xy[:, 1:2]
+        dx *= dx
+        dy *= dy
+        dx += dy
+        users, nodes = np.nonzero(dx <= radius * radius)
+        return users, nodes, dx[users, nodes]
+    cx, cy, d2 = _box_pairs(lattice, user_xy, m)
+    inside = (d2 <= radius * radius) & (cx >= 0) & (cx <= n) & (cy >= 0) & (cy <= n)
+    users, col = np.nonzero(inside)
+    return users, node_id(cx[users, col], cy[users, col], n), d2[users, col]
+
+
 def coverage_tables(
     lattice: Lattice, user_xy: np.ndarray, radii: Sequence[float]
 ) -> list[list[int]]:
@@ -145,20 +175,15 @@ def coverage_tables(
     are computed once, for the largest radius, and compared with each r²: the same float
     comparison, so the same tables."""
     rs = [float(r) for r in radii]
-    half, n = lattice.half, lattice.n
+    half = lattice.half
     m = int(np.ceil(max(rs) / half)) if rs else 0
     if len(rs) < 2 or user_xy.shape[0] == 0 or 4 * (2 * m + 2) ** 2 >= lattice.n_nodes:
         return [coverage_table(lattice, user_xy, r) for r in rs]
-    cx, cy, d2 = _box_pairs(lattice, user_xy, m)
-    r_max = max(rs)
-    inside = (d2 <= r_max * r_max) & (cx >= 0) & (cx <= n) & (cy >= 0) & (cy <= n)
-    users, col = np.nonzero(inside)
-    d2 = d2[users, col]
-    nodes = node_id(cx[users, col], cy[users, col], n)
+    users, nodes, d2 = near_pairs(lattice, user_xy, max(rs))
     out = []
     for r in rs:
         sel = d2 <= r * r
         table = [0] * lattice.n_nodes
-        _fill(table, users[sel], nodes[sel], int(user_xy.shape[0]))
+        fill_table(table, users[sel], nodes[sel], int(user_xy.shape[0]))
         out.append(table)
     return out
