@@ -36,7 +36,9 @@ def test_the_city_worlds_span_the_sizes() -> None:
     ]
     assert all(corners.count(p) == 2 for p in corners)  # two per corner
     assert any(any(c.velocity for c in s.users.clusters) for s in scns)  # moving clusters
-    assert [s.name for s in scns if s.coverage.model == "a2g"] == ["city/a2g_3km_k12"]
+    a2g = [s.name for s in scns if s.coverage.model == "a2g"]
+    assert a2g == ["city/a2g_3km_k12", "city/buildings_3km_k12"]
+    assert [s.name for s in scns if s.buildings is not None] == ["city/buildings_3km_k12"]
 
 
 def test_families_city_ranges() -> None:
@@ -74,7 +76,7 @@ def test_city_worlds_lie_inside_the_family_the_a2g_one_does_not() -> None:
     fam = load_scenario("families/city")
     for name in CITY:
         why = fam.contains(load_scenario(name))
-        if name == "city/a2g_3km_k12":
+        if name in ("city/a2g_3km_k12", "city/buildings_3km_k12"):
             assert why is not None and why.startswith("coverage.model")
         elif name == "city/no_fly_5km_k8":  # a family draws no zones
             assert why is not None and why.startswith("area.no_fly")

@@ -85,8 +85,8 @@ def test_every_bundled_scenario_lies_inside_mixed() -> None:
     fam = _family()
     for name in bundled_scenarios():
         scn = load_scenario(name)
-        if name.startswith("radio/") or name == "city/a2g_3km_k12":  # the channel, capacity,
-            # or mobility models: no family's
+        if name.startswith("radio/") or name in ("city/a2g_3km_k12", "city/buildings_3km_k12"):
+            # the channel, capacity or mobility models: no family's
             why = fam.contains(scn)
             assert why is not None and why.startswith(("coverage.", "uavs.", "users.mobility"))
             continue

@@ -273,7 +273,8 @@ def assert_refused(tmp_path: Path, capsys: Any, text: str, field: str, phrase: s
 
 
 #: the bundled scenarios without the channel, capacity or radio mobility models
-RADIO = [n for n in bundled_scenarios() if n.startswith("radio/")] + ["city/a2g_3km_k12"]
+RADIO = [n for n in bundled_scenarios() if n.startswith("radio/")]
+RADIO += ["city/a2g_3km_k12", "city/buildings_3km_k12"]
 PAPER_WORLD = [n for n in bundled_scenarios() if n not in RADIO]
 
 

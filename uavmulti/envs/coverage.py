@@ -450,6 +450,7 @@ class CoverageParallelEnv(ParallelEnv):
             radii=self.rules.radii,
             altitudes=self.scenario.altitude_levels if self._n_levels > 1 else None,
             no_fly=self.scenario.area.no_fly,
+            buildings=self.scenario.buildings,
         )
 
     def render(self) -> np.ndarray | None:

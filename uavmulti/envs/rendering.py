@@ -16,7 +16,8 @@ With altitude levels (``uavs.altitudes``) every footprint is drawn at the ground
 level the UAV flew at in that slot (``scenario.radii``), and each UAV's current altitude is written
 beside its marker and in the legend. With a random line of sight (``coverage.los: random``) a
 footprint is the mean radius of its level: the per-user radius varies from slot to slot.
-No-fly zones (``area.no_fly``) are drawn as translucent red polygons under everything else.
+No-fly zones (``area.no_fly``) and buildings (``area.buildings``, shaded by height) are drawn
+under everything else (:mod:`uavmulti.envs.map_layers`).
 
 Everything is drawn on a fresh :class:`matplotlib.figure.Figure` with the Agg canvas (no pyplot,
 no global matplotlib state), so the same state gives the same pixels.
@@ -34,7 +35,9 @@ import numpy as np
 
 from ..io import atomic_path, new_figure, save_figure
 from ..lattice import Lattice
+from ..scenario.raycast import Footprints
 from ..sim.state import WorldState
+from .map_layers import draw_buildings, draw_no_fly
 
 __all__ = [
     "EpisodeSource",
@@ -89,6 +92,9 @@ class EpisodeView:
     altitudes: np.ndarray | None = None
     #: the no-fly zones' polygons, each a tuple of (x, y) vertices in metres (``()``: none)
     no_fly: tuple[tuple[tuple[float, float], ...], ...] = ()
+    #: the buildings' footprints (as ``no_fly``) and heights, metres (``()``: none)
+    buildings: tuple[tuple[tuple[float, float], ...], ...] = ()
+    building_heights: tuple[float, ...] = ()
 
     @property
     def n_users(self) -> int:
@@ -119,16 +125,21 @@ def world_view(
     radii: Sequence[float] | None = None,
     altitudes: Sequence[float] | None = None,
     no_fly: Sequence[Sequence[Sequence[float]]] | None = None,
+    buildings: Footprints | None = None,
 ) -> EpisodeView:
     """The view of an episode's state at slot ``t`` (0 = before slot 1; default: now).
 
     ``world`` None (before the first reset): the area and hover points only. ``radii`` and
     ``altitudes``: per altitude level the ground radius and the altitude (metres); with more than
     one level the view gives each UAV's radius and altitude per slot (``world.levels_trajectory``).
-    ``no_fly``: the scenario's ``area.no_fly`` polygons (metres), drawn as zones.
+    ``no_fly``: the scenario's ``area.no_fly`` polygons (metres), drawn as zones; ``buildings``:
+    its buildings (``Scenario.buildings``).
     """
     points = lattice.points_m()
     zones = tuple(tuple((float(x), float(y)) for x, y in poly) for poly in no_fly or ())
+    maps = {"no_fly": zones}
+    if buildings is not None:
+        maps.update(buildings=buildings.rings, building_heights=tuple(buildings.heights.tolist()))
     if world is None:
         empty = np.zeros((0, 2))
         return EpisodeView(
@@ -144,7 +155,7 @@ def world_view(
             trajectory=np.zeros((1, 0, 2)),
             scenario=scenario,
             started=False,
-            no_fly=zones,
+            **maps,
         )
     t = world.t if t is None else int(t)
     if not 0 <= t <= world.t:
@@ -171,7 +182,7 @@ def world_view(
         scenario=scenario,
         radii=radius_per,
         altitudes=alt_per,
-        no_fly=zones,
+        **maps,
     )
 
 
@@ -208,7 +219,8 @@ def draw_episode(
     (``show_start``); coverage circles of radius R at every hover point a UAV visited in slots
     1..t (with altitude levels: of the radius of the level it flew at there); each UAV's
     trajectory in its own colour, a square at the start and a triangle now (with its altitude
-    written beside it when the view has altitudes); the no-fly zones as translucent red polygons.
+    written beside it when the view has altitudes); the no-fly zones and the buildings
+    (:mod:`~uavmulti.envs.map_layers`).
     """
     view = episode_view(source, t)
     # a city-scale lattice: thousands of hover points and dozens of UAVs; finer marks keep the
@@ -242,25 +254,8 @@ def _draw_area(ax: Any, view: EpisodeView, dense: bool) -> None:
         )
     )
     ax.add_patch(Rectangle((0, 0), L, L, fill=False, edgecolor="black", linewidth=1.0, zorder=1))
-    _draw_no_fly(ax, view)
-
-
-def _draw_no_fly(ax: Any, view: EpisodeView) -> None:
-    """The no-fly zones: translucent red polygons with a solid edge (one legend entry)."""
-    from matplotlib.patches import Polygon
-
-    for i, ring in enumerate(view.no_fly):
-        ax.add_patch(
-            Polygon(
-                ring,
-                closed=True,
-                facecolor=(0.84, 0.15, 0.16, 0.18),
-                edgecolor=(0.7, 0.1, 0.1, 0.8),
-                linewidth=1.0,
-                zorder=0.5,
-                label="no-fly zone" if i == 0 else "_nolegend_",
-            )
-        )
+    draw_buildings(ax, view.buildings, view.building_heights, dense)
+    draw_no_fly(ax, view.no_fly)
 
 
 def _draw_coverage(ax: Any, view: EpisodeView) -> None:
