@@ -8,12 +8,14 @@ from typing import Any
 
 import numpy as np
 import pytest
+import yaml
 from conftest import _merge
 
 from uavmulti.channel import los_distance
 from uavmulti.envs.coverage import CoverageParallelEnv
 from uavmulti.envs.demand import demand_layout
 from uavmulti.envs.demand_grid import BLOCK, WINDOW, n_blocks
+from uavmulti.scenario.raycast import line_of_sight
 from uavmulti.scenario.schema import build_scenario
 
 LEVELS = [60, 100, 140]
@@ -63,6 +65,29 @@ def radius_table(env: CoverageParallelEnv, s: int) -> np.ndarray:
     return np.array(rows)
 
 
+def within_table(env: CoverageParallelEnv, s: int) -> np.ndarray:
+    """(L, G, N): whether a UAV at each level over each grid node covers each user in slot s,
+    every pair tested: dist² ≤ r² with the user's radius of :func:`radius_table`, or among
+    buildings r ≤ R_NLoS or (r ≤ R_LoS and no building blocks the link)."""
+    scn, w, lat = env.scenario, env.world, env.lattice
+    n1, half = lat.n + 1, lat.half
+    xy = w.users_at(s)
+    hx, hy = np.divmod(np.arange(n1 * n1), n1)
+    dx = hx[:, None] * half - xy[None, :, 0]
+    dy = hy[:, None] * half - xy[None, :, 1]
+    d2 = dx * dx + dy * dy  # (G, N)
+    if scn.buildings is None:
+        r = radius_table(env, s)  # (L, N)
+        return d2[None] <= (r * r)[:, None, :]
+    grid = np.stack([hx, hy], axis=1) * half
+    users = np.tile(xy, (len(grid), 1))
+    out = []
+    for (r_los, r_nlos), h in zip(scn.los_radii, scn.altitude_levels, strict=True):
+        clear = line_of_sight(scn.buildings, users, np.repeat(grid, len(xy), 0), h)
+        out.append((d2 <= r_nlos * r_nlos) | ((d2 <= r_los * r_los) & clear.reshape(d2.shape)))
+    return np.array(out)
+
+
 def brute_demand(env: CoverageParallelEnv) -> np.ndarray:
     """The whole (K, F) demand observation with levels, entry by entry: every (node, user) pair
     tested with dist² ≤ r² at the users' next-slot positions and the user's radius at each
@@ -71,13 +96,7 @@ def brute_demand(env: CoverageParallelEnv) -> np.ndarray:
     n, half = lat.n, lat.half
     n1, b = n + 1, n_blocks(n)
     s = min(w.t + 1, w.slots)
-    xy = w.users_at(s)
-    r = radius_table(env, s)  # (L, N)
-    hx, hy = np.divmod(np.arange(n1 * n1), n1)
-    dx = hx[:, None] * half - xy[None, :, 0]
-    dy = hy[:, None] * half - xy[None, :, 1]
-    d2 = dx * dx + dy * dy  # (G, N)
-    within = d2[None] <= (r * r)[:, None, :]  # (L, G, N)
+    within = within_table(env, s)  # (L, G, N)
     alive = np.array([not (w.tally.covered >> u & 1) for u in range(w.n_users)])
     team = (within & alive).sum(axis=2)  # (L, G)
     k, levels = w.n_uavs, w.level
@@ -165,7 +184,27 @@ def brute_demand(env: CoverageParallelEnv) -> np.ndarray:
     ],
 )
 def test_demand_with_levels_equals_brute_force(k, variant, strategy):
-    env = demand_world(k, **variant)
+    check_demand(demand_world(k, **variant), k, strategy)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize(("k", "mobility"), [(2, None), (2, WAYPOINT)])
+def test_demand_among_buildings_equals_brute_force(tmp_path, k, mobility):
+    blocks = [
+        {"footprint": [[420, 560], [480, 560], [480, 640], [420, 640]], "height": 80},
+        {"footprint": [[540, 380], [600, 380], [600, 470], [540, 470]], "height": 120},
+        {"footprint": [[250, 300], [350, 300], [300, 200]], "height": 150},
+    ]
+    path = tmp_path / "map.yaml"
+    path.write_text(yaml.safe_dump({"buildings": blocks}), encoding="utf-8")
+    users = {"count": 30} if mobility is None else {"count": 30, "mobility": mobility}
+    env = demand_world(k, area={"buildings": {"file": str(path)}}, users=users)
+    check_demand(env, k, "bitsets")
+
+
+def check_demand(env: CoverageParallelEnv, k: int, strategy: str) -> None:
+    """The observation equals :func:`brute_demand` after reset and every step of two episodes
+    (seeds 0 and 1), with the counters keeping their counts by ``strategy``."""
     rng = np.random.default_rng(k)
     n_act = env.action_space("uav_0").n
     plan = [9, 1, 10, 10, 8, 9, 6, 9, 5, 3]  # climbs and descents among moves
