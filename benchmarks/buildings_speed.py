@@ -9,7 +9,7 @@ Rows: ``radio/buildings_k4_urban`` (the paper's users among the 111 buildings of
 altitude, the LoS probability's mean loss), with 1 and 4 UAVs; and ``city/buildings_3km_k12``
 (452 buildings, 800 users, 12 UAVs) against ``city/a2g_3km_k12``. The figure: parallel-API
 steps/s with random actions, resets (and so the ray casting of every episode's coverage tables)
-inside the timed loop (:mod:`speed_ratio`). Prints a table and pass/fail against the target:
+inside the timed loop (:mod:`radio_speed`). Prints a table and pass/fail against the target:
 buildings ≥ 0.3× the ``a2g`` model on the paper world. No asserts.
 """
 
@@ -19,7 +19,7 @@ import argparse
 import platform
 
 import numpy as np
-import speed_ratio
+import radio_speed
 
 from uavmulti.scenario import load_scenario
 
@@ -37,10 +37,10 @@ ROWS = {
 
 def main(argv: list[str] | None = None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    speed_ratio.add_options(ap)
+    radio_speed.add_options(ap)
     ap.add_argument("--no-city", action="store_true", help="leave out the 3 km city rows")
     args = ap.parse_args(argv)
-    speed_ratio.use_clock(ap, args)
+    radio_speed.use_clock(ap, args)
     rows = {
         label: (load_scenario(name), of, k)
         for label, (name, of, k) in ROWS.items()
@@ -50,13 +50,13 @@ def main(argv: list[str] | None = None) -> None:
         f"python {platform.python_version()}, numpy {np.__version__}, {platform.machine()}; "
         f"repeats {args.repeats}, steps {args.steps}, clock {args.clock}"
     )
-    out = speed_ratio.measure_ratios(rows, args.repeats, args.steps)
+    out = radio_speed.measure_ratios(rows, args.repeats, args.steps)
     print()
-    print(f"| {'row':<20} | {'scenario':<24} | {'steps/s':>9} | × a2g |")
+    print(f"| {'row':<20} | {'scenario':<24} | {'steps/s':>9} |  × a2g |")
     print(f"|{'-' * 22}|{'-' * 26}|{'-' * 11}|{'-' * 7}|")
     for label, (scn, _, _) in rows.items():
         rate, ratio = out[label]
-        print(f"| {label:<20} | {scn.name:<24} | {rate:>9,.0f} | {ratio:4.2f}x |")
+        print(f"| {label:<20} | {scn.name:<24} | {rate:>9,.0f} | {ratio:5.2f}x |")
     print()
     worst = min(out[r][1] for r in rows if r.startswith("buildings"))
     verdict = "PASS" if worst >= TARGET else "FAIL"

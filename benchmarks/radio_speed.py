@@ -27,6 +27,7 @@ import platform
 import statistics
 import sys
 import time
+from collections.abc import Mapping
 
 import numpy as np
 
@@ -77,6 +78,49 @@ def random_steps_per_s(scn: Scenario, n_uavs: int, steps: int, seed: int = 0) ->
             ep += 1
             env.reset(seed=ep)
     return steps / (CLOCK() - t0)
+
+
+def add_options(ap: argparse.ArgumentParser, steps: int = 5000, repeats: int = 5) -> None:
+    """``--repeats``, ``--steps`` and ``--clock`` (wall or cpu)."""
+    ap.add_argument(
+        "--repeats", type=int, default=repeats, help="timed repeats per figure (median)"
+    )
+    ap.add_argument("--steps", type=int, default=steps, help="env steps per figure")
+    ap.add_argument(
+        "--clock",
+        choices=("wall", "cpu"),
+        default="wall",
+        help="wall: perf_counter; cpu: process_time (steadier on a busy machine)",
+    )
+
+
+def use_clock(ap: argparse.ArgumentParser, args: argparse.Namespace) -> None:
+    """Check ``--repeats`` and ``--steps``, and time with the clock of ``--clock``."""
+    if args.repeats < 1 or args.steps < 1:
+        ap.error("--repeats and --steps must be positive")
+    global CLOCK
+    CLOCK = time.perf_counter if args.clock == "wall" else time.process_time
+
+
+def measure_ratios(
+    rows: Mapping[str, tuple[Scenario, str, int]], repeats: int, steps: int
+) -> dict[str, tuple[float, float]]:
+    """label -> (median steps/s, median ratio to its baseline) for rows ``label -> (scenario,
+    baseline label, team size)``; a baseline is its own row (ratio 1). Each repeat times every
+    baseline and then the rows, and a ratio is the median of the per-repeat ratios (comparable
+    on a busy machine); rates are medians over the repeats."""
+    rates: dict[str, list[float]] = {r: [] for r in rows}
+    ratios: dict[str, list[float]] = {r: [] for r in rows}
+    for _ in range(repeats):
+        base: dict[str, float] = {}
+        for label, (scn, of, k) in rows.items():
+            if of not in base:
+                base[of] = random_steps_per_s(rows[of][0], rows[of][2], steps)
+            rate = base[of] if label == of else random_steps_per_s(scn, k, steps)
+            rates[label].append(rate)
+            ratios[label].append(rate / base[of])
+    med = statistics.median
+    return {r: (med(rates[r]), med(ratios[r])) for r in rows}
 
 
 def greedy_episodes_per_s(scn: Scenario, episodes: int, seed: int = 0) -> float:

@@ -78,6 +78,10 @@ CASES: dict[str, tuple[list[str], list[str]]] = {
         ["--repeats", "1", "--steps", "50"],
         ["| disk ", "| sinr reuse 1 ", "| sinr reuse 4 ", "sinr >= 0.3x disk"],
     ),
+    "buildings_speed.py": (
+        ["--repeats", "1", "--steps", "50", "--no-city"],
+        ["| a2g K=1 ", "| buildings K=4 ", "buildings >= 0.3x a2g"],
+    ),
     "pyramid_speed.py": (
         ["--repeats", "1", "--steps", "50"],
         ["| city/downtown_5km_k16  | demand_pyramid |", "| paper/large_var_k4     | demand "],
