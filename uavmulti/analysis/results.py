@@ -141,7 +141,8 @@ def scenario_model(scenario: Any) -> dict[str, Any] | None:
     ``coverage_model`` ``"a2g"`` comes with ``environment`` (a preset's name, or its parameters),
     ``channel`` (a, b, eta_los_db, eta_nlos_db, frequency_hz, threshold_db), ``los``,
     ``altitudes_m``, ``start_altitude_m`` and ``radii_m`` (the mean-loss ground radius per
-    level); ``"sinr"`` also with ``sinr`` (tx_power_dbm, noise_dbm over one UAV's bandwidth,
+    level), with buildings ``los: buildings`` and ``buildings`` (the map's ``file`` as written,
+    ``count``, ``tallest_m``); ``"sinr"`` also with ``sinr`` (tx_power_dbm, noise_dbm over one UAV's bandwidth,
     bandwidth_hz, reuse, and min_sinr_db or min_rate_bps); then ``capacity`` (users per UAV and slot) and ``mobility`` (the users' model name).
     """
     out: dict[str, Any] = {}
@@ -152,7 +153,14 @@ def scenario_model(scenario: Any) -> dict[str, Any] | None:
         out["environment"] = env if isinstance(env, str) else env.model_dump()
         ch = scenario.channel
         out["channel"] = {k: float(v) for k, v in ch._asdict().items()}
-        out["los"] = cov.los
+        out["los"] = scenario.los_model  # mean | random | buildings
+        if scenario.buildings is not None:
+            fp = scenario.buildings
+            out["buildings"] = {
+                "file": scenario.area.buildings.file,
+                "count": len(fp),
+                "tallest_m": fp.tallest,
+            }
         levels = scenario.altitude_levels
         out["altitudes_m"] = list(levels)
         out["start_altitude_m"] = levels[scenario.start_level]

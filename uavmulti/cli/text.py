@@ -50,13 +50,16 @@ def _radius(scn: Any) -> str:
     )
     text = (
         f"{cov.model} channel ({name}, {cov.frequency_hz / 1e9:g} GHz, threshold "
-        f"{cov.threshold_db:g} dB, LoS {cov.los}): R = {_metres(scn.radii)} at "
+        f"{cov.threshold_db:g} dB, LoS {scn.los_model}): R = {_metres(scn.radii)} at "
         f"{_metres(levels)} altitude"
     )
     if len(levels) > 1:
         text += f" (start {levels[scn.start_level]:g} m, actions 9 climb, 10 descend)"
     if scn.los_radii is not None:
         text += f", LoS / NLoS R = {', '.join(f'{a:.4g}/{b:.4g}' for a, b in scn.los_radii)} m"
+    if scn.buildings is not None:
+        fp = scn.buildings
+        text += f", {len(fp)} buildings up to {fp.tallest:g} m ({scn.area.buildings.file})"
     return text
 
 

@@ -29,6 +29,8 @@ broken in this order:
    one move short of a cluster);
 2. ending *nearer* the closest user still uncovered after the sequence, at the users' positions
    in the horizon's last slot (otherwise, with nothing within h moves, the UAV sits still);
+   among buildings, the closest that some hover point covers in that slot (an indoor user whom
+   no UAV can reach would otherwise hold a UAV beside it for the rest of the episode);
 3. the lowest sequence index, i.e. the lowest first action, then the lowest second, ... (so the
    policy draws no random numbers: an episode depends only on its seed through the env).
 
@@ -121,7 +123,11 @@ def search(view: PlanningView, node: int, t: int, h: int, taken: np.ndarray) -> 
         cand = cand[sub == sub.max()]
     best = int(cand[0])
     if cand.size > 1:  # 2. end nearer the closest user left uncovered; 3. lowest index
-        remaining = unpack_users(seen[cand] ^ free, view.n_users)  # free and not seen
+        left = seen[cand] ^ free  # free and not seen
+        reach = view.coverable(t + h)
+        if reach is not None:  # among buildings: only users some hover point covers
+            left &= reach
+        remaining = unpack_users(left, view.n_users)
         if remaining.any():
             users = view.users(t + h)
             ends = view.grid_xy[nodes[cand]]

@@ -133,6 +133,9 @@ class PlanningView:
         #: one coverage table serves every slot (stationary users, no random line of sight)
         self.stationary = all(c.static for c in self._coverages())
         self._nodes = range(lattice.n_nodes)
+        #: among buildings, users no hover point covers (indoors, say) are left out of the
+        #: look-ahead's distance tie-break (:meth:`coverable`); elsewhere every user counts
+        self.shaded = rules.shade is not None
         self._cov: dict[int, np.ndarray] = {}
         self._users: dict[int, np.ndarray] = {}
 
@@ -166,12 +169,7 @@ class PlanningView:
         if c is None:
             bits: list[int] = []
             for cov in self._coverages():
-                if (
-                    cov.table is None
-                    and cov.events is None
-                    and cov.track is None
-                    and cov.radii is None
-                ):
+                if cov.table is None and cov.events is None and cov.track is None and cov.disk:
                     # users that jitter: the episode answers with the all-pairs test, slot by
                     # slot; coverage_table (the same bitsets) only tests the nodes near each user
                     bits += coverage_table(cov.lattice, self.users(t), cov.radius)
@@ -179,6 +177,13 @@ class PlanningView:
                     bits += cov.nodes(self._nodes, t)
             c = self._cov[key] = words_of_many(bits, self.words)
         return c
+
+    def coverable(self, t: int) -> np.ndarray | None:
+        """Among buildings, (W,) uint64: the users some state covers in slot t; None elsewhere
+        (every user is a target)."""
+        if not self.shaded:
+            return None
+        return np.bitwise_or.reduce(self.cov(t), axis=0)
 
     def serve(self, new: np.ndarray, states: np.ndarray, t: int) -> np.ndarray:
         """Of ``new`` ((m, W): users each of m UAVs at ``states`` covers in slot t that nobody has
