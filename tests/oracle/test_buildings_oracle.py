@@ -10,10 +10,9 @@ from pathlib import Path
 
 import pytest
 import yaml
-from test_radio_oracle import WAYPOINT, best_of, brute_force, check_brute_force_is_the_env, replay
+from test_radio_oracle import WAYPOINT, check_the_plan_is_the_best
 
 from uavmulti.envs.coverage import CoverageParallelEnv
-from uavmulti.oracle import solve_episode
 from uavmulti.scenario import Scenario
 from uavmulti.scenario.schema import build_scenario
 from uavmulti.sim.tables import coverage_table
@@ -50,16 +49,7 @@ def test_the_plan_is_the_best_of_every_sequence_and_the_bound_holds(tmp_path, mo
     shaded = 0
     for seed in range(3):
         env.reset(seed=seed)
-        joint, users, total = brute_force(env)
-        check_brute_force_is_the_env(env, joint, users, total)
-        best = best_of(users, total)
-        sol = solve_episode(env)
-        u, tot = replay(env, sol.actions)
-        assert u == sol.distinct_users == best[0]
-        assert sol.upper_bound >= best[0]
-        assert sol.optimal == (sol.distinct_users == sol.upper_bound)
-        if sol.delay_optimal:
-            assert tot == best[1]
+        check_the_plan_is_the_best(env)
         # the buildings matter here: a table differs from the LoS disk without them
         w, lat = env.world, env.lattice
         for lv, cov in enumerate(w.coverages):

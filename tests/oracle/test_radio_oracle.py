@@ -8,6 +8,7 @@ from __future__ import annotations
 import copy
 import itertools
 from collections import deque
+from typing import Any
 
 import numpy as np
 import pytest
@@ -152,6 +153,22 @@ def check_brute_force_is_the_env(env: CoverageParallelEnv, joint, users, total, 
         assert replay(env, joint[i].tolist()) == (int(users[i]), int(total[i]))
 
 
+def check_the_plan_is_the_best(env: CoverageParallelEnv) -> tuple[tuple[int, int], Any]:
+    """The oracle's plan on the env's episode against the brute force: the most users (and,
+    where it proves it, the least delay), a bound never below them; (best, the solution)."""
+    joint, users, total = brute_force(env)
+    check_brute_force_is_the_env(env, joint, users, total)
+    best = best_of(users, total)
+    sol = solve_episode(env)
+    u, tot = replay(env, sol.actions)
+    assert u == sol.distinct_users == best[0]
+    assert sol.upper_bound >= best[0]
+    assert sol.optimal == (sol.distinct_users == sol.upper_bound)
+    if sol.delay_optimal:
+        assert tot == best[1]
+    return best, sol
+
+
 CASES_1 = [
     # (capacity, mobility, los)
     (None, None, "mean"),
@@ -171,16 +188,7 @@ def test_one_uav_plan_is_the_best_of_every_sequence(capacity, mobility, los) -> 
     binding = 0
     for seed in range(3):
         env.reset(seed=seed)
-        joint, users, total = brute_force(env)
-        check_brute_force_is_the_env(env, joint, users, total)
-        best = best_of(users, total)
-        sol = solve_episode(env)
-        u, tot = replay(env, sol.actions)
-        assert u == sol.distinct_users == best[0]
-        assert sol.upper_bound >= best[0]
-        assert sol.optimal == (sol.distinct_users == sol.upper_bound)
-        if sol.delay_optimal:
-            assert tot == best[1]
+        best, sol = check_the_plan_is_the_best(env)
         if capacity is not None:
             assert sol.method == "exact/exact" and sol.optimal and sol.delay_optimal
             free.reset(seed=seed)
