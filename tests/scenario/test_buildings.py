@@ -19,7 +19,9 @@ from uavmulti.scenario.buildings import (
     MAX_BUILDING_VERTICES,
     MAX_BUILDINGS,
     MAX_MAP_BYTES,
+    MAX_RAY_TESTS,
     BuildingsMap,
+    ray_tests,
 )
 from uavmulti.scenario.errors import validation_message
 from uavmulti.scenario.family import build_family
@@ -211,3 +213,17 @@ def test_the_command_line_says_it_in_one_line(tmp_path):
     lines = run.stderr.strip().splitlines()
     assert len(lines) == 1 and lines[0].startswith("uavmulti: error: "), run.stderr
     assert "buildings[0].height" in lines[0]
+
+
+def test_too_much_ray_casting_is_refused_with_the_estimate():
+    scn = load_scenario("radio/buildings_k4_urban")
+    tests, links, near = ray_tests(scn, scn.buildings)
+    assert 1e3 < tests < MAX_RAY_TESTS and 4 <= near <= 5  # the bundled world: cheap
+    moving = scn.replace(users__mobility={"model": "random_waypoint", "speed": [1.0, 3.0]})
+    assert ray_tests(moving, moving.buildings)[0] == pytest.approx(68 * tests)  # T + 1 slots
+    with pytest.raises(ScenarioError) as err:
+        scn.replace(coverage__max_path_loss_db=100, users__count=800)
+    text = str(err.value)
+    assert len(text.splitlines()) == 1
+    assert "area.buildings, coverage.max_path_loss_db: one episode would ray cast about" in text
+    assert f"over the limit of {MAX_RAY_TESTS:.2g}" in text and "R_LoS = 1058 m" in text

@@ -22,12 +22,14 @@ each one line naming the scenario file, ``area.buildings.file``, the map and the
 - every altitude level above the users' antennas (:data:`~.raycast.USER_HEIGHT_M`);
 - a UAV start (listed, or ``center``) inside or on a footprint whose building reaches the start
   altitude: a UAV cannot start inside a building. Other hover points over buildings stay open
-  (close them with ``area.no_fly``).
+  (close them with ``area.no_fly``);
+- the work of one episode's ray casting (:func:`ray_tests`) at most :data:`MAX_RAY_TESTS`.
 """
 
 from __future__ import annotations
 
 import functools
+import math
 import os
 from pathlib import Path
 from typing import Annotated, Any
@@ -51,6 +53,7 @@ __all__ = [
     "MAX_BUILDING_VERTICES",
     "MAX_HEIGHT_M",
     "MAX_MAP_BYTES",
+    "MAX_RAY_TESTS",
     "BuildingsConfig",
     "BuildingsMap",
     "check_buildings",
@@ -64,6 +67,8 @@ MAPS_FOLDER = "maps"
 MAX_BUILDINGS, MAX_BUILDING_VERTICES = 4096, 64
 MAX_MAP_BYTES = 512 << 10
 MAX_HEIGHT_M = 1000.0
+#: The most (link, candidate building) pairs one episode's ray casting may test (about 5 s).
+MAX_RAY_TESTS = 2e7
 
 
 class BuildingsConfig(Model):
@@ -162,6 +167,27 @@ def _check_use(scn: Scenario) -> None:
             )
 
 
+def ray_tests(scn: Scenario, fp: Footprints) -> tuple[float, float, float]:
+    """An estimate of one episode's ray casting (:mod:`uavmulti.sim.shading`): ``(tests, links,
+    buildings per link)``, summed over the altitude levels, for every slot with moving users.
+    A user has a link to the grid nodes within R_LoS of it (at most all G of them), and each
+    link is tested against the buildings whose box lies within t·R_LoS of the user (t the
+    tallest building's fraction of the ray, boxes of the map's mean size spread evenly)."""
+    side, n = float(scn.area.side), 2 * scn.area.cells_per_side
+    half, nodes = side / n, (n + 1) ** 2
+    x0, y0, x1, y1 = fp.boxes
+    size = float(((x1 - x0) + (y1 - y0)).mean()) / 2.0
+    users = scn.users.count * ((scn.uavs.slots + 1) if scn.users.moving else 1)
+    tests = links = 0.0
+    for h, (r_los, _) in zip(scn.altitude_levels, scn.los_radii, strict=True):
+        t = min(1.0, (fp.tallest - USER_HEIGHT_M) / (h - USER_HEIGHT_M))
+        per_user = min(nodes, math.pi * (r_los / half + 0.5) ** 2)
+        near = len(fp) * min(1.0, (2.0 * max(t, 0.0) * r_los + 2.0 + size) ** 2 / side**2)
+        links += users * per_user
+        tests += users * per_user * near
+    return tests, links, tests / links if links else 0.0
+
+
 def check_buildings(scn: Scenario, base: Path | None) -> Footprints | None:
     """The footprints of ``area.buildings`` (None without), every rule of the module docstring
     checked; ``base``: the scenario file's folder (None: the working directory)."""
@@ -196,4 +222,14 @@ def check_buildings(scn: Scenario, base: Path | None) -> Footprints | None:
                     f"({path}: {fp.heights[k]:g} m tall, the UAVs start at {alt:g} m; the "
                     "footprint's boundary included)"
                 )
+    tests, links, near = ray_tests(scn, fp)
+    if tests > MAX_RAY_TESTS:
+        r = max(r for r, _ in scn.los_radii)
+        raise FieldRuleError(
+            f"area.buildings, {scn.coverage.threshold_field}: one episode would ray cast about "
+            f"{tests:.2g} (link, building) pairs ({links:.3g} links of users to hover points "
+            f"within R_LoS = {r:.4g} m, about {near:.3g} buildings near each), over the limit "
+            f"of {MAX_RAY_TESTS:.2g}; lower the threshold or the altitude, or use fewer users "
+            "or buildings"
+        )
     return fp

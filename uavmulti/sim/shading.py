@@ -41,7 +41,8 @@ __all__ = ["BuildingShade", "ShadeLevel"]
 
 #: Metres added around every box of the culling (far above rounding; the exact test decides).
 _PAD = 1.0
-#: The most cells of one (users × buildings) candidate matrix.
+#: The most entries of one temporary array (a users × buildings candidate matrix, a chunk of
+#: links × candidate buildings × edges).
 _CELLS = 1 << 22
 
 
@@ -80,14 +81,37 @@ def blocked_links(
 ) -> np.ndarray:
     """(P,) bool: whether a building blocks the link between user ``users[i]`` (at
     ``ux[users[i]], uy[users[i]]``) and the UAV at ``(px[i], py[i])``, altitude ``h``, for links
-    of ground length at most ``reach`` (module docstring: the culling, then the exact test)."""
+    of ground length at most ``reach`` (module docstring: the culling, then the exact test).
+    Links are taken in chunks so that no temporary array exceeds :data:`_CELLS` entries."""
     p = len(users)
+    out = np.zeros(p, dtype=bool)
     t_max = float(reach_fraction(np.float64(fp.tallest), h))
     if p == 0 or len(fp) == 0 or t_max < 0.0:
-        return np.zeros(p, dtype=bool)
-    starts, blds = _candidates(fp, ux, uy, t_max * reach)
-    first = starts[users]
-    count = starts[users + 1] - first
+        return out
+    step = max(1, _CELLS // (len(fp) * fp.edges[0].shape[1]))
+    for lo in range(0, p, step):
+        sl = slice(lo, lo + step)
+        out[sl] = _blocked_chunk(fp, ux, uy, users[sl], px[sl], py[sl], h, t_max * reach)
+    return out
+
+
+def _blocked_chunk(
+    fp: Footprints,
+    ux: np.ndarray,
+    uy: np.ndarray,
+    users: np.ndarray,
+    px: np.ndarray,
+    py: np.ndarray,
+    h: float,
+    reach: float,
+) -> np.ndarray:
+    """:func:`blocked_links` of one chunk; ``reach``: the farthest from its user a blocking
+    building can lie (the tallest building's fraction of the longest link)."""
+    p = len(users)
+    uniq, inv = np.unique(users, return_inverse=True)
+    starts, blds = _candidates(fp, ux[uniq], uy[uniq], reach)
+    first = starts[inv]
+    count = starts[inv + 1] - first
     total = int(count.sum())
     if total == 0:
         return np.zeros(p, dtype=bool)
