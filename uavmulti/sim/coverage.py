@@ -4,7 +4,10 @@ A user is covered in a slot when its horizontal (Euclidean, ground-plane) distan
 hover point is at most the coverage radius. The radius is one number (the disk model, and the
 air-to-ground channel with its mean path loss: the ground radius of the UAV's altitude), or one
 number per user and slot (the channel with a line-of-sight draw per user and slot: each user's
-own effective radius, ``docs/model.md``). :func:`coverage` is the definition; the tables
+own effective radius, ``docs/model.md``). Among buildings (``area.buildings``) coverage is no
+disk: :mod:`uavmulti.sim.shading` builds the tables by ray casting, and an
+:class:`EpisodeCoverage` with a ``shade`` asks it wherever a disk would be tested.
+:func:`coverage` is the definition of the disk; the tables
 (:mod:`uavmulti.sim.tables`: every grid node at once for one slot's users) and the runs of
 :mod:`uavmulti.sim.motion_events` (users moving on straight lines) compute the same float
 comparison, and :class:`EpisodeCoverage` answers "which users does node p cover in
@@ -65,6 +68,10 @@ class EpisodeCoverage:
       users and radii) and kept instead.
     - A slot outside 0..T: :func:`coverage` on the users of that slot (for tracks and
       stationary users, slot T's memo: they stay where they are after T).
+    - Among buildings (``shade``, :class:`~uavmulti.sim.shading.ShadeLevel`; ``radius`` is then
+      R_LoS): stationary users get the one table from the caller (every level at once,
+      :meth:`~uavmulti.sim.shading.BuildingShade.tables`); moving users, drifting ones too, are
+      answered slot by slot as above, every test and table by the shade's rule.
 
     Every path gives the same bitsets (the same float comparison).
 
