@@ -53,7 +53,7 @@ def main(argv: list[str] | None = None) -> None:
     out = radio_speed.measure_ratios(rows, args.repeats, args.steps)
     print()
     print(f"| {'row':<20} | {'scenario':<24} | {'steps/s':>9} |  × a2g |")
-    print(f"|{'-' * 22}|{'-' * 26}|{'-' * 11}|{'-' * 7}|")
+    print(f"|{'-' * 22}|{'-' * 26}|{'-' * 11}|{'-' * 8}|")
     for label, (scn, _, _) in rows.items():
         rate, ratio = out[label]
         print(f"| {label:<20} | {scn.name:<24} | {rate:>9,.0f} | {ratio:5.2f}x |")
