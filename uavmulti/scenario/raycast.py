@@ -103,6 +103,14 @@ class Footprints:
     def __len__(self) -> int:
         return len(self.rings)
 
+    def __eq__(self, other: object) -> bool:  # by value (a pickled or copied scenario is equal)
+        if not isinstance(other, Footprints):
+            return NotImplemented
+        return self.rings == other.rings and self.heights.tolist() == other.heights.tolist()
+
+    def __hash__(self) -> int:
+        return hash((self.rings, tuple(self.heights.tolist())))
+
     @property
     def tallest(self) -> float:
         """The greatest height, metres (0.0 without buildings)."""
