@@ -3,7 +3,9 @@ file, where it is looked for, and every refusal in one line naming the file and 
 
 from __future__ import annotations
 
+import copy
 import json
+import pickle
 import subprocess
 import sys
 from pathlib import Path
@@ -227,3 +229,10 @@ def test_too_much_ray_casting_is_refused_with_the_estimate():
     assert len(text.splitlines()) == 1
     assert "area.buildings, coverage.max_path_loss_db: one episode would ray cast about" in text
     assert f"over the limit of {MAX_RAY_TESTS:.2g}" in text and "R_LoS = 1058 m" in text
+
+
+def test_a_pickled_or_copied_scenario_keeps_its_buildings_and_equality():
+    scn = load_scenario("radio/buildings_k4_urban")
+    for other in (pickle.loads(pickle.dumps(scn)), copy.deepcopy(scn)):
+        assert other == scn and other.buildings == scn.buildings and len(other.buildings) == 111
+    assert scn.replace(n_uavs=2) != scn
