@@ -232,12 +232,16 @@ class BuildingShade:
         out = np.ones((k, m), dtype=bool)
         if m == 0:
             return out
-        users = np.arange(m)
         ux, uy = np.ascontiguousarray(user_xy[:, 0]), np.ascontiguousarray(user_xy[:, 1])
         fp = self.levels[0].fp
-        for i in range(k):
-            x, y = float(uav_xy[i, 0]), float(uav_xy[i, 1])
-            reach = float(np.sqrt(((ux - x) ** 2 + (uy - y) ** 2).max()))
-            px, py = np.full(m, x), np.full(m, y)
-            out[i] = ~blocked_links(fp, ux, uy, users, px, py, float(uav_h[i]), reach)
+        heights = np.asarray(uav_h, dtype=np.float64)
+        for h in np.unique(heights).tolist():  # the UAVs at one altitude in one call
+            ks = np.flatnonzero(heights == h)
+            px = np.repeat(uav_xy[ks, 0], m)
+            py = np.repeat(uav_xy[ks, 1], m)
+            users = np.tile(np.arange(m), len(ks))
+            dx, dy = px - ux[users], py - uy[users]
+            reach = float(np.sqrt((dx * dx + dy * dy).max()))
+            blocked = blocked_links(fp, ux, uy, users, px, py, h, reach)
+            out[ks] = ~blocked.reshape(len(ks), m)
         return out
