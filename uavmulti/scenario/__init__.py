@@ -6,7 +6,8 @@ the number types, :mod:`.radio` the ``coverage`` section, :mod:`.mobility` the m
 (:mod:`.radio_checks` those of the radio and motion fields); :mod:`.limits` the memory budget
 and numeric limits; :mod:`.yamlfile` the strict YAML reader; :mod:`.loading` bundled names and
 :func:`load_scenario`; :mod:`.overrides` the ``--set`` parser and override names;
-:mod:`.sources` which file each scenario came from; :mod:`.errors` the one-line
+:mod:`.sources` which file each scenario came from; :mod:`.buildings` the map of
+``area.buildings`` and its checks, :mod:`.raycast` the line of sight through its buildings; :mod:`.errors` the one-line
 :class:`ScenarioError`; :mod:`.family` (with :mod:`.distributions`, :mod:`.family_support` and
 :mod:`.family_overrides`) scenario families, which draw a scenario per episode.
 """
