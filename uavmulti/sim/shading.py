@@ -91,22 +91,22 @@ def blocked_links(
     step = max(1, _CELLS // (len(fp) * fp.edges[0].shape[1]))
     for lo in range(0, p, step):
         sl = slice(lo, lo + step)
-        out[sl] = _blocked_chunk(fp, ux, uy, users[sl], px[sl], py[sl], h, t_max * reach)
+        links = (users[sl], px[sl], py[sl])
+        out[sl] = _blocked_chunk(fp, (ux, uy), links, h, t_max * reach)
     return out
 
 
 def _blocked_chunk(
     fp: Footprints,
-    ux: np.ndarray,
-    uy: np.ndarray,
-    users: np.ndarray,
-    px: np.ndarray,
-    py: np.ndarray,
+    users_xy: tuple[np.ndarray, np.ndarray],
+    links: tuple[np.ndarray, np.ndarray, np.ndarray],
     h: float,
     reach: float,
 ) -> np.ndarray:
-    """:func:`blocked_links` of one chunk; ``reach``: the farthest from its user a blocking
-    building can lie (the tallest building's fraction of the longest link)."""
+    """:func:`blocked_links` of one chunk of links ``(users, px, py)``; ``users_xy``: every
+    user's x and y; ``reach``: the farthest from its user a blocking building can lie (the
+    tallest building's fraction of the longest link)."""
+    (ux, uy), (users, px, py) = users_xy, links
     p = len(users)
     uniq, inv = np.unique(users, return_inverse=True)
     starts, blds = _candidates(fp, ux[uniq], uy[uniq], reach)
