@@ -99,6 +99,18 @@ def measured_peak(scn: Scenario) -> int:
             "users": {"count": 500, "mobility": {"speed": 2}},
         },
         {"uavs": {"capacity": 5, "count": 3}, "users": {"count": 2000}},
+        {
+            "area": {"buildings": {"file": "maps/downtown_1km"}},
+            "coverage": {"model": "a2g", "max_path_loss_db": 88},
+            "uavs": {"altitudes": [60, 100, 140]},
+            "users": {"count": 800},
+        },
+        {
+            "area": {"buildings": {"file": "maps/downtown_1km"}},
+            "coverage": {"model": "a2g", "max_path_loss_db": 83},
+            "uavs": {"altitude": 100, "slots": 100},
+            "users": {"count": 300, "mobility": {"model": "random_waypoint", "speed": [5, 20]}},
+        },
     ],
     ids=[
         "default",
@@ -116,6 +128,8 @@ def measured_peak(scn: Scenario) -> int:
         "gauss-markov-a2g",
         "drift-a2g-levels",
         "capacity",
+        "buildings-levels",
+        "buildings-moving",
     ],
 )
 def test_estimate_covers_what_an_episode_allocates(kw):

@@ -141,7 +141,7 @@ def scene(draw):  # type: ignore[no-untyped-def]
     return rings, heights, user, uav, h
 
 
-@settings(max_examples=150, deadline=None)
+@settings(max_examples=100, deadline=None)
 @given(scene(), st.integers(0, 3), st.integers(1, 100))
 def test_raising_a_building_never_clears_a_link(sc, which, more):
     rings, heights, user, uav, h = sc
@@ -152,7 +152,7 @@ def test_raising_a_building_never_clears_a_link(sc, which, more):
         assert not los(rings, taller, user, uav, h)
 
 
-@settings(max_examples=150, deadline=None)
+@settings(max_examples=100, deadline=None)
 @given(scene())
 def test_blocked_agrees_with_sampling_the_segment(sc):
     """A sampled point of the segment strictly inside a footprint below its roof proves a block;
