@@ -274,11 +274,9 @@ class CoordinatedPlanner:
         return int(ok[j]), new[j]
 
     def _nearest_free(self, s: int, avail: np.ndarray, t: int) -> int | None:
-        """The hover state nearest the nearest uncovered user (None: nobody left); among
-        buildings, of the users some hover point covers in slot t (:meth:`PlanningView.coverable`)."""
+        """The hover state nearest the nearest uncovered user (None: nobody left)."""
         v = self.view
-        reach = v.coverable(t)
-        left = unpack_users(avail if reach is None else avail & reach, v.n_users)
+        left = unpack_users(avail, v.n_users)
         if not left.any():
             return None
         users = v.users(t)[left]
