@@ -67,9 +67,10 @@ class EpisodeResult:
     draw: dict[str, Any] = field(default_factory=dict)
 
 
-def _with_energy(extra: dict[str, Any], used: list[float] | None) -> dict[str, Any]:
-    """A policy's episode fields, with ``uavs.energy`` the joules each UAV used after them."""
-    return extra if used is None else {**extra, "energy_used_j": used}
+def _with_energy(extra: dict[str, Any], fields: dict[str, Any] | None) -> dict[str, Any]:
+    """A policy's episode fields, with ``uavs.energy`` the batteries' fields after them
+    (:meth:`uavmulti.sim.step.WorldRules.energy_fields`)."""
+    return extra if fields is None else {**extra, **fields}
 
 
 def _with_sinr(extra: dict[str, Any], figures: dict[str, float] | None) -> dict[str, Any]:
@@ -101,7 +102,7 @@ def run_episode(env: CoverageParallelEnv, policy: Policy, seed: int | None) -> E
         total_reward=total,
         trajectory=[list(p) for p in st.trajectory],
         extra=_with_sinr(
-            _with_energy(policy.episode_info(), env.rules.energy_used(st)),
+            _with_energy(policy.episode_info(), env.rules.energy_fields(st)),
             env.rules.sinr_figures(st),
         ),
         altitudes=altitudes,

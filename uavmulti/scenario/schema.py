@@ -69,6 +69,9 @@ __all__ = [
     "build_scenario",
 ]
 
+#: At most this many ``uavs.energy.charging_points``.
+MAX_CHARGING_POINTS = 10_000
+
 #: Tolerance for "weights sum to 1".
 _TOL = 1e-6
 
@@ -105,6 +108,11 @@ class EnergyConfig(_Model):
     """Flight speed between hover points, m/s."""
     slot_s: PositiveNum | None = None
     """Slot duration, seconds; ``None``: one cell side at ``speed_mps`` (the longest move)."""
+    charging_points: Annotated[list[Pair], Field(max_length=MAX_CHARGING_POINTS)] | None = None
+    """Hover points ``[x, y]`` (metres) where a UAV that hovers recharges at ``charge_w``
+    instead of draining (``None``: none)."""
+    charge_w: PositiveNum | None = None
+    """The charging power at a charging point, watts (needed with ``charging_points``)."""
 
 
 class UAVConfig(_Model):

@@ -37,6 +37,8 @@ __all__ = [
     "ROTARY_WING",
     "EnergyModel",
     "RotaryWing",
+    "battery_fractions",
+    "battery_joules",
     "min_power_speed",
     "propulsion_power",
 ]
@@ -85,20 +87,37 @@ def min_power_speed(params: RotaryWing = ROTARY_WING) -> float:
     return 0.5 * (lo + hi)
 
 
+def battery_joules(cfg: Any) -> float:
+    """The battery of ``uavs.energy`` in joules (``battery_wh`` · 3600)."""
+    return float(cfg.battery_wh) * 3600.0
+
+
+def battery_fractions(left: list[float], battery_j: float) -> list[float]:
+    """Each UAV's battery left, ``left`` joules, as a fraction of ``battery_j``, in [0, 1]."""
+    return [e / battery_j for e in left]
+
+
 @dataclass(frozen=True)
 class EnergyModel:
-    """The energy rule of one scenario (module docstring): battery, slot duration and the
-    energy each action draws in a slot."""
+    """The energy rule of one scenario (module docstring): battery, slot duration, the energy
+    each action draws in a slot and the charging points."""
 
     battery_j: float
     slot_s: float
     speed: float  # m/s
     #: joules a slot of each action draws (a move as carried out; a refused one is a stay)
     per_action: tuple[float, ...]
+    #: the grid-node ids of ``uavs.energy.charging_points``
+    charging: frozenset[int] = frozenset()
+    #: joules a slot hovering at a charging point adds (``charge_w`` · τ; 0 without points)
+    charge_j: float = 0.0
 
     @classmethod
-    def from_config(cls, cfg: Any, cell: float, n_actions: int) -> EnergyModel:
-        """From ``uavs.energy`` (``battery_wh``, ``speed_mps``, ``slot_s``) and the cell side l."""
+    def from_config(
+        cls, cfg: Any, cell: float, n_actions: int, charging: tuple[int, ...] = ()
+    ) -> EnergyModel:
+        """From ``uavs.energy`` (``battery_wh``, ``speed_mps``, ``slot_s``, ``charge_w``), the
+        cell side l and the charging points' grid nodes."""
         v = float(cfg.speed_mps)
         tau = float(cfg.slot_s) if cfg.slot_s is not None else cell / v
         half = cell / 2.0
@@ -106,13 +125,77 @@ class EnergyModel:
         dist += [0.0] * (n_actions - N_ACTIONS)  # climb, descend: hover energy
         p_move, p_hover = propulsion_power(v), propulsion_power(0.0)
         per = tuple(p_move * (d / v) + p_hover * (tau - d / v) for d in dist)
-        return cls(float(cfg.battery_wh) * 3600.0, tau, v, per)
+        charge = float(cfg.charge_w) * tau if charging and cfg.charge_w is not None else 0.0
+        return cls(battery_joules(cfg), tau, v, per, frozenset(charging), charge)
 
-    def draw(self, left: list[float], actions: Any, refused: Any) -> list[float]:
+    def charges(self, node: int, action: int, refused: bool) -> bool:
+        """Whether a UAV at ``node`` after a slot of ``action`` (``refused``: not carried out)
+        hovered the whole slot at a charging point: it stayed there (a stay, a refused move, a
+        climb or a descent, or a landed UAV's slot)."""
+        return node in self.charging and (refused or self.per_action[action] == self.per_action[0])
+
+    def draw(
+        self,
+        left: list[float],
+        actions: Any,
+        refused: Any,
+        nodes: Any = None,
+        charged: list[float] | None = None,
+    ) -> list[float]:
         """The batteries after a slot: each UAV still flying (``left`` > 0) draws its action's
-        energy (a stay's where the move was refused), down to 0 at least; a landed one nothing."""
+        energy (a stay's where the move was refused), down to 0 at least; a landed one nothing;
+        a UAV that hovered the slot at a charging point (:meth:`charges`; ``nodes``: the slot's
+        grid nodes), flying or landed, gains :attr:`charge_j` instead, up to the battery, and
+        ``charged`` (per UAV, joules gained so far) records what it gained."""
+        if self.charging and nodes is not None:
+            return self._draw_charging(left, actions, refused, nodes, charged)
         stay = self.per_action[0]
         return [
             e if e <= 0.0 else max(0.0, e - (stay if ref else self.per_action[a]))
             for e, a, ref in zip(left, actions, refused, strict=True)
         ]
+
+    def _draw_charging(
+        self, left: list[float], actions: Any, refused: Any, nodes: Any, charged: Any
+    ) -> list[float]:
+        stay, out = self.per_action[0], []
+        for i, (e, a, ref, q) in enumerate(zip(left, actions, refused, nodes, strict=True)):
+            if self.charges(q, a, ref or e <= 0.0):
+                new = min(self.battery_j, e + self.charge_j)
+                if charged is not None:
+                    charged[i] += new - e
+                out.append(new)
+            else:
+                out.append(e if e <= 0.0 else max(0.0, e - (stay if ref else self.per_action[a])))
+        return out
+
+    def fractions(self, left: list[float]) -> list[float]:
+        """Each UAV's battery left as a fraction of the battery (:func:`battery_fractions`)."""
+        return battery_fractions(left, self.battery_j)
+
+    def empties(self, left: float, node: int, action: int, refused: bool = False) -> bool:
+        """Whether a UAV flying with ``left`` joules at ``node`` lands after a slot of
+        ``action`` while hovering there would have kept it flying: the one test of the
+        planners' energy rule (a landed UAV, or one that lands whatever it does, empties
+        nothing)."""
+        if left <= 0.0:
+            return False
+        stay_ok = self.charges(node, 0, False) or left - self.per_action[0] > 0.0
+        cost = self.per_action[0] if refused else self.per_action[action]
+        return stay_ok and left - cost <= 0.0 and not self.charges(node, action, refused)
+
+    def slots_at(self, left: Any, travel: Any) -> np.ndarray:
+        """The slots a UAV with ``left`` joules still covers at a destination ``travel``
+        slots away (broadcast; int64): it moves ``travel`` slots, each drawing the dearest
+        move's energy (the bound the planners take), then hovers; the slot it
+        arrives in counts, and so does the slot in which the battery empties (flown in full).
+        0 where it lands on the way. With ``travel`` 0: ⌈left / hover⌉. Charging on the way or
+        at the destination is not counted (a lower bound with charging points)."""
+        e = np.asarray(left, dtype=np.float64)
+        d = np.asarray(travel, dtype=np.int64)
+        move, hover = max(self.per_action[1:N_ACTIONS]), self.per_action[0]
+        after = e - d * move  # joules left after the travel (the arrival slot included)
+        arrive = e - np.maximum(d - 1, 0) * move > 0.0  # flying at the start of the arrival slot
+        hover_slots = np.ceil(np.maximum(after, 0.0) / hover).astype(np.int64)
+        out = np.where(d > 0, 1 + hover_slots, hover_slots)
+        return np.where(arrive & (e > 0.0), out, 0)

@@ -27,7 +27,9 @@ fields declared here. A slot, for K valid actions:
 With batteries (``uavs.energy``, :mod:`uavmulti.sim.energy`) a UAV whose battery was empty at
 the start of the slot has landed: it stays (any other action is refused,
 :func:`uavmulti.sim.legality.landed_refuses`) and covers nobody; after the record every flying
-UAV's battery draws the slot's energy.
+UAV's battery draws the slot's energy, and a UAV that hovered the slot at a charging point
+(flying or landed) charges instead (:meth:`uavmulti.sim.energy.EnergyModel.draw`): a landed UAV
+there flies again from the next slot.
 
 Without altitude levels and without a capacity (every scenario of the paper) each phase takes
 its first, shortest branch: the move table alone, one coverage, nothing to serve.
@@ -81,6 +83,18 @@ def level_move_targets(planar: np.ndarray, n_levels: int) -> np.ndarray:
     return np.concatenate(blocks)
 
 
+def _record_landed(world: WorldState, landed: Sequence[bool], t: int) -> None:
+    """The landed UAVs of slot ``t`` into ``world.first_landed`` and ``world.landed_slots``."""
+    first, count = world.first_landed, world.landed_slots
+    if first is None or count is None:
+        return
+    for i, down in enumerate(landed):
+        if down:
+            count[i] += 1
+            if first[i] is None:
+                first[i] = t
+
+
 def action_names(n_actions: int) -> tuple[str, ...]:
     """Action index -> name: the nine moves, then ``climb`` and ``descend`` with 11 actions."""
     return ACTION_NAMES + ("climb", "descend") if n_actions > N_ACTIONS else ACTION_NAMES
@@ -123,7 +137,9 @@ class SlotRule:
         r = self._score(world.tally, cov, new_point, out, nodes)
         self._record(world, r, nodes, levels, cov, new_point)
         if self.energy is not None and world.energy is not None:
-            world.energy = self.energy.draw(world.energy, actions, out)
+            if landed is not None and any(landed):
+                _record_landed(world, landed, t)
+            world.energy = self.energy.draw(world.energy, actions, out, nodes, world.energy_charged)
         return r
 
     def _ground(

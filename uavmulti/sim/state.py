@@ -61,6 +61,12 @@ class WorldState:
     levels_trajectory: list[list[int]] = field(default_factory=list)
     #: ``uavs.energy``: each UAV's battery left, joules (0: landed), else None
     energy: list[float] | None = None
+    #: ``uavs.energy`` with charging points: the joules each UAV has charged so far, else None
+    energy_charged: list[float] | None = None
+    #: ``uavs.energy``: per UAV the first slot it spent landed (None: never), else None
+    first_landed: list[int | None] | None = None
+    #: ``uavs.energy``: per UAV the slots it spent landed so far, else None
+    landed_slots: list[int] | None = None
     #: ``coverage.model: sinr``: the rates of the slots played (:mod:`uavmulti.sim.sinr`), else None
     sinr_log: SinrLog | None = None
 

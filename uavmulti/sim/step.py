@@ -55,7 +55,14 @@ def start_points(
 def _energy_model(scenario: Scenario, lattice: Lattice) -> EnergyModel | None:
     """The batteries of ``uavs.energy`` on this lattice's cell side; None without."""
     cfg = scenario.uavs.energy
-    return None if cfg is None else EnergyModel.from_config(cfg, lattice.cell, scenario.n_actions)
+    if cfg is None:
+        return None
+    points = cfg.charging_points or []
+    n = lattice.n
+    nodes = tuple(
+        node_id(int(x), int(y), n) for x, y in lattice.to_half(np.array(points, dtype=np.float64))
+    )
+    return EnergyModel.from_config(cfg, lattice.cell, scenario.n_actions, nodes)
 
 
 class _RadioAndMobility(NamedTuple):
@@ -200,11 +207,33 @@ class WorldRules(SlotRule):
         return sum(world.energy) / (len(world.energy) * self.energy.battery_j)
 
     def energy_used(self, world: WorldState) -> list[float] | None:
-        """``uavs.energy``: the joules each UAV has used so far (at most its battery); None
-        without batteries."""
+        """``uavs.energy``: the joules each UAV has drawn so far (the battery less what is left,
+        plus what it charged); None without batteries."""
         if self.energy is None or world.energy is None:
             return None
-        return [self.energy.battery_j - e for e in world.energy]
+        b, charged = self.energy.battery_j, world.energy_charged
+        if charged is None:
+            return [b - e for e in world.energy]
+        return [b - e + c for e, c in zip(world.energy, charged, strict=True)]
+
+    def energy_fields(self, world: WorldState) -> dict[str, Any] | None:
+        """``uavs.energy``: an episode's energy fields for the results (``docs/airspace.md``),
+        in file order; None without batteries."""
+        used = self.energy_used(world)
+        if used is None or world.energy is None or world.landed_slots is None:
+            return None
+        out: dict[str, Any] = {"energy_used_j": used, "energy_left_j": list(world.energy)}
+        if world.energy_charged is not None:
+            out["energy_charged_j"] = list(world.energy_charged)
+        out["landed_slot"] = list(world.first_landed or [])
+        out["landed_slots"] = list(world.landed_slots)
+        return out
+
+    def energy_fractions(self, world: WorldState) -> list[float] | None:
+        """``uavs.energy``: each UAV's battery left as a fraction; None without batteries."""
+        if self.energy is None or world.energy is None:
+            return None
+        return self.energy.fractions(world.energy)
 
     def sinr_figures(self, world: WorldState) -> dict[str, float] | None:
         """``coverage.model: sinr``: the episode's rate figures so far
@@ -262,6 +291,9 @@ class WorldRules(SlotRule):
             coverages=coverages,
             levels_trajectory=[level],
             energy=None if self.energy is None else [self.energy.battery_j] * k,
+            energy_charged=None if self.energy is None or not self.energy.charging else [0.0] * k,
+            first_landed=None if self.energy is None else [None] * k,
+            landed_slots=None if self.energy is None else [0] * k,
             sinr_log=None if self.sinr is None else SinrLog(),
         )
 
