@@ -1,4 +1,5 @@
-"""Altitude levels as agents see them: the normalised altitude of each level.
+"""Altitude levels and batteries as agents see them: the normalised altitude of each level,
+the battery fraction left (:class:`EnergyView`).
 
 With a list of A ≥ 2 altitudes (``uavs.altitudes``) every observation mode and the state show a
 UAV's altitude as h / max(altitudes) ∈ (0, 1]: the ratio of the physical heights survives, and
@@ -13,9 +14,28 @@ have the same.
 from __future__ import annotations
 
 from ..scenario import Scenario
+from ..sim.energy import battery_fractions, battery_joules
+from ..sim.state import WorldState
 from ..sim.step import WorldRules
 
-__all__ = ["altitude_fractions", "radio_setup", "setup_text"]
+__all__ = ["EnergyView", "altitude_fractions", "radio_setup", "setup_text"]
+
+
+class EnergyView:
+    """The batteries as the observation modes show them (``uavs.energy``): each UAV's battery
+    left as a fraction of the battery, in [0, 1]. ``on`` is False without ``uavs.energy``
+    (nothing is shown)."""
+
+    def __init__(self, scenario: Scenario) -> None:
+        cfg = scenario.uavs.energy
+        self.on = cfg is not None
+        self._battery = battery_joules(cfg) if cfg is not None else 1.0
+
+    def fractions(self, state: WorldState) -> list[float]:
+        """Per UAV its battery fraction left (1.0 each without batteries in the state)."""
+        if state.energy is None:
+            return [1.0] * state.n_uavs
+        return battery_fractions(state.energy, self._battery)
 
 
 def altitude_fractions(scenario: Scenario) -> tuple[float, ...]:

@@ -10,7 +10,7 @@ setting). The model, term by term, is in ``docs/model.md``; this docstring is th
 | Agents | ``uav_0`` … ``uav_{K-1}`` (K = ``uavs.count`` or ``n_uavs``) |
 | Action space | ``Discrete(9)``: 0 stay, 1 N (0,+l), 2 NE (+l/2,+l/2), 3 E (+l,0), 4 SE, 5 S, 6 SW, 7 W, 8 NW; with ``uavs.altitudes`` (A > 1 levels) ``Discrete(11)``: also 9 climb (one level up), 10 descend (one level down) |
 | Observation space | ``paper`` (default): ``Box(0, 1, (H, 5), float32)``; ``team``: ``Box(-1, 1, (H, 6 + 2(K-1)))`` (low -1 on the relative positions); ``map``: ``Box(0, 1, (5 or 6, n+1, n+1))``; one object shared by every UAV; with A > 1 levels each mode also shows altitudes (below); with ``observation.action_mask`` a ``Dict`` of ``observation`` and ``action_mask`` (below) |
-| State space | ``Box(0, 1, (2K + 2 + P,), float32)``, ``(2K + 2 + P + K,)`` with A > 1 levels (below) |
+| State space | ``Box(0, 1, (2K + 2 + P,), float32)``; K more with A > 1 levels, K more with ``uavs.energy`` (below) |
 | Parallel API | yes; ``uavmulti.env(...)`` is the AEC version |
 | Import | ``uavmulti.parallel_env(scenario, n_uavs=None, render_mode=None, **overrides)`` |
 
@@ -45,12 +45,10 @@ Before H slots exist the window repeats its oldest row (the start state). Other 
 contents never change (copy one to modify it).
 
 ## State (``state()``, for centralised critics)
-A fresh float32 vector in ``state_space``: ``[0:2K]`` every UAV's position ``(x/L, y/L)`` in UAV
-order; ``[2K]`` distinct users covered so far by the team / N; ``[2K+1]`` the remaining energy
-(T − t)/T (with ``uavs.energy``: the UAVs' mean battery fraction left); ``[2K+2:]`` a flag per
-hover point (:meth:`uavmulti.lattice.Lattice.points` order): 1 once hovered; with A > 1 levels
-``[2K+2+P:]`` every UAV's normalised altitude in UAV order (0 for a family's missing UAVs).
-``uavmulti.env(...).state()`` (AEC) gives the same vector.
+A fresh float32 vector in ``state_space`` (:mod:`uavmulti.envs.global_state`): every UAV's
+position, the covered fraction, the remaining energy, a visited flag per hover point, then
+every UAV's normalised altitude (with A > 1 levels) and battery fraction left (with
+``uavs.energy``). ``uavmulti.env(...).state()`` (AEC) gives the same vector.
 
 ## Rewards (the paper's Eq. 1; each term is in ``info[agent]``)
 ``r = new_users + new_point + fairness + penalty + overlap``:
@@ -132,6 +130,7 @@ from ..sim.step import WorldRules
 from .action_masks import add_masks, masked_space
 from .altitudes import altitude_fractions, radio_setup, setup_text
 from .drawn_lattice import adopt_lattice, point_of_node
+from .global_state import GlobalState
 from .observations import ObservationMode, make_observation_mode
 from .rendering import EpisodeView, render_frame, world_view
 
@@ -186,16 +185,13 @@ class CoverageParallelEnv(ParallelEnv):
         self._act_space = spaces.Discrete(self.n_actions)
         self.observation_spaces = {a: self._obs_space for a in self.possible_agents}
         self.action_spaces = {a: self._act_space for a in self.possible_agents}
-        # state(): K positions, covered fraction, remaining energy, a visited flag per hover point
         self._template = (lat, point_of_node(lat))  # a family's largest lattice, its points
         self._point_of_node = self._template[1]
-        self._n_points = lat.n_points
-        # with altitude levels: one normalised altitude per UAV after the visited flags
-        n_alt = self.n_uavs if self._n_levels > 1 else 0
-        self.state_space = spaces.Box(
-            0.0, 1.0, shape=(2 * self.n_uavs + 2 + self._n_points + n_alt,), dtype=np.float32
-        )
         self._alt_norm = altitude_fractions(scn)
+        self._state = GlobalState(
+            self.n_uavs, lat.n_points, self._alt_norm, rules.energy is not None
+        )
+        self.state_space = self._state.space
         #: the extra ``info`` keys: (altitudes in metres or None, whether ``served`` is reported)
         self._info_altitudes = scn.altitude_levels if self._n_levels > 1 else None
         self._info_served = rules.capacity is not None
@@ -369,19 +365,7 @@ class CoverageParallelEnv(ParallelEnv):
     def state(self) -> np.ndarray:
         """The global state (module docstring): a fresh float32 array in ``state_space``."""
         st = self._require_state()
-        k = len(self.possible_agents)  # a family's smaller team leaves the last positions 0
-        out = np.zeros(self.state_space.shape, dtype=np.float32)
-        out[: 2 * len(st.pos)] = np.asarray(st.pos, dtype=np.float64).ravel() * (
-            self.lattice.half / self.lattice.side
-        )
-        out[2 * k] = st.tally.covered.bit_count() / self.n_users
-        out[2 * k + 1] = self.rules.energy_left(st, self.slots)
-        if st.visited:
-            out[2 * k + 2 + self._point_of_node[list(st.visited)]] = 1.0
-        if self._n_levels > 1:
-            a0 = 2 * k + 2 + self._n_points
-            out[a0 : a0 + len(st.level)] = [self._alt_norm[lv] for lv in st.level]
-        return out
+        return self._state.vector(st, self.rules, self.lattice, self._point_of_node)
 
     # ---------------------------------------------------------------- look-ahead for the greedy baselines
     def action_rewards(
@@ -415,6 +399,7 @@ class CoverageParallelEnv(ParallelEnv):
             "_point_of_node",
             "_act_space",
             "_alt_norm",
+            "_state",
             "_info_altitudes",
             "_radio",
         }

@@ -66,9 +66,10 @@ counts are read from the episode's coverage tables (:mod:`uavmulti.envs.demand_c
 capacity is not applied: the demand counts users a UAV would *cover*, not the ones it would
 serve.
 
-**What the shape depends on.** Only the lattice (n): not K (teammates are a map, not a slot per
-UAV), not T (remaining energy as a fraction and as a capped count), not N (absolute counts,
-clipped). A model trained on one scenario runs on any other with the same lattice, for any team
+**What the shape depends on.** The lattice (n) and ``uavs.energy`` (one entry ``battery``
+after the rank: this UAV's battery fraction left, :mod:`uavmulti.envs.observations`): not K
+(teammates are a map, not a slot per UAV), not T (remaining slots as a fraction and as a capped
+count), not N (absolute counts, clipped). A model trained on one scenario runs on any other with the same lattice, for any team
 size. All UAVs share one space object.
 
 **Arrays.** Each slot builds a fresh read-only (K, F) array; later slots never touch it.
@@ -76,7 +77,6 @@ size. All UAVs share one space object.
 
 from __future__ import annotations
 
-import functools
 from typing import ClassVar
 
 import numpy as np
@@ -85,7 +85,7 @@ from gymnasium import spaces
 from ..lattice import Lattice
 from ..scenario import Scenario
 from ..sim.state import WorldState
-from .altitudes import altitude_fractions
+from .altitudes import EnergyView, altitude_fractions
 from .demand_counts import DemandCounter, bit_indices
 from .demand_grid import (
     BLOCK,
@@ -94,6 +94,7 @@ from .demand_grid import (
     index_tables,
     inside_table,
     n_blocks,
+    offset_lists,
     offset_tables,
 )
 
@@ -115,17 +116,10 @@ SCALARS = ("remaining", "remaining_abs", "x", "y", "uncovered", "max_demand")
 ALTITUDE_SCALARS = ("altitude", "demand_up", "demand_down")
 
 
-@functools.cache
-def _offset_lists(n: int) -> tuple[list[int], list[int]]:
-    """:func:`~uavmulti.envs.demand_grid.offset_tables` as Python lists (cheaper to index one
-    entry at a time)."""
-    cell, block = offset_tables(n)
-    return cell.tolist(), block.tolist()
-
-
-def demand_layout(n: int, levels: bool = False) -> dict[str, slice]:
+def demand_layout(n: int, levels: bool = False, energy: bool = False) -> dict[str, slice]:
     """The named index ranges of the vector for a lattice with largest half-cell coordinate n
-    (``levels``: with the altitude parts of a scenario with altitude levels)."""
+    (``levels``: with the altitude parts of a scenario with altitude levels; ``energy``: with
+    the battery entry of ``uavs.energy``)."""
     w2, b2 = (2 * WINDOW + 1) ** 2, n_blocks(n) ** 2
     sizes = [
         ("demand_window", w2),
@@ -140,6 +134,7 @@ def demand_layout(n: int, levels: bool = False) -> dict[str, slice]:
     if levels:
         sizes += [("team_altitude_window", w2), ("altitude_scalars", len(ALTITUDE_SCALARS))]
     sizes.append(("team_rank", 1))
+    sizes += [("battery", 1)] if energy else []
     out, i = {}, 0
     for name, size in sizes:
         out[name] = slice(i, i + size)
@@ -176,6 +171,7 @@ class DemandObservation:
         self._inside = inside_table(n, scenario.no_fly_nodes)
         #: normalised altitude per level, or None without altitude levels (no altitude parts)
         self._alt = altitude_fractions(scenario) or None
+        self._energy = EnergyView(scenario)
         self._init_layout(n)
         lay = self.layout
         self._slices = {k: (v.start, v.stop) for k, v in lay.items()}
@@ -206,7 +202,7 @@ class DemandObservation:
     def _init_layout(self, n: int) -> None:
         """Set ``layout``, ``n_features`` and ``space`` for largest half-cell coordinate n (and
         build the lattice's shared tables); a mode with another layout overrides this."""
-        self.layout = lay = demand_layout(n, levels=self._alt is not None)
+        self.layout = lay = demand_layout(n, self._alt is not None, self._energy.on)
         self.n_features = max(v.stop for v in lay.values())
         high = np.ones(self.n_features, dtype=np.float32)
         high[lay["demand_window"]] = DEMAND_CAP
@@ -360,7 +356,6 @@ class DemandObservation:
             if self.exclude_teammates:
                 self._claims(out, state, [counts])
             self._teammates(out, state)
-        out.flags.writeable = False
         return out
 
     def _build_levels(self, state: WorldState) -> np.ndarray:
@@ -386,7 +381,6 @@ class DemandObservation:
             self._teammates(out, state)
             self._team_altitudes(out, state)
         self._altitude_scalars(out, state)
-        out.flags.writeable = False
         return out
 
     def _altitude_scalars(self, out: np.ndarray, state: WorldState) -> None:
@@ -452,7 +446,7 @@ class DemandObservation:
         """Teammates window and block sums of K ≥ 2 UAVs: for UAV i, per node the number of
         OTHER UAVs there, clipped at ``TEAM_CAP``."""
         n, f = self._n, self.n_features
-        cell, block = _offset_lists(n)
+        cell, block = offset_lists(n)
         t0, s0 = self._slices["team_window"][0], self._slices["team_block_sum"][0]
         here: dict[tuple[int, int], int] = {}
         for xy in state.pos:
@@ -489,8 +483,15 @@ class DemandObservation:
         self._visited = np.zeros(self.n_nodes + 1, dtype=np.float32)
         self._seen = set()
         self._sync_visited(state)
-        return self._build(state)
+        return self._emit(self._build(state), state)
 
     def step(self, state: WorldState) -> np.ndarray:
         self._sync_visited(state)
-        return self._build(state)
+        return self._emit(self._build(state), state)
+
+    def _emit(self, out: np.ndarray, state: WorldState) -> np.ndarray:
+        """The built (K, F) rows with the battery entry (``uavs.energy``), read-only."""
+        if self._energy.on:
+            out[:, self._slices["battery"][0]] = self._energy.fractions(state)
+        out.flags.writeable = False
+        return out

@@ -15,6 +15,7 @@ __all__ = [
     "index_tables",
     "inside_table",
     "n_blocks",
+    "offset_lists",
     "offset_tables",
 ]
 
@@ -110,3 +111,10 @@ def offset_tables(n: int) -> tuple[np.ndarray, np.ndarray]:
     block = (((dx + pad) // BLOCK) * b + (dy + pad) // BLOCK).ravel()
     _read_only(cell, block)
     return cell, block
+
+
+@functools.cache
+def offset_lists(n: int) -> tuple[list[int], list[int]]:
+    """:func:`offset_tables` as Python lists (cheaper to index one entry at a time)."""
+    cell, block = offset_tables(n)
+    return cell.tolist(), block.tolist()

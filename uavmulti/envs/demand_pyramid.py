@@ -50,6 +50,7 @@ index       content                                                             
             ``min(d, 120) / 120``
 1013–1015   altitude scalars (``demand``'s; 0 without altitude levels)           [0, 10]
 1016        rank at the node: lower-indexed UAVs on this UAV's node, ``min(r, 4)/4``  [0, 1]
+(1017)      with ``uavs.energy`` only: this UAV's battery fraction left           [0, 1]
 ==========  ===================================================================  ========
 
 :func:`pyramid_layout` gives the ranges by name. There is no x / L: a position as a fraction of
@@ -65,9 +66,12 @@ sum S, a block maximum ``float32(M · 0.1)``, so no figure depends on how it was
 map of its own level; the teammates' altitude window and the altitude scalars are filled in. They
 are always part of the vector (zeros without levels), so the shape is the same with and without.
 
-**What the shape depends on.** Nothing: not the area side or the lattice (the pyramid is fixed),
-not K (teammates are counts per node and block), not T (remaining energy as a fraction and as a
-capped count), not N (clipped counts). Each slot builds a fresh read-only (K, F) array.
+**What the shape depends on.** Only ``uavs.energy``, which adds one entry ``battery`` after the
+rank (1018 floats: this UAV's battery fraction left, :mod:`uavmulti.envs.observations`); not the
+area side or the lattice (the pyramid is fixed), not K (teammates are counts per node and
+block), not T (remaining slots as a fraction and as a capped count), not N (clipped counts).
+A model trained without batteries therefore does not run on a world with them, nor the other
+way round. Each slot builds a fresh read-only (K, F) array.
 """
 
 from __future__ import annotations
@@ -121,8 +125,9 @@ _BLOCK_BASE = GRID // 2 * _SIDES + (_SIDES - 1) // 2
 _AREAS = (_SIDES**2)[:, None, None]
 
 
-def pyramid_layout() -> dict[str, slice]:
-    """The named index ranges of the vector (module docstring)."""
+def pyramid_layout(energy: bool = False) -> dict[str, slice]:
+    """The named index ranges of the vector (module docstring; ``energy``: with the battery
+    entry of ``uavs.energy``)."""
     w2, p = (2 * WINDOW + 1) ** 2, LEVELS * GRID * GRID
     sizes = [
         ("demand_window", w2),
@@ -138,6 +143,7 @@ def pyramid_layout() -> dict[str, slice]:
         ("altitude_scalars", len(ALTITUDE_SCALARS)),
         ("team_rank", 1),
     ]
+    sizes += [("battery", 1)] if energy else []
     out, i = {}, 0
     for name, size in sizes:
         out[name] = slice(i, i + size)
@@ -259,7 +265,7 @@ class DemandPyramidObservation(DemandObservation):
     name: ClassVar[str] = "demand_pyramid"
 
     def _init_layout(self, n: int) -> None:
-        self.layout = lay = pyramid_layout()
+        self.layout = lay = pyramid_layout(self._energy.on)
         self.n_features = max(v.stop for v in lay.values())
         high = np.ones(self.n_features, dtype=np.float32)
         high[lay["demand_window"]] = DEMAND_CAP
@@ -344,7 +350,6 @@ class DemandPyramidObservation(DemandObservation):
                 self._team_altitudes(out, state)
         if self._alt is not None:
             self._altitude_scalars(out, state)
-        out.flags.writeable = False
         return out
 
     def _team_parts(self, out: np.ndarray, pos: np.ndarray) -> None:

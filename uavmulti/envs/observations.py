@@ -39,6 +39,17 @@ order of their relative positions), ``5 + 2·(K−1) + 1 + K`` features; ``map``
 after the others, this UAV's altitude (a constant plane) and the teammates' altitudes (per node
 the sum of the normalised altitudes of the OTHER UAVs there, / K, like channel 1); ``demand``:
 :mod:`uavmulti.envs.demand`; ``demand_pyramid``: :mod:`uavmulti.envs.demand_pyramid`. With one altitude (or the disk model) nothing is added.
+
+**Batteries** (``uavs.energy``). Every mode also shows each UAV's *battery fraction left* (joules
+left / battery, in [0, 1]; 1 at reset, 0 once landed) after all its other features, altitudes
+included, so every index above keeps its meaning. The rule: a mode shows this UAV's fraction,
+and each teammate's where it lists teammates one by one. ``paper`` rows gain one feature, this
+UAV's fraction; ``team`` rows gain this UAV's and then the K−1 teammates' (in the order of
+their relative positions), K features; ``map`` gains one constant plane, this UAV's fraction
+(teammates are per-node counts there); ``demand`` and ``demand_pyramid`` gain one last entry,
+``battery``, this UAV's fraction (teammates are per-node counts there too). The remaining-slots
+features (T − t)/T keep their meaning: the episode still lasts T slots. Without ``uavs.energy``
+nothing is added (every space is unchanged).
 """
 
 from __future__ import annotations
@@ -55,7 +66,7 @@ from ..scenario import Scenario
 from ..sim.density import hotspot_prior
 from ..sim.rewards import credit_new_users
 from ..sim.state import WorldState
-from .altitudes import altitude_fractions
+from .altitudes import EnergyView, altitude_fractions
 from .demand import DemandObservation
 from .demand_pyramid import DemandPyramidObservation
 
@@ -142,9 +153,9 @@ class PaperObservation(_EpisodeWindow):
         self.history = scenario.observation.history
         #: normalised altitude per level, or None without altitude levels (5 features)
         self._alt = altitude_fractions(scenario) or None
-        if self._alt is not None:
-            self.n_features = 6
-        # x/L, y/L, covered/N, visited ∈ {0,1}, remaining/T: all in [0, 1]
+        self._energy = EnergyView(scenario)
+        self.n_features = 5 + (self._alt is not None) + self._energy.on
+        # x/L, y/L, covered/N, visited ∈ {0,1}, remaining/T (, altitude, battery): all in [0, 1]
         self.space = spaces.Box(0.0, 1.0, shape=(self.history, self.n_features), dtype=np.float32)
         self._scale_xy = lattice.half / lattice.side
         self._set_buffer(np.zeros((n_uavs, 0, self.n_features), dtype=np.float32))
@@ -154,23 +165,30 @@ class PaperObservation(_EpisodeWindow):
         self._new_episode(k, state.slots)
         sc = self._scale_xy
         rows = [[x * sc, y * sc, 0.0, 0.0, 1.0] for x, y in state.pos]
+        self._extend(rows, state)
+        self._buf[:, :h] = np.array(rows, dtype=np.float32)[:, None, :]
+        return self._view[:, :h]
+
+    def _extend(self, rows: list[list[float]], state: WorldState) -> None:
+        """Each UAV's row gains its altitude (with levels), then its battery fraction left
+        (with ``uavs.energy``)."""
         if self._alt is not None:
             for row, lv in zip(rows, state.level, strict=True):
                 row.append(self._alt[lv])
-        self._buf[:, :h] = np.array(rows, dtype=np.float32)[:, None, :]
-        return self._view[:, :h]
+        if self._energy.on:
+            for row, e in zip(rows, self._energy.fractions(state), strict=True):
+                row.append(e)
 
     def step(self, state: WorldState) -> np.ndarray:
         t, h, sc = state.t, self.history, self._scale_xy
         inv_n, rem = 1.0 / state.xy0.shape[0], (state.slots - t) / state.slots
-        alt = self._alt
-        if alt is not None:
-            self._buf[:, h - 1 + t] = [
-                (x * sc, y * sc, c.bit_count() * inv_n, float(v), rem, alt[lv])
-                for (x, y), c, v, lv in zip(
-                    state.pos, state.last_cov, state.last_revisit, state.level, strict=True
-                )
+        if self.n_features > 5:  # altitudes, batteries
+            rows = [
+                [x * sc, y * sc, c.bit_count() * inv_n, float(v), rem]
+                for (x, y), c, v in zip(state.pos, state.last_cov, state.last_revisit, strict=True)
             ]
+            self._extend(rows, state)
+            self._buf[:, h - 1 + t] = rows
             return self._view[:, t : t + h]
         if len(state.pos) == 1:  # the paper's case: one tuple into one row is ~2x cheaper
             (x, y), c, v = state.pos[0], state.last_cov[0], state.last_revisit[0]
@@ -223,7 +241,9 @@ class TeamObservation(_EpisodeWindow):
         self.n_rel = 2 * (n_uavs - 1)
         #: normalised altitude per level, or None without altitude levels (no altitude features)
         self._alt = altitude_fractions(scenario) or None
-        self.n_features = 5 + self.n_rel + 1 + (n_uavs if self._alt is not None else 0)
+        self._energy = EnergyView(scenario)
+        n_extra = n_uavs if self._alt is not None else 0
+        self.n_features = 5 + self.n_rel + 1 + n_extra + (n_uavs if self._energy.on else 0)
         low = np.zeros(self.n_features, dtype=np.float32)
         low[5 : 5 + self.n_rel] = -1.0
         low = np.broadcast_to(low, (self.history, self.n_features)).copy()
@@ -251,6 +271,7 @@ class TeamObservation(_EpisodeWindow):
             rev = [1.0 if v else 0.0 for v in state.last_revisit]
             rem = (state.slots - state.t) / state.slots
         alt = self._alt
+        energy = self._energy.fractions(state) if self._energy.on else None
         rows = []
         for i, (xi, yi) in enumerate(pos):
             row = [xi * sc, yi * sc, cov[i], rev[i], rem]
@@ -269,6 +290,9 @@ class TeamObservation(_EpisodeWindow):
                 level = state.level
                 row.append(alt[level[i]])
                 row.extend(alt[level[j]] for _, j in near)
+            if energy is not None:  # this UAV's battery fraction, then the others' likewise
+                row.append(energy[i])
+                row.extend(energy[j] for _, j in near)
             rows.append(row)
         return rows
 
@@ -307,6 +331,10 @@ class MapObservation(ObservationMode):
             #: this UAV's altitude (a constant plane), the teammates' altitudes per node / K
             self.ALT_OWN, self.ALT_OTHERS = self.n_channels, self.n_channels + 1
             self.n_channels += 2
+        self._energy = EnergyView(scenario)
+        if self._energy.on:  #: this UAV's battery fraction left, a constant plane
+            self.BATTERY = self.n_channels
+            self.n_channels += 1
         shape = (self.n_channels, self.side_nodes, self.side_nodes)
         self.space = spaces.Box(0.0, 1.0, shape=shape, dtype=np.float32)
         self._prior = hotspot_prior(scenario, lattice).ravel() if self.use_prior else None
@@ -333,6 +361,8 @@ class MapObservation(ObservationMode):
             total = np.bincount(nodes, weights=alt, minlength=self.n_nodes)
             out[:, self.ALT_OTHERS] = total / k
             out[idx, self.ALT_OTHERS, nodes] = (total[nodes] - alt) / k
+        if self._energy.on:
+            out[:, self.BATTERY] = np.array(self._energy.fractions(state))[:, None]
         return _read_only(out.reshape(k, self.n_channels, self.side_nodes, self.side_nodes))
 
     def reset(self, state: WorldState) -> np.ndarray:
