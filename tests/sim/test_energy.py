@@ -162,3 +162,210 @@ def test_bad_energy_options_are_refused_in_one_line(energy, needle):
     with pytest.raises(ScenarioError) as err:
         load_scenario("paper/large_var_k4").replace(uavs__energy=energy)
     assert needle in str(err.value) and len(str(err.value).splitlines()) == 1
+
+
+# ---------------------------------------------------------------------- charging points
+#: 100 m cells at 10 m/s: an axial move draws 10·P(10) ≈ 1260.34 J, a stay 1684.9 J; 100 W of
+#: charging adds 1000 J in a 10 s slot.
+AXIAL = 10 * P_10
+
+
+def charging_env(wh: float, points, charge_w: float = 100.0, slots: int = 8, **extra):
+    return uavmulti.parallel_env(
+        "paper/large_var_k4",
+        slots=slots,
+        **battery(wh, charging_points=points, charge_w=charge_w),
+        **extra,
+    )
+
+
+def test_hovering_at_a_charging_point_charges_up_to_the_battery():
+    """1.5 Wh = 5400 J, a charging point at the centre (the start). E, E, W, W: 5400 − 4·1260.34
+    = 358.64 J, back at the centre; then each stay there adds 1000 J (1358.64, 2358.64, ...)
+    instead of drawing 1684.9 J, up to the 5400 J battery; moving onto the point charges nothing."""
+    env = charging_env(1.5, [[500, 500]])
+    env.reset(seed=0)
+    left = []
+    for a in (3, 3, 7, 7, 0, 0, 0, 0):
+        env.step({"uav_0": a})
+        left.append(env.world.energy[0])
+    assert left[3] == pytest.approx(5400 - 4 * AXIAL)
+    assert left[4] == pytest.approx(5400 - 4 * AXIAL + 1000)
+    assert left[7] == pytest.approx(5400 - 4 * AXIAL + 4000)
+    assert env.world.energy_charged == [pytest.approx(4000.0)]
+    # drawn = battery − left + charged = the four moves
+    assert env.rules.energy_used(env.world)[0] == pytest.approx(4 * AXIAL)
+    full = charging_env(1.5, [[500, 500]], slots=3)
+    full.reset(seed=0)
+    for _ in range(3):
+        full.step({"uav_0": 0})
+    assert full.world.energy == [5400.0] and full.world.energy_charged == [0.0]
+
+
+def test_a_uav_landed_on_a_charging_point_charges_and_flies_again():
+    """1 Wh = 3600 J, a charging point one cell east of the start. W, E, E: 2339.66, 1079.32,
+    then the third move (onto the point) empties the battery: landed in slot 4, where its E is
+    refused (penalty) and it covers nobody but charges 1000 J; from slot 5 it flies again (a
+    stay there charges: 2000 J after slot 5)."""
+    env = charging_env(1.0, [[600, 500]], slots=6)
+    env.reset(seed=0)
+    left, landed, rewards = [], [], []
+    for a in (7, 3, 3, 3, 0, 3):
+        landed.append(env.world.landed()[0])
+        _, r, *_ = env.step({"uav_0": a})
+        left.append(env.world.energy[0])
+        rewards.append(r["uav_0"])
+    assert left[:3] == [pytest.approx(3600 - AXIAL), pytest.approx(3600 - 2 * AXIAL), 0.0]
+    assert landed == [False, False, False, True, False, False]
+    assert env.world.trajectory[4] == [(12, 10)] and env.world.trajectory[5] == [(12, 10)]
+    assert rewards[3] <= env.rules.coef.out_of_area_penalty + 1.0  # refused: P, nobody covered
+    assert left[3] == 1000.0 and left[4] == 2000.0
+    assert left[5] == pytest.approx(2000.0 - AXIAL)  # slot 6 moves east: flying again
+    assert env.world.first_landed == [4] and env.world.landed_slots == [1]
+    # drawn: two moves, the 1079.32 J the third found, the sixth slot's move
+    assert env.rules.energy_used(env.world) == [pytest.approx(3600 + AXIAL)]
+
+
+def test_the_slots_a_battery_leaves_at_a_destination():
+    """Hover 1684.9 J a slot, the dearest move a diagonal 1384.7 J (7.07 s at 126.03 W, 2.93 s
+    at 168.49 W). 5400 J: 4 slots where it is (⌈3.205⌉); 1 slot away: arrives with 4015.3 J,
+    1 + 3 = 4; 2 away: 2630.6 J, 1 + 2 = 3; 3 away: 1245.9 J, 1 + 1 = 2; 4 away: flies the arrival slot on the reserve, 1;
+    5 away: lands on the way, 0."""
+    cfg = load_scenario("paper/large_var_k4").replace(**battery(1.5)).uavs.energy
+    m = EnergyModel.from_config(cfg, 100.0, 9)
+    diag = max(m.per_action[1:])
+    t = 100 / math.sqrt(2) / 10
+    assert diag == m.per_action[2] == pytest.approx(t * P_10 + (10 - t) * P_HOVER)
+    got = m.slots_at(5400.0, np.arange(6))
+    assert got.tolist() == [4, 4, 3, 2, 1, 0]
+    assert m.slots_at(np.array([[0.0], [5400.0]]), np.array([[0, 1]])).tolist() == [[0, 0], [4, 4]]
+
+
+@given(left=st.floats(1.0, 20000.0), d=st.integers(0, 20))
+def test_slots_at_matches_flying_it_slot_by_slot(left, d):
+    """Brute force: draw d dearest moves, then hovers, counting the slots flown at the end."""
+    cfg = load_scenario("paper/large_var_k4").replace(**battery(1.5)).uavs.energy
+    m = EnergyModel.from_config(cfg, 100.0, 9)
+    e, move, hover = left, max(m.per_action[1:]), m.per_action[0]
+    for _ in range(max(d - 1, 0)):
+        e = max(0.0, e - move) if e > 0 else e
+    count = 0
+    if e > 0 and d > 0:
+        e, count = max(0.0, e - move), 1  # the arrival slot
+    while e > 0 and count < 10_000:
+        e, count = max(0.0, e - hover), count + 1
+    assert int(m.slots_at(left, d)) == count
+
+
+def test_empties_only_where_a_stay_keeps_the_uav_flying():
+    """At 20 m/s a slot is 5 s: a stay draws 5·168.49 = 842.45 J, an axial move 5·178.30 =
+    891.5 J, a diagonal one 3.54 s at 178.30 W + 1.46 s hovering = 877.1 J. With 850 J a stay
+    keeps flying and every move empties; with 880 J only the axial ones; with 800 J everything
+    empties (so nothing counts); at a charging point a stay always keeps it flying."""
+    cfg = load_scenario("paper/large_var_k4").replace(**battery(1.0, speed_mps=20)).uavs.energy
+    m = EnergyModel.from_config(cfg, 100.0, 9)
+    assert m.per_action[0] == pytest.approx(842.45) and m.per_action[3] > m.per_action[2]
+    assert [m.empties(850.0, 0, a) for a in range(9)] == [False] + [True] * 8
+    assert [m.empties(880.0, 0, a) for a in range(9)] == [False] + [True, False] * 4
+    assert not any(m.empties(800.0, 0, a) for a in range(9))
+    assert not m.empties(850.0, 0, 3, refused=True)  # a refused move is a stay
+    assert not any(m.empties(0.0, 0, a) for a in range(9))  # landed already
+    cfg_c = cfg.model_copy(update={"charging_points": [[0, 0]], "charge_w": 50.0})
+    mc = EnergyModel.from_config(cfg_c, 100.0, 9, charging=(7,))
+    assert mc.charge_j == 250.0
+    assert [mc.empties(800.0, 7, a) for a in range(9)] == [False] + [True] * 8
+    assert [mc.empties(800.0, 8, a) for a in range(9)] == [False] * 9
+
+
+@given(data=st.data())
+def test_greedy_and_the_planners_never_fly_a_battery_empty_when_a_stay_would_not(data):
+    """At 20 m/s (moves dearer than a hover), whatever the battery: no policy takes an action
+    that lands its UAV while a stay would keep it flying, except in the last slot."""
+    wh = data.draw(st.floats(0.5, 3.0))
+    policy = data.draw(st.sampled_from(["greedy", "greedy-seq", "lookahead", "coordinated"]))
+    env = uavmulti.parallel_env("multi/k4_two_uavs", slots=14, **battery(wh, speed_mps=20))
+    pol = make_policy(policy)
+    obs, _ = env.reset(seed=2)
+    pol.reset(env, 2)
+    while env.agents:
+        acts = pol.act(env, obs)
+        for i, a in enumerate(env.agents):
+            bad = env.rules.emptying(env.world, i)
+            assert bad is None or not bad[acts[a]], (policy, wh, a, env.world.t)
+        obs, *_ = env.step(acts)
+
+
+def _first_assignment(scn):
+    """The coordinated planner's destinations and rates for the first slot of ``scn``."""
+    env = CoverageParallelEnv(scn)
+    env.reset(seed=0)
+    pol = make_policy("coordinated")
+    pol.reset(env, 0)
+    planner = pol._episode(env)
+    v = planner.view
+    free = ~np.zeros(v.words, dtype=np.uint64)
+    counts = planner._counts(free, 1)
+    dest, _ = planner._destinations(counts)
+    return planner._assign(np.array(v.states()), dest, counts, free, 0)
+
+
+def test_the_coordinated_planner_values_destinations_by_the_battery_left():
+    """Users 500 m from the start: without batteries the UAV is assigned them; with 1000 J
+    (slots_at: one slot one move away, nothing beyond) no destination is worth anything."""
+    scn = load_scenario("paper/large_var_k4").replace(
+        slots=20, users__clusters=[{"weight": 1.0, "mean": [900, 900], "std": 20}]
+    )
+    targets, rates = _first_assignment(scn)
+    assert targets[0] is not None and rates[0] > 0
+    targets, rates = _first_assignment(scn.replace(**battery(1000 / 3600)))
+    assert targets == [None] and rates.tolist() == [0.0]
+    # a battery for 20 slots of hovering changes nothing here (the 20 slots bind first)
+    assert (
+        _first_assignment(scn.replace(**battery(20 * 1684.9 / 3600)))[0]
+        == (_first_assignment(scn)[0])
+    )
+
+
+@pytest.mark.parametrize(
+    ("energy", "needle"),
+    [
+        ({"charge_w": 50}, "uavs.energy.charge_w: given without charging points"),
+        ({"charging_points": [[500, 500]]}, "uavs.energy.charge_w: required with"),
+        ({"charging_points": [], "charge_w": 5}, "uavs.energy.charge_w: given without"),
+        (
+            {"charging_points": [[510, 500]], "charge_w": 5},
+            "charging_points[0]: [510, 500] is not a hover point",
+        ),
+        (
+            {"charging_points": [[500, 500], [1100, 0]], "charge_w": 5},
+            "charging_points[1]: [1100, 0] is not a hover point",
+        ),
+        (
+            {"charging_points": [[500, 500], [500, 500]], "charge_w": 5},
+            "charging_points[1]: repeats point 0",
+        ),
+        ({"charging_points": [[500, 500]], "charge_w": 0}, "uavs.energy.charge_w"),
+        (
+            {"charging_points": [[500, 500]], "charge_w": "5"},
+            "uavs.energy.charge_w: expected a number",
+        ),
+        ({"charging_points": [500, 500], "charge_w": 5}, "uavs.energy.charging_points"),
+        ({"charging_points": [[500, 500]] * 10_001, "charge_w": 5}, "uavs.energy.charging_points"),
+    ],
+)
+def test_bad_charging_options_are_refused_in_one_line(energy, needle):
+    with pytest.raises(ScenarioError) as err:
+        load_scenario("paper/large_var_k4").replace(uavs__energy=energy)
+    assert needle in str(err.value) and len(str(err.value).splitlines()) == 1
+
+
+def test_a_charging_point_in_a_no_fly_zone_is_refused():
+    zone = [[[300, 300], [700, 300], [700, 700], [300, 700]]]
+    with pytest.raises(ScenarioError) as err:
+        load_scenario("paper/large_var_k4").replace(
+            area__no_fly=zone,
+            uavs__start=[[0, 0]],
+            uavs__energy={"charging_points": [[0, 0], [600, 600]], "charge_w": 5},
+        )
+    msg = str(err.value)
+    assert "charging_points[1]: [600, 600] lies in a no-fly zone" in msg and "\n" not in msg

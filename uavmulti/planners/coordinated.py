@@ -15,7 +15,8 @@ Every slot it replans from the env's current state, in three steps.
    within ``reach`` metres of it (default 300 m) and its demand points within ``reach``
    (same level). A UAV ``d`` slots away (the lattice's moves: ``d = (|Δhx| + |Δhy|) / 2`` in
    half cells, plus the level difference) has ``s = T − t − d + 1`` slots there before the
-   battery ends; it can collect ``g = min(unclaimed users of the region, the s best demand
+   battery ends (with ``uavs.energy`` at most the slots its battery leaves there,
+   :meth:`uavmulti.sim.energy.EnergyModel.slots_at`); it can collect ``g = min(unclaimed users of the region, the s best demand
    points' counts)`` (nothing when it cannot get there in time) and needs ``w`` slots for them
    (the fewest best points whose counts reach ``g``). Its value is the users per slot spent,
    ``g / (d + w)^power`` (power 1 by default), times ``keep`` within ``region`` cells of the
@@ -199,6 +200,9 @@ class CoordinatedPlanner:
         n_pts = inside.sum(axis=1)
         d = self.dist(states[:, None], dest[None, :])  # (K, J)
         dwell_max = np.clip(left - d + 1, 0, None)
+        e_left = v.energy_left()
+        if e_left is not None and v.energy is not None:  # the slots its battery leaves there
+            dwell_max = np.minimum(dwell_max, v.energy.slots_at(np.array(e_left)[:, None], d))
         cap = np.take_along_axis(prefix, np.minimum(dwell_max, n_pts[None, :]).T, axis=1).T
         open_ = np.ones(member.shape[1], dtype=bool)
         todo = np.ones(k, dtype=bool)

@@ -36,6 +36,7 @@ import numpy as np
 
 from ..oracle.instance import serve_words
 from ..sim.coverage import coverage_table
+from ..sim.energy import EnergyModel
 from ..sim.legality import legal_move_table
 from ..sim.slot import level_move_targets
 
@@ -128,6 +129,8 @@ class PlanningView:
             self.moves = level_moves(lattice.n, levels, blocked)
             self.grid_xy = np.tile(grid_xy, (levels, 1))  # (L·(n+1)², 2): per state
         self.slots = int(world.slots)
+        #: ``uavs.energy``: the batteries' rule (None: none)
+        self.energy: EnergyModel | None = rules.energy
         self.n_users = world.n_users
         self.words = max(1, (self.n_users + 63) // 64)
         #: one coverage table serves every slot (stationary users, no random line of sight)
@@ -150,6 +153,11 @@ class PlanningView:
         if self.n_levels == 1:
             return list(w.nodes)
         return [lv * self.n_nodes + node for node, lv in zip(w.nodes, w.level, strict=True)]
+
+    def energy_left(self) -> list[float] | None:
+        """``uavs.energy``: every UAV's joules left now; None without batteries."""
+        e = self._world.energy
+        return None if e is None else list(e)
 
     def users(self, t: int) -> np.ndarray:
         """Users' positions (N, 2) in slot t."""

@@ -6,6 +6,11 @@ slot spent, with claims over each region's users, and covers with claims passed 
 users' positions in the coming slots and the set of users covered so far from the env's state.
 It draws no random numbers: an episode depends only on its seed through the env.
 
+**Batteries** (``uavs.energy``). The slots a UAV has at a destination come from its battery
+(:meth:`uavmulti.sim.energy.EnergyModel.slots_at`, :mod:`uavmulti.planners.coordinated`), and a
+move that would land a UAV while a stay would keep it flying is replaced by a stay, except in
+the episode's last slot (:meth:`uavmulti.sim.step.WorldRules.energy_safe`).
+
 Options (``--set coordinated.reach=500`` on the command line): ``reach`` (metres around a
 destination whose users are its region's, 0 to 5000, default 300), ``detour`` (a UAV away from
 its destination covers on the way only where that pays this share of the users per slot it
@@ -105,7 +110,9 @@ class CoordinatedPolicy(Policy):
             raise RuntimeError("the episode is over: call reset()")
         dec = self.last_decisions = self._episode(env).decide(world.t)
         acts = [0 if down else d.action for d, down in zip(dec, world.landed(), strict=True)]
-        return dict(zip(env.agents, acts, strict=True))  # a landed UAV (uavs.energy) stays
+        if world.energy is not None:  # a landed UAV stays; no move that lands one (docstring)
+            acts = [env.rules.energy_safe(world, i, a) for i, a in enumerate(acts)]
+        return dict(zip(env.agents, acts, strict=True))
 
     def describe(self) -> dict[str, Any]:
         return {

@@ -12,6 +12,10 @@ uncovered user, then the lowest action), capacity and cost are described in
 the users' positions in the coming slots and the set of users covered so far from the env's
 state. It draws no random numbers: an episode depends only on its seed through the env.
 
+**Batteries** (``uavs.energy``). The search does not count energy; a first action that would
+land the UAV (empty its battery) while a stay would keep it flying is replaced by a stay,
+except in the episode's last slot (:meth:`uavmulti.sim.step.WorldRules.energy_safe`).
+
 Options: ``horizon`` (1 to :data:`~uavmulti.planners.lookahead.MAX_HORIZON`, default 2;
 ``--set lookahead.horizon=3`` on the command line).
 """
@@ -63,8 +67,11 @@ class LookaheadPolicy(Policy):
 
     def act(self, env: CoverageParallelEnv, observations: dict[str, np.ndarray]) -> dict[str, int]:
         plans = self.last_plans = self.plan(env)
-        down = env.world.landed() if env.world is not None else [False] * len(plans)
+        world = env.world
+        down = world.landed() if world is not None else [False] * len(plans)
         acts = [0 if d else p.actions[0] for p, d in zip(plans, down, strict=True)]  # landed: stay
+        if world is not None and world.energy is not None:  # no move that lands it (docstring)
+            acts = [env.rules.energy_safe(world, i, a) for i, a in enumerate(acts)]
         return dict(zip(env.agents, acts, strict=True))
 
     def describe(self) -> dict[str, Any]:

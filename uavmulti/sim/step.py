@@ -235,6 +235,24 @@ class WorldRules(SlotRule):
             return None
         return self.energy.fractions(world.energy)
 
+    def emptying(self, world: WorldState, k: int) -> list[bool] | None:
+        """Per action: whether it would land UAV ``k`` (empty its battery) while a stay would
+        keep it flying (:meth:`uavmulti.sim.energy.EnergyModel.empties`), the planners' energy
+        rule; None without batteries and in the episode's last slot (after it nothing is
+        flown, so emptying the battery costs nothing)."""
+        e = self.energy
+        if e is None or world.energy is None or world.t + 1 >= world.slots:
+            return None
+        left, node = world.energy[k], world.nodes[k]
+        refused = self.refusals[world.level[k]][node]
+        return [e.empties(left, node, a, refused[a]) for a in range(self.n_actions)]
+
+    def energy_safe(self, world: WorldState, k: int, action: int) -> int:
+        """``action`` for UAV ``k``, or a stay where it would land the UAV and a stay would not
+        (:meth:`emptying`)."""
+        bad = self.emptying(world, k)
+        return 0 if bad is not None and bad[action] else action
+
     def sinr_figures(self, world: WorldState) -> dict[str, float] | None:
         """``coverage.model: sinr``: the episode's rate figures so far
         (:meth:`uavmulti.sim.sinr.SinrLog.figures`); None without the model."""
