@@ -27,6 +27,8 @@ import platform
 import statistics
 import sys
 import time
+from collections.abc import Callable, Mapping
+from typing import Any
 
 import numpy as np
 
@@ -79,6 +81,29 @@ def random_steps_per_s(scn: Scenario, n_uavs: int, steps: int, seed: int = 0) ->
     return steps / (CLOCK() - t0)
 
 
+def set_clock(name: str) -> None:
+    """``--clock``: ``wall`` (perf_counter) or ``cpu`` (process_time, steadier on a busy machine)."""
+    global CLOCK
+    CLOCK = time.perf_counter if name == "wall" else time.process_time
+
+
+def paired_rates(
+    rows: Mapping[str, Any], base: str, measure: Callable[[Any], float], repeats: int
+) -> tuple[dict[str, list[float]], dict[str, list[float]]]:
+    """Per row, its rate and its ratio to the baseline row ``base`` in each of ``repeats``
+    repeats: each repeat measures the baseline first, then every other row, so a ratio compares
+    figures taken close together (comparable on a busy machine)."""
+    rates: dict[str, list[float]] = {r: [] for r in rows}
+    ratios: dict[str, list[float]] = {r: [] for r in rows}
+    for _ in range(repeats):
+        b = measure(rows[base])
+        for label, row in rows.items():
+            rate = b if label == base else measure(row)
+            rates[label].append(rate)
+            ratios[label].append(rate / b)
+    return rates, ratios
+
+
 def greedy_episodes_per_s(scn: Scenario, episodes: int, seed: int = 0) -> float:
     """Greedy episodes/s with one UAV."""
     env = CoverageParallelEnv(scn, n_uavs=1)
@@ -102,8 +127,7 @@ def main(argv: list[str] | None = None) -> None:
         help="wall: perf_counter; cpu: process_time (steadier on a busy machine)",
     )
     args = ap.parse_args(argv)
-    global CLOCK
-    CLOCK = time.perf_counter if args.clock == "wall" else time.process_time
+    set_clock(args.clock)
     try:
         ns = [int(n) for n in args.ns.split(",")]
     except ValueError:
@@ -129,11 +153,10 @@ def main(argv: list[str] | None = None) -> None:
 
     for _ in range(args.repeats):
         for w in what:
-            base = measure(rows["disk"], w)
-            for label, scn in rows.items():
-                rate = base if label == "disk" else measure(scn, w)
-                rates[(label, w)].append(rate)
-                ratios[(label, w)].append(rate / base)
+            got, rel = paired_rates(rows, "disk", lambda scn, w=w: measure(scn, w), 1)
+            for label in rows:
+                rates[(label, w)] += got[label]
+                ratios[(label, w)] += rel[label]
 
     med = statistics.median
     print()

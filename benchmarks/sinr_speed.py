@@ -21,7 +21,6 @@ from __future__ import annotations
 import argparse
 import platform
 import statistics
-import time
 from typing import Any
 
 import numpy as np
@@ -55,7 +54,7 @@ def main(argv: list[str] | None = None) -> None:
     ap.add_argument("--steps", type=int, default=5000, help="env steps per figure")
     ap.add_argument("--clock", choices=("wall", "cpu"), default="wall", help="as radio_speed.py")
     args = ap.parse_args(argv)
-    radio_speed.CLOCK = time.perf_counter if args.clock == "wall" else time.process_time
+    radio_speed.set_clock(args.clock)
     if args.repeats < 1 or args.steps < 1:
         ap.error("--repeats and --steps must be positive")
     steps_per_s = radio_speed.random_steps_per_s
@@ -64,14 +63,9 @@ def main(argv: list[str] | None = None) -> None:
         f"repeats {args.repeats}, steps {args.steps}, clock {args.clock}; world {WORLD}"
     )
     rows = variants()
-    rates: dict[str, list[float]] = {r: [] for r in rows}
-    ratios: dict[str, list[float]] = {r: [] for r in rows}
-    for _ in range(args.repeats):
-        base = steps_per_s(rows["disk"], 4, args.steps)
-        for label, scn in rows.items():
-            rate = base if label == "disk" else steps_per_s(scn, 4, args.steps)
-            rates[label].append(rate)
-            ratios[label].append(rate / base)
+    rates, ratios = radio_speed.paired_rates(
+        rows, "disk", lambda scn: steps_per_s(scn, 4, args.steps), args.repeats
+    )
     med = statistics.median
     print()
     print(f"| {'model':<16} | {'scenario':<22} | {'steps/s':>9} | × disk |")

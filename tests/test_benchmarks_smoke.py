@@ -78,6 +78,10 @@ CASES: dict[str, tuple[list[str], list[str]]] = {
         ["--repeats", "1", "--steps", "50"],
         ["| disk ", "| sinr reuse 1 ", "| sinr reuse 4 ", "sinr >= 0.3x disk"],
     ),
+    "energy_speed.py": (
+        ["--repeats", "1", "--steps", "50", "--worlds", "paper/large_var_k4"],
+        ["| paper/large_var_k4     |  4 | energy          |", "energy >= 0.9x off"],
+    ),
     "pyramid_speed.py": (
         ["--repeats", "1", "--steps", "50"],
         ["| city/downtown_5km_k16  | demand_pyramid |", "| paper/large_var_k4     | demand "],

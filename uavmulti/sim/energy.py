@@ -147,7 +147,7 @@ class EnergyModel:
         a UAV that hovered the slot at a charging point (:meth:`charges`; ``nodes``: the slot's
         grid nodes), flying or landed, gains :attr:`charge_j` instead, up to the battery, and
         ``charged`` (per UAV, joules gained so far) records what it gained."""
-        if self.charging and nodes is not None:
+        if self.charging and nodes is not None and not self.charging.isdisjoint(nodes):
             return self._draw_charging(left, actions, refused, nodes, charged)
         stay = self.per_action[0]
         return [
