@@ -29,13 +29,14 @@ class EnergyView:
     def __init__(self, scenario: Scenario) -> None:
         cfg = scenario.uavs.energy
         self.on = cfg is not None
-        self._battery = battery_joules(cfg) if cfg is not None else 1.0
+        #: the battery, joules (1.0 without ``uavs.energy``)
+        self.battery = battery_joules(cfg) if cfg is not None else 1.0
 
     def fractions(self, state: WorldState) -> list[float]:
         """Per UAV its battery fraction left (1.0 each without batteries in the state)."""
         if state.energy is None:
             return [1.0] * state.n_uavs
-        return battery_fractions(state.energy, self._battery)
+        return battery_fractions(state.energy, self.battery)
 
 
 def altitude_fractions(scenario: Scenario) -> tuple[float, ...]:

@@ -182,7 +182,16 @@ class PaperObservation(_EpisodeWindow):
     def step(self, state: WorldState) -> np.ndarray:
         t, h, sc = state.t, self.history, self._scale_xy
         inv_n, rem = 1.0 / state.xy0.shape[0], (state.slots - t) / state.slots
-        if self.n_features > 5:  # altitudes, batteries
+        if self._alt is None and state.energy is not None:  # batteries alone: one pass
+            b = self._energy.battery
+            self._buf[:, h - 1 + t] = [
+                (x * sc, y * sc, c.bit_count() * inv_n, float(v), rem, e / b)
+                for (x, y), c, v, e in zip(
+                    state.pos, state.last_cov, state.last_revisit, state.energy, strict=True
+                )
+            ]
+            return self._view[:, t : t + h]
+        if self.n_features > 5:  # altitudes (and batteries)
             rows = [
                 [x * sc, y * sc, c.bit_count() * inv_n, float(v), rem]
                 for (x, y), c, v in zip(state.pos, state.last_cov, state.last_revisit, strict=True)

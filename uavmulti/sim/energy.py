@@ -149,24 +149,34 @@ class EnergyModel:
         ``charged`` (per UAV, joules gained so far) records what it gained."""
         if self.charging and nodes is not None and not self.charging.isdisjoint(nodes):
             return self._draw_charging(left, actions, refused, nodes, charged)
-        stay = self.per_action[0]
-        return [
-            e if e <= 0.0 else max(0.0, e - (stay if ref else self.per_action[a]))
-            for e, a, ref in zip(left, actions, refused, strict=True)
-        ]
+        per = self.per_action
+        stay = per[0]
+        out = []
+        for e, a, ref in zip(left, actions, refused, strict=True):
+            if e > 0.0:
+                e -= stay if ref else per[a]
+                if e < 0.0:
+                    e = 0.0
+            out.append(e)
+        return out
 
     def _draw_charging(
         self, left: list[float], actions: Any, refused: Any, nodes: Any, charged: Any
     ) -> list[float]:
-        stay, out = self.per_action[0], []
+        """:meth:`draw` where some UAV is at a charging point (:meth:`charges` inlined)."""
+        per, points, gain, full = self.per_action, self.charging, self.charge_j, self.battery_j
+        stay, out = per[0], []
         for i, (e, a, ref, q) in enumerate(zip(left, actions, refused, nodes, strict=True)):
-            if self.charges(q, a, ref or e <= 0.0):
-                new = min(self.battery_j, e + self.charge_j)
+            cost = stay if ref else per[a]
+            if q in points and (e <= 0.0 or cost == stay):  # hovered there: charges
+                new = e + gain if e + gain < full else full
                 if charged is not None:
                     charged[i] += new - e
                 out.append(new)
+            elif e > 0.0:
+                out.append(e - cost if e - cost > 0.0 else 0.0)
             else:
-                out.append(e if e <= 0.0 else max(0.0, e - (stay if ref else self.per_action[a])))
+                out.append(e)
         return out
 
     def fractions(self, left: list[float]) -> list[float]:

@@ -124,11 +124,13 @@ class SlotRule:
             raise RuntimeError("the episode is over: reset first")
         t = world.t + 1
         nodes, levels, out, new_point = self._move(world, actions)
-        landed = world.landed() if self.energy is not None else None
-        if landed is not None and any(landed):
+        energy = world.energy if self.energy is not None else None
+        # the landed UAVs (None: every UAV flies, or no batteries)
+        landed = world.landed() if energy is not None and min(energy) <= 0.0 else None
+        if landed is not None:
             self._ground(world, actions, landed, nodes, levels, out, new_point)
         cov = self._cover(world, nodes, levels, t)
-        if landed is not None and any(landed):
+        if landed is not None:
             cov = [0 if down else c for c, down in zip(cov, landed, strict=True)]
         if self.sinr is not None:
             cov = self._interfere(world, cov, nodes, levels, t, landed)
@@ -136,10 +138,10 @@ class SlotRule:
             cov = self._serve(world, cov, nodes, t)
         r = self._score(world.tally, cov, new_point, out, nodes)
         self._record(world, r, nodes, levels, cov, new_point)
-        if self.energy is not None and world.energy is not None:
-            if landed is not None and any(landed):
+        if self.energy is not None and energy is not None:
+            if landed is not None:
                 _record_landed(world, landed, t)
-            world.energy = self.energy.draw(world.energy, actions, out, nodes, world.energy_charged)
+            world.energy = self.energy.draw(energy, actions, out, nodes, world.energy_charged)
         return r
 
     def _ground(
