@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 import uavmulti
 from uavmulti import Scenario
@@ -235,3 +237,30 @@ def test_team_rows_equal_the_numpy_construction_bit_for_bit(k):
                 break
             acts = rng.integers(0, 9, size=k).tolist()
             obs, *_ = env.step(dict(zip(env.possible_agents, acts, strict=True)))
+
+
+@settings(max_examples=25, deadline=None)
+@given(
+    k=st.integers(1, 12),
+    seed=st.integers(0, 10_000),
+    energy=st.booleans(),
+    levels=st.booleans(),
+)
+def test_team_rows_by_numpy_equal_the_python_rows(k, seed, energy, levels):
+    """``team``'s numpy rows (many UAVs) are the Python rows, value for value, whatever the team,
+    with ties (UAVs on one node, equal distances), altitudes and batteries."""
+    from uavmulti.envs.observations import TeamObservation
+
+    over = {"uavs__energy": {"battery_wh": 0.7}} if energy else {}
+    name = "radio/urban_levels" if levels else "paper/large_var_k4"
+    env = uavmulti.parallel_env(name, n_uavs=k, obs="team", slots=6, **over)
+    mode = env.obs_mode
+    assert isinstance(mode, TeamObservation)
+    env.reset(seed=seed)
+    rng = np.random.default_rng(seed)
+    for first in (True, False, False, False):
+        want = np.array(mode._rows(env.world, first), dtype=np.float64).reshape(k, -1)
+        got = mode._table(env.world, first)
+        assert got.shape == want.shape and np.array_equal(got, want)
+        acts = rng.integers(0, env.n_actions, size=k).tolist()
+        env.step(dict(zip(env.agents, acts, strict=True)))

@@ -234,6 +234,10 @@ def relative_positions(pos: np.ndarray, n: int) -> np.ndarray:
     return diff[rows, order] * (1.0 / n)
 
 
+#: From this many UAVs on, ``team`` builds its rows with numpy (:meth:`TeamObservation._table`).
+TEAM_NUMPY = 8
+
+
 class TeamObservation(_EpisodeWindow):
     """The paper window plus the team: H rows of ``5 + 2·(K−1) + 1`` features (module docstring).
 
@@ -301,19 +305,66 @@ class TeamObservation(_EpisodeWindow):
                 row.extend(alt[level[j]] for _, j in near)
             if energy is not None:  # this UAV's battery fraction, then the others' likewise
                 row.append(energy[i])
-                row.extend(energy[j] for _, j in near)
+                row += [energy[j] for _, j in near]
             rows.append(row)
         return rows
+
+    def _table(self, state: WorldState, first: bool) -> np.ndarray:
+        """:meth:`_rows` as one (K, F) float64 array, built with numpy (cheaper from
+        :data:`TEAM_NUMPY` UAVs on: K² pairs): the same float64 values, the teammates in the same
+        order (the stable sort of :func:`relative_positions`: nearest first, ties by index)."""
+        k = state.n_uavs
+        pos = np.array(state.pos, dtype=np.int64).reshape(k, 2)
+        out = np.empty((k, self.n_features), dtype=np.float64)
+        out[:, 0:2] = pos * self._scale_xy
+        if first:
+            out[:, 2:4] = 0.0
+            out[:, 4] = 1.0
+        else:
+            inv_n = 1.0 / state.n_users
+            out[:, 2] = [c.bit_count() * inv_n for c in state.last_cov]
+            out[:, 3] = state.last_revisit
+            out[:, 4] = (state.slots - state.t) / state.slots
+        diff = pos[None, :, :] - pos[:, None, :]  # diff[i, j] = h_j − h_i, exact integers
+        d2 = (diff * diff).sum(axis=2)
+        d2[np.arange(k), np.arange(k)] = np.iinfo(np.int64).max  # each UAV after the others
+        order = np.argsort(d2, axis=1, kind="stable")[:, : k - 1]
+        rows = np.arange(k)[:, None]
+        c = 5 + self.n_rel
+        out[:, 5:c] = (diff[rows, order] * (1.0 / self.lattice.n)).reshape(k, -1)
+        out[:, c] = self._index
+        c += 1
+        for shown in self._extras(state):  # this UAV's value, then the others' in that order
+            out[:, c] = shown
+            out[:, c + 1 : c + k] = shown[order]
+            c += k
+        return out
+
+    def _extras(self, state: WorldState) -> list[np.ndarray]:
+        """The per-UAV features after the index, (K,) float64 each: altitudes, batteries."""
+        out = []
+        if self._alt is not None:
+            out.append(np.array([self._alt[lv] for lv in state.level], dtype=np.float64))
+        if self._energy.on:
+            out.append(np.array(self._energy.fractions(state), dtype=np.float64))
+        return out
 
     def reset(self, state: WorldState) -> np.ndarray:
         h, k = self.history, state.n_uavs
         self._new_episode(k, state.slots)
-        self._buf[:, :h] = np.array(self._rows(state, first=True), dtype=np.float32)[:, None, :]
+        if k >= TEAM_NUMPY:
+            rows: object = self._table(state, first=True)
+        else:
+            rows = self._rows(state, first=True)
+        self._buf[:, :h] = np.array(rows, dtype=np.float32)[:, None, :]
         return self._view[:, :h]
 
     def step(self, state: WorldState) -> np.ndarray:
         t, h = state.t, self.history
-        self._buf[:, h - 1 + t] = self._rows(state, first=False)
+        if state.n_uavs >= TEAM_NUMPY:
+            self._buf[:, h - 1 + t] = self._table(state, first=False)
+        else:
+            self._buf[:, h - 1 + t] = self._rows(state, first=False)
         return self._view[:, t : t + h]
 
 
