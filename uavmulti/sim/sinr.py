@@ -102,9 +102,9 @@ def sinr(rx_mw: np.ndarray, mix: np.ndarray, active: np.ndarray, noise_mw: float
 
 
 def associate(sinr_lin: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Each user's UAV of best SINR ((M,) int64, ties: the lower index) and that SINR."""
-    best = np.argmax(sinr_lin, axis=0)
-    return best, sinr_lin[best, np.arange(sinr_lin.shape[1])]
+    """Each user's UAV of best SINR ((M,) int64, ties: the lower index) and that SINR (the
+    column's maximum: the very value at ``best``)."""
+    return np.argmax(sinr_lin, axis=0), sinr_lin.max(axis=0)
 
 
 def served_rates(
@@ -224,11 +224,12 @@ def slot_sinr(
     loss = pair_loss_db(
         uav_xy, h, user_xy[idx], model.channel, None if los_u is None else los_u[idx]
     )
-    on = tuple(active)
-    mix, on_arr = model.mix(on)
-    s = sinr(rx_power_mw(model.tx_dbm, loss), mix, on_arr, model.noise_mw)
+    mix, on_arr = model.mix(tuple(active))
+    rx = rx_power_mw(model.tx_dbm, loss)
+    # sinr() without its inactive rows where every UAV transmits (the same floats)
+    s = rx / (model.noise_mw + mix @ rx) if all(active) else sinr(rx, mix, on_arr, model.noise_mw)
     best, best_s = associate(s)
-    sharing = disk[best, idx] & model.sharing(best_s)
+    sharing = disk[best, idx] & (best_s >= model.gamma0)  # model.sharing, inlined
     _, rates = served_rates(best, best_s, sharing, k, model.bandwidth_hz)
     covered = sharing if model.min_rate_bps is None else sharing & (rates >= model.min_rate_bps)
     out = [0] * k
@@ -251,7 +252,7 @@ class SinrLog:
         self.sum_rate.append(float(slot.rates.sum()))
         self.rates.append(slot.rates)
         self.reachable += int(slot.rates.size)
-        self.covered += int(slot.covered.sum())
+        self.covered += int(np.count_nonzero(slot.covered))
 
     def figures(self) -> dict[str, float]:
         """``sum_rate_bps``: the mean over slots of the users' summed rate; ``rate_p5_bps``: the
