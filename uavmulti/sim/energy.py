@@ -21,6 +21,12 @@ battery reaches zero is still flown in full (a reserve: the energy used is cappe
 battery). From the next slot on the UAV has landed: it covers nobody, only ``stay`` is legal
 (:func:`uavmulti.sim.legality.ground_masks`) and it draws nothing; the episode goes on for the
 others and still lasts T slots. Climbs and descents cost hover energy (no vertical model).
+
+**Charging points** (``uavs.energy.charging_points``, ``charge_w``): a UAV that hovers a whole
+slot at one (:meth:`EnergyModel.charges`), flying or landed there, gains ``charge_w`` · τ
+instead of drawing, up to the battery; a UAV landed on one so flies again from the slot after.
+The planners' rules: :meth:`EnergyModel.slots_at` (the slots a battery leaves at a destination)
+and :meth:`EnergyModel.empties` (a move that lands a UAV a stay would keep flying).
 """
 
 from __future__ import annotations
@@ -163,17 +169,17 @@ class EnergyModel:
     def _draw_charging(
         self, left: list[float], actions: Any, refused: Any, nodes: Any, charged: Any
     ) -> list[float]:
-        """:meth:`draw` where some UAV is at a charging point (:meth:`charges` inlined)."""
-        per, points, gain, full = self.per_action, self.charging, self.charge_j, self.battery_j
+        """:meth:`draw` where some UAV is at a charging point."""
+        per, gain, full = self.per_action, self.charge_j, self.battery_j
         stay, out = per[0], []
         for i, (e, a, ref, q) in enumerate(zip(left, actions, refused, nodes, strict=True)):
-            cost = stay if ref else per[a]
-            if q in points and (e <= 0.0 or cost == stay):  # hovered there: charges
+            if self.charges(q, a, ref or e <= 0.0):  # hovered there (or landed there): charges
                 new = e + gain if e + gain < full else full
                 if charged is not None:
                     charged[i] += new - e
                 out.append(new)
             elif e > 0.0:
+                cost = stay if ref else per[a]
                 out.append(e - cost if e - cost > 0.0 else 0.0)
             else:
                 out.append(e)
