@@ -207,18 +207,21 @@ def test_a_uav_landed_on_a_charging_point_charges_and_flies_again():
     then the third move (onto the point) empties the battery: landed in slot 4, where its E is
     refused (penalty) and it covers nobody but charges 1000 J; from slot 5 it flies again (a
     stay there charges: 2000 J after slot 5)."""
-    env = charging_env(1.0, [[600, 500]], slots=6)
+    crowd = [{"weight": 1.0, "mean": [600, 500], "std": 10}]  # users under the point
+    env = charging_env(1.0, [[600, 500]], slots=6, users__clusters=crowd)
     env.reset(seed=0)
-    left, landed, rewards = [], [], []
+    left, landed, infos, covers = [], [], [], []
     for a in (7, 3, 3, 3, 0, 3):
         landed.append(env.world.landed()[0])
-        _, r, *_ = env.step({"uav_0": a})
+        *_, info = env.step({"uav_0": a})
         left.append(env.world.energy[0])
-        rewards.append(r["uav_0"])
+        infos.append(info["uav_0"])
+        covers.append(env.world.last_cov[0].bit_count())
     assert left[:3] == [pytest.approx(3600 - AXIAL), pytest.approx(3600 - 2 * AXIAL), 0.0]
     assert landed == [False, False, False, True, False, False]
     assert env.world.trajectory[4] == [(12, 10)] and env.world.trajectory[5] == [(12, 10)]
-    assert rewards[3] <= env.rules.coef.out_of_area_penalty + 1.0  # refused: P, nobody covered
+    assert infos[3]["penalty"] == env.rules.coef.out_of_area_penalty  # refused: it stays
+    assert covers[2] > 0 and covers[3] == 0 and covers[4] == covers[2]  # landed: nobody
     assert left[3] == 1000.0 and left[4] == 2000.0
     assert left[5] == pytest.approx(2000.0 - AXIAL)  # slot 6 moves east: flying again
     assert env.world.first_landed == [4] and env.world.landed_slots == [1]
