@@ -334,7 +334,10 @@ def test_the_coordinated_planner_values_destinations_by_the_battery_left():
     [
         ({"charge_w": 50}, "uavs.energy.charge_w: given without charging points"),
         ({"charging_points": [[500, 500]]}, "uavs.energy.charge_w: required with"),
-        ({"charging_points": [], "charge_w": 5}, "uavs.energy.charge_w: given without"),
+        ({"charging_points": [], "charge_w": 5}, "uavs.energy.charging_points: an empty list"),
+        ({"charging_points": []}, "uavs.energy.charging_points: an empty list"),
+        ({"charging_points": [[500, 500]], "charge_w": 5, "watts": 5}, "uavs.energy.watts"),
+        ({"charging_points": [[True, 500]], "charge_w": 5}, "uavs.energy.charging_points"),
         (
             {"charging_points": [[510, 500]], "charge_w": 5},
             "charging_points[0]: [510, 500] is not a hover point",

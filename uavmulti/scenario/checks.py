@@ -125,7 +125,12 @@ def _check_charging(scn: Scenario) -> None:
     points, charge_w = (None, None) if e is None else (e.charging_points, e.charge_w)
     if points is None and charge_w is None:
         return
-    if points is None or not points:
+    if points is not None and not points:
+        raise FieldRuleError(
+            "uavs.energy.charging_points: an empty list (give hover points [[x, y], ...] or "
+            "drop the field)"
+        )
+    if points is None:
         raise FieldRuleError(
             "uavs.energy.charge_w: given without charging points (add "
             "uavs.energy.charging_points: [[x, y], ...] or drop charge_w)"
