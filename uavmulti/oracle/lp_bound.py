@@ -20,11 +20,10 @@ and the model is
 Every trajectory is a feasible integer point (a walk that covers g enters ``R_g`` at least
 once), so the LP optimum is an upper bound. Counting entries rather than presence is what keeps
 it meaningful: a sliver of a UAV dwelling on a state, or moving between states that all cover g,
-enters ``R_g`` once, so it covers that sliver of g, not all of it. (Entries into any superset of
-``R_g`` are valid rows too: :data:`RADII` adds the neighbourhoods within r moves; measured on the
-city worlds they did not tighten the bound in the steps given, so only r = 0 is used.) What the LP
-cannot see is that a UAV is indivisible: fractions of it may head for several far clusters at
-once, each paying only its fraction of the travel.
+enters ``R_g`` once, so it covers that sliver of g, not all of it. (Entries into the
+neighbourhoods of ``R_g`` within r moves, :data:`RADII`, are valid rows too; measured, they
+hardly tighten it.) What the LP cannot see is that a UAV is indivisible and covers a user once:
+a twentieth of a UAV oscillating between two states enters the same groups twenty times.
 
 **Coverage that changes per slot** (moving users, tracks, random line of sight): the same flow
 with stay arcs and one node per (state, slot), and ``y_g ≤ Σ x[s, t]`` over the (state, slot)
@@ -33,13 +32,14 @@ pairs covering the group (presence: sound, but weaker).
 **Capacity**: the users a UAV serves are a subset of those it covers, so the LP of the coverage
 bounds the capacitated users too (the solver also caps by ``K·T·C``: the reachability bound).
 
-**Two solvers.** :func:`lp_relaxation` writes the LP and solves it with HiGHS
-(:func:`scipy.optimize.linprog`); nodes a UAV cannot reach by their slot, or from which no
-covering state can be reached in the slots left, are dropped. At city scale HiGHS takes minutes
-(measured: no optimum in 100 s on 570,000 arcs), so the oracle uses :func:`lagrangian_bound`: the
-LP's dual function, in which each UAV's best walk is a dynamic programme over the slots; every
-value of it is a bound (weak duality) and its minimum is the LP optimum. A bound is the floor of
-the value plus 1e-6 (a tolerance against rounding downwards).
+**Solvers.** :func:`lp_relaxation` writes the LP and solves it with HiGHS
+(:func:`scipy.optimize.linprog`), dropping nodes a UAV cannot reach by their slot or from which
+no covering state can be reached in the slots left; at city scale it takes minutes (no optimum
+in 100 s on 570,000 arcs). :func:`lagrangian_bound` minimises the LP's dual function, in which
+each UAV's best walk is a dynamic programme over the slots, by subgradient steps; every value of
+it is a bound (weak duality) and its minimum is the LP optimum. At scale the oracle solves the
+LP by column generation over those walks instead (:mod:`.colgen`). A bound is the floor of the
+value plus 1e-6 (a tolerance against rounding downwards).
 """
 
 from __future__ import annotations
@@ -257,8 +257,8 @@ def lp_relaxation(inst: Instance, max_arcs: int = LP_MAX_ARCS) -> LPBound:
     return _solve(inst, n_nodes, tail, head, counts[starts], hits, cv.weight, t0)
 
 
-def _balls(inst: Instance, cv: _Cover) -> list[csr_matrix]:
-    """Static coverage, per radius r of :data:`RADII`: (S + 1, G) 1 where a state is within r
+def _balls(inst: Instance, cv: _Cover, radii: tuple[int, ...] = RADII) -> list[csr_matrix]:
+    """Static coverage, per radius r of ``radii``: (S + 1, G) 1 where a state is within r
     moves of a state covering the group (row S, the start's "nowhere": none)."""
     from scipy.sparse import csr_matrix
 
@@ -268,7 +268,7 @@ def _balls(inst: Instance, cv: _Cover) -> list[csr_matrix]:
     rows = np.repeat(np.arange(S), inst.n_actions)
     adj = csr_matrix((np.ones(rows.size), (rows, inst.succ.reshape(-1))), shape=(S, S))
     out, r = [], 0
-    for radius in RADII:
+    for radius in radii:
         while r < radius:
             ball = (adj @ ball).astype(bool).astype(np.float64).tocsr()
             r += 1
@@ -368,6 +368,17 @@ class _Walks:
         return self._static(mu) if self.static else self._per_slot(mu)
 
     def _static(self, mu: np.ndarray) -> tuple[float, np.ndarray]:
+        walks = self.best_walks(mu)
+        total = 0.0
+        for s0 in self.inst.start:
+            total += walks[s0][0]
+        hs = np.concatenate([walks[s0][1] for s0 in self.inst.start])
+        ts = np.concatenate([walks[s0][2] for s0 in self.inst.start])
+        return total, (self.hits(hs, ts) if hs.size else np.zeros(mu.shape))
+
+    def best_walks(self, mu: np.ndarray) -> dict[int, tuple[float, np.ndarray, np.ndarray]]:
+        """Static coverage: per start, (the value of its best walk, the walk's moves as arrays
+        of heads and tails; value 0 and no moves where no walk is worth anything)."""
         inst, pad = self.inst, self.pad
         T, S = inst.slots, inst.n_points
         pi = sum(b @ m for b, m in zip(self.balls, mu, strict=True))  # (S + 1,)
@@ -389,28 +400,25 @@ class _Walks:
             best = cand[ar, j]
             nxt[t] = np.where(best > 0, pad[ar, j], -1)
             w[:S] = np.maximum(best, 0.0)
-        total = 0.0
-        tails: list[int] = []
-        heads: list[int] = []
-        for s0 in inst.start:
-            opts = self.first[s0]
+        out: dict[int, tuple[float, np.ndarray, np.ndarray]] = {}
+        for s0, opts in self.first.items():
             v = pi[opts] + w[opts]
             i = int(np.argmax(v))
-            if not v[i] > 0:
-                continue
-            total += float(v[i])
-            prev, q = S, int(opts[i])
+            walk: list[int] = [S]  # S: nowhere, then the positions in slots 1, 2, ...
+            q = int(opts[i]) if v[i] > 0 else -1
             for t in range(1, T + 1):
-                tails.append(prev)
-                heads.append(q)
-                prev, q = q, (int(nxt[t, q]) if t < T else -1)
                 if q < 0:
                     break
-        if not heads:
-            return total, np.zeros(mu.shape)
-        hs, ts = np.array(heads), np.array(tails)
-        return total, np.stack(
-            [np.asarray(_entries(b, hs, ts).sum(axis=0)).ravel() for b in self.balls]
+                walk.append(q)
+                q = int(nxt[t, q]) if t < T else -1
+            path = np.array(walk, dtype=np.int64)
+            out[s0] = (float(v[i]) if v[i] > 0 else 0.0, path[1:], path[:-1])
+        return out
+
+    def hits(self, heads: np.ndarray, tails: np.ndarray) -> np.ndarray:
+        """(rows, G) how often the moves ``tails → heads`` enter each group's rows (static)."""
+        return np.stack(
+            [np.asarray(_entries(b, heads, tails).sum(axis=0)).ravel() for b in self.balls]
         )
 
     def _per_slot(self, mu: np.ndarray) -> tuple[float, np.ndarray]:

@@ -28,7 +28,8 @@ The searches, cheapest first (each in its own module):
   (:mod:`uavmulti.oracle.branch_and_bound`), which proves the number of users and then the delay;
 * the time-expanded MILP, on tiny instances (:mod:`uavmulti.oracle.milp`);
 * last, where the plan is below the bound: the arrival LP bound (:mod:`uavmulti.oracle.lp_bound`),
-  which charges the travel (it changes the bound, never the plan).
+  which charges the travel (it changes the bound, never the plan); at scale, with static
+  coverage, that LP is solved by column generation (:mod:`uavmulti.oracle.colgen`).
 
 **At scale** (K × T × states ≥ :data:`AT_SCALE`, the city worlds) the searches above take
 minutes; :func:`solve_episode` then starts from the ``seeds`` plans it is given (the ``oracle``
@@ -76,6 +77,7 @@ from typing import TYPE_CHECKING
 from .beam import EXACT_STATES, SMALL_BEAM, WIDE_BEAM, beam_search, coordinate_descent, exact_search
 from .branch_and_bound import BB_NODES, DELAY_BB_NODES, sequence_search
 from .clock import Clock
+from .colgen import CG_ITERS, colgen_bound
 from .instance import Instance, build_instance, plan_value, trivial_bound
 from .lp_bound import LAGRANGE_ITERS, lagrangian_bound
 from .milp import MILP_MAX_TINY, MILP_MAX_VARS, MILP_NODES, milp_size, milp_solve
@@ -257,10 +259,15 @@ def _best_of(inst: Instance, plans: list[list[list[int]]]) -> list[list[int]] | 
 
 
 def _tighten(inst: Instance, users: int, ub: int, bound_by: str) -> tuple[int, str]:
-    """The arrival LP's bound (:mod:`.lp_bound`) where the plan does not reach ``ub``."""
+    """The arrival LP's bound (:mod:`.lp_bound`) where the plan does not reach ``ub``: solved
+    by column generation at scale with static coverage (:mod:`.colgen`), else its dual
+    function's subgradient steps."""
     if users >= ub:
         return ub, bound_by
-    lp = lagrangian_bound(inst, LAGRANGE_ITERS, lower=users, upper=ub)
+    if _at_scale(inst) and not inst.moving:
+        lp = colgen_bound(inst, CG_ITERS, lower=users)
+    else:
+        lp = lagrangian_bound(inst, LAGRANGE_ITERS, lower=users, upper=ub)
     if lp.bound is not None and lp.bound < ub:
         return lp.bound, "lp"
     return ub, bound_by
