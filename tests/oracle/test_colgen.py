@@ -75,8 +75,8 @@ def test_the_oracle_at_scale_reports_it(monkeypatch: pytest.MonkeyPatch) -> None
     monkeypatch.setattr(solve_mod, "AT_SCALE", 1)
     calls: list[int] = []
 
-    def spy(inst, iters, lower):  # type: ignore[no-untyped-def]
-        got = colgen_bound(inst, iters, lower)
+    def spy(inst, iters, lower, upper):  # type: ignore[no-untyped-def]
+        got = colgen_bound(inst, iters, lower, upper)
         calls.append(got.bound)
         return got
 

@@ -41,15 +41,21 @@ __all__ = ["CG_ITERS", "colgen_bound"]
 
 #: Column-generation steps at most (each: one restricted master LP and one pricing programme).
 CG_ITERS = 400
+#: Steps after which :func:`colgen_bound` gives up if it has not gone below a known bound.
+_GIVE_UP = 100
 #: Weight of the best multipliers so far in the smoothed duals that are priced.
 _SMOOTH = 0.5
 
 
-def colgen_bound(inst: Instance, iters: int = CG_ITERS, lower: int = 0) -> LPBound:
+def colgen_bound(
+    inst: Instance, iters: int = CG_ITERS, lower: int = 0, upper: int | None = None
+) -> LPBound:
     """The arrival LP's bound by column generation (see the module docstring).
 
     Static coverage only (otherwise no bound, with the reason). ``lower``: a known plan's users;
-    the steps stop once the bound reaches it.
+    the steps stop once the bound reaches it. ``upper``: a bound already known; the steps stop
+    once the master's value shows the LP cannot prove more than one user below it, or when
+    :data:`_GIVE_UP` of them have not gone below it.
     """
     t0 = time.perf_counter()
     if inst.moving:
@@ -66,7 +72,9 @@ def colgen_bound(inst: Instance, iters: int = CG_ITERS, lower: int = 0) -> LPBou
     owner: list[int] = []  # the start (index into ``starts``) of each walk
     mu = mu_best = np.zeros((rows, G))
     best, master = math.inf, 0.0
-    for _ in range(max(1, iters)):
+    for step in range(max(1, iters)):
+        if upper is not None and (master > upper - 1 or step == _GIVE_UP and best >= upper):
+            break
         found = walks.best_walks(mu)
         f = float(np.maximum(w - mu.sum(axis=0), 0.0).sum())
         f += float(sum(n * found[s][0] for s, n in zip(starts, supply, strict=True)))

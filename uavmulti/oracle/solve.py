@@ -265,7 +265,7 @@ def _tighten(inst: Instance, users: int, ub: int, bound_by: str) -> tuple[int, s
     if users >= ub:
         return ub, bound_by
     if _at_scale(inst) and not inst.moving:
-        lp = colgen_bound(inst, CG_ITERS, lower=users)
+        lp = colgen_bound(inst, CG_ITERS, lower=users, upper=ub)
     else:
         lp = lagrangian_bound(inst, LAGRANGE_ITERS, lower=users, upper=ub)
     if lp.bound is not None and lp.bound < ub:
