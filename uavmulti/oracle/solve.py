@@ -94,10 +94,12 @@ __all__ = ["AT_SCALE", "OracleSolution", "at_scale", "solve_episode"]
 #: wide beam, coordinate descent and the exact searches are skipped.
 AT_SCALE = 1_000_000
 #: Local-search work at scale: evaluations per UAV = SCALE_WORK / (UAVs × slots × users), within
-#: :data:`SCALE_EVALS` (an evaluation costs about slots × users; measured, 2–5 ms on the city
-#: worlds, so the local search takes some 20–40 s there).
-SCALE_WORK = 800_000_000
-SCALE_EVALS = (100, 2000)
+#: :data:`SCALE_EVALS`. Measured (CPU, one episode, on a shared box): three times the work of
+#: before (800,000,000, within 100–2,000) took `city/corners_4km_k8` from 973 to 1,000 users for
+#: 25 → 32 s and `city/spread_5km_k16_short` from 1,981 to 1,984 for 39 → 37 s; six times gave
+#: 1,007 on the first for 45 s.
+SCALE_WORK = 2_400_000_000
+SCALE_EVALS = (100, 6000)
 #: Rounds of that local search at scale: SCALE_ROUND_WORK / (UAVs × slots × users), 1 to 3 (more
 #: rounds where the episode is smaller; a round that improves nothing ends it).
 SCALE_ROUND_WORK = 1_500_000
