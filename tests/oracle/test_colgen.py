@@ -1,14 +1,12 @@
 """The arrival LP by column generation: never below the best of every joint action sequence
 (brute force), the LP's own optimum to the integer (HiGHS on the whole LP), and the bound the
-oracle reports at scale."""
+oracle reports at scale. (Random tiny worlds: ``test_lp_bound.test_random_tiny_worlds``.)"""
 
 from __future__ import annotations
 
 import pytest
-from hypothesis import HealthCheck, given, settings
-from hypothesis import strategies as st
 from test_lp_bound import _two_corners
-from test_solve import brute_force, replay, tiny
+from test_solve import brute_force, tiny
 
 from uavmulti.envs.coverage import CoverageParallelEnv
 from uavmulti.oracle import build_instance, solve_episode, trivial_bound
@@ -88,32 +86,3 @@ def test_the_oracle_at_scale_reports_it(monkeypatch: pytest.MonkeyPatch) -> None
     sol = solve_episode(env, delay_time_limit=0)
     assert calls and sol.upper_bound == min(calls[0], 10) == best
     assert sol.method.endswith("/lp") and sol.optimal
-
-
-def test_the_plan_at_scale_is_the_one_the_env_plays(monkeypatch: pytest.MonkeyPatch) -> None:
-    """At scale, the plan replayed through the env covers what the oracle says, never more than
-    the brute-force optimum nor its bound."""
-    import uavmulti.oracle.solve as solve_mod
-
-    monkeypatch.setattr(solve_mod, "AT_SCALE", 1)
-    env = CoverageParallelEnv(tiny(n_users=10, slots=4, n_uavs=2, start="random"))
-    for seed in range(3):
-        env.reset(seed=seed)
-        best = brute_force(env)[0]
-        env.reset(seed=seed)
-        sol = solve_episode(env, delay_time_limit=0)
-        users, _ = replay(env, seed, sol.actions)
-        assert users == sol.distinct_users <= best <= sol.upper_bound
-
-
-@pytest.mark.slow
-@settings(max_examples=30, deadline=None, suppress_health_check=[HealthCheck.too_slow])
-@given(
-    n_uavs=st.integers(1, 2),
-    slots=st.integers(1, 3),
-    n_users=st.integers(1, 12),
-    seed=st.integers(0, 10_000),
-)
-def test_random_tiny_worlds(n_uavs: int, slots: int, n_users: int, seed: int) -> None:
-    env = CoverageParallelEnv(tiny(n_users=n_users, slots=slots, n_uavs=n_uavs, start="random"))
-    _check(env, seed)

@@ -9,10 +9,11 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from test_radio_oracle import brute_force as radio_brute_force
 from test_radio_oracle import radio
-from test_solve import brute_force, tiny
+from test_solve import brute_force, replay, tiny
 
 from uavmulti.envs.coverage import CoverageParallelEnv
 from uavmulti.oracle import build_instance, plan_value, solve_episode, trivial_bound
+from uavmulti.oracle.colgen import colgen_bound
 from uavmulti.oracle.lp_bound import lagrangian_bound, lp_relaxation
 from uavmulti.scenario import Scenario
 
@@ -118,6 +119,8 @@ def test_random_tiny_worlds(n_uavs: int, slots: int, n_users: int, mobile: bool,
     env.reset(seed=seed)
     lp, _, lag = _bounds(env)
     assert lp >= best and lag >= best
+    if not mobile:  # column generation: the LP's own bound (static coverage)
+        assert colgen_bound(build_instance(env), iters=10_000).bound == lp
     env.reset(seed=seed)
     sol = solve_episode(env, delay_time_limit=0)
     assert sol.distinct_users <= best <= sol.upper_bound <= trivial_bound(build_instance(env))
@@ -146,7 +149,8 @@ def test_the_dual_function_stops_at_a_plan_it_proves_optimal() -> None:
 
 def test_plan_value_of_the_seed_is_kept_at_scale(monkeypatch: pytest.MonkeyPatch) -> None:
     """At scale the solver starts from the seed plans: its plan is never worse than the best
-    seed, and its bound never below the plan nor the brute-force optimum."""
+    seed, replayed through the env it covers what it claims, and its bound is never below the
+    plan nor the brute-force optimum."""
     import uavmulti.oracle.solve as solve_mod
 
     monkeypatch.setattr(solve_mod, "AT_SCALE", 1)
@@ -160,6 +164,7 @@ def test_plan_value_of_the_seed_is_kept_at_scale(monkeypatch: pytest.MonkeyPatch
         sol = solve_episode(env, seeds=[stay])
         assert sol.method.startswith("seed")
         assert plan_value(inst, sol.actions)[0] == sol.distinct_users
+        assert replay(env, seed, sol.actions)[0] == sol.distinct_users
         assert plan_value(inst, stay)[0] <= sol.distinct_users <= best <= sol.upper_bound
 
 
