@@ -19,8 +19,8 @@ the master, the master's own duals are priced (so the steps cannot stall). It st
 to the integer), when the bound reaches a known plan's users, or after :data:`CG_ITERS` steps:
 counted work, so the same bound on every run of one machine.
 
-Measured (``city/corners_4km_k8``, seed 0): the LP optimum is 1,101.9–1,102.3 (138 steps,
-about 7 s CPU), where 300 subgradient steps stopped at 1,124.9 and 2,000 at 1,117.3. The LP's
+Measured (``city/corners_4km_k8``, seed 0): the LP optimum is 1,101.9–1,102.0 (10–14 s CPU
+on a loaded box), where 300 subgradient steps stopped at 1,124.9 and 2,000 at 1,117.3. The LP's
 walks at its optimum oscillate between two neighbouring states (up to 22 entries into one
 group): with each walk's coverage capped at once per group, the same walks give 749. Counting
 only arrivals whose two previous positions are both outside ``R_g`` (valid: a first arrival
