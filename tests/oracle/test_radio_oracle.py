@@ -365,7 +365,7 @@ def test_a_replay_that_disagrees_with_the_oracle_is_an_error(monkeypatch) -> Non
     ever disagreed, the solve raises rather than report a wrong number."""
     env = CoverageParallelEnv(radio(1, 3, capacity=1))
     env.reset(seed=2)
-    monkeypatch.setattr("uavmulti.oracle.solve._replay", lambda env, plan: (-1, 0))
+    monkeypatch.setattr("uavmulti.oracle.solve.replay", lambda env, plan: (-1, 0))
     with pytest.raises(AssertionError, match="env's"):
         solve_episode(env)
 

@@ -1,6 +1,6 @@
 """No-fly zones in the one refusal rule (:mod:`uavmulti.sim.legality`): hand-made worlds, the
 tables with forbidden nodes, random starts outside every zone, no policy ever entering a zone,
-and the oracle's refusal (the property "masked off ⇔ refused" with zones is in
+the oracle's plan included (the property "masked off ⇔ refused" with zones is in
 ``test_legality.py``)."""
 
 from __future__ import annotations
@@ -141,11 +141,8 @@ def test_no_policy_enters_a_zone_on_the_bundled_city(policy):
     assert _never_enters(CoverageParallelEnv(scn), policy, 2) == 0
 
 
-def test_the_oracle_refuses_a_zoned_scenario_in_one_line():
-    """Its moves and shortest paths do not know the zones: it refuses rather than claim an
-    optimum it did not search for."""
-    env = CoverageParallelEnv(zoned(*ZONES))
-    env.reset(seed=0)
-    with pytest.raises(ValueError, match=r"area.no_fly: the oracle does not plan around") as err:
-        make_policy("oracle").reset(env, 0)
-    assert len(str(err.value).splitlines()) == 1
+def test_the_oracle_plans_around_the_zones():
+    """It bounds the episode with the zones open and plans with them closed: its plan never
+    tries a zone (uavmulti.oracle.relaxed)."""
+    scn = zoned(*ZONES, uavs={"count": 2, "start": "random", "slots": 12})
+    assert _never_enters(CoverageParallelEnv(scn), "oracle", 1) == 0

@@ -291,11 +291,19 @@ def test_results_have_rate_fields_only_with_sinr() -> None:
 # ----------------------------------------------------------------------------- the oracle
 
 
-def test_oracle_policy_refuses_sinr() -> None:
+def test_oracle_policy_bounds_sinr_by_the_disks() -> None:
+    """The oracle plans on the interference-free disks (a relaxation) and reports its plan as
+    the env scores it by SINR (uavmulti.oracle.relaxed)."""
     env = CoverageParallelEnv(radio_scenario(**sinr_sections()))
     env.reset(seed=0)
-    with pytest.raises(ValueError, match="coverage.model: sinr: the oracle plans"):
-        OraclePolicy().reset(env, 0)
+    oracle = OraclePolicy()
+    oracle.reset(env, 0)
+    sol = oracle.solution
+    assert sol is not None and sol.method.split("/")[-1].startswith("relaxed: no interference")
+    while env.agents:
+        env.step(oracle.act(env, {}))  # it replays its plan, whatever it observes
+    assert env.world is not None
+    assert env.world.distinct_users == sol.distinct_users <= sol.upper_bound
 
 
 @pytest.mark.slow

@@ -66,7 +66,7 @@ wall-clock cap on top; results under such a cap depend on the machine and its lo
 
 from __future__ import annotations
 
-import copy
+import functools
 import math
 import time
 from collections.abc import Sequence
@@ -79,6 +79,7 @@ from .clock import Clock
 from .instance import Instance, build_instance, plan_value, trivial_bound
 from .lp_bound import LAGRANGE_ITERS, lagrangian_bound
 from .milp import MILP_MAX_TINY, MILP_MAX_VARS, MILP_NODES, milp_size, milp_solve
+from .relaxed import relaxations, replay, solve_relaxed
 from .rollout import ROLLOUT_HORIZONS, rollout
 from .sequences import LOCAL_EVALS, improve_plan, sequence_plan
 
@@ -210,14 +211,30 @@ def solve_episode(
     clock = Clock(limit)
     inst = build_instance(env)
     plans = [_checked_seed(inst, p) for p in seeds]
-    if inst.capacity is None and _at_scale(inst):
-        sol = _solve_at_scale(inst, plans, clock, effort)
-    elif inst.capacity is None:
-        sol = _solve(inst, clock, dlimit, effort, plans)
+    if relaxations(env):  # SINR, batteries, no-fly zones: bound by a relaxation (.relaxed)
+        search = functools.partial(_search, clock=clock, dlimit=dlimit, effort=effort, env=None)
+        sol = solve_relaxed(env, inst, search, plans, clock, effort, _at_scale(inst))
     else:
-        sol = _solve_capacity(env, inst, clock, dlimit, effort, plans)
+        sol = _search(inst, plans, clock, dlimit, effort, env)
     sol.solve_seconds = time.perf_counter() - t0
     return sol
+
+
+def _search(
+    inst: Instance,
+    plans: list[list[list[int]]],
+    clock: Clock,
+    dlimit: float | None,
+    effort: float,
+    env: CoverageParallelEnv | None,
+) -> OracleSolution:
+    """The searches on ``inst`` (at scale, without or with a capacity); ``env``: the episode
+    whose rules a capacitated plan is checked against (None: no check, on a relaxed instance)."""
+    if inst.capacity is None and _at_scale(inst):
+        return _solve_at_scale(inst, plans, clock, effort)
+    if inst.capacity is None:
+        return _solve(inst, clock, dlimit, effort, plans)
+    return _solve_capacity(env, inst, clock, dlimit, effort, plans)
 
 
 def _large(n_uavs: int, slots: int, states: int) -> bool:
@@ -386,20 +403,8 @@ def _solve(
     return _solution(plan, users, total, ub, bound_by, method, delay_opt, nodes, evals)
 
 
-def _replay(env: CoverageParallelEnv, plan: list[list[int]]) -> tuple[int, int]:
-    """(distinct users, Σ first-coverage slot) of ``plan`` played by the env's own rules on a copy
-    of the episode (the env itself is not stepped)."""
-    world = copy.deepcopy(env.world)
-    assert world is not None
-    total = 0
-    for t, acts in enumerate(plan, start=1):
-        env.rules.step(world, acts)
-        total += t * world.newly[-1].bit_count()
-    return world.distinct_users, total
-
-
 def _solve_capacity(
-    env: CoverageParallelEnv,
+    env: CoverageParallelEnv | None,
     inst: Instance,
     clock: Clock,
     dlimit: float | None,
@@ -445,7 +450,7 @@ def _solve_capacity(
                 take(rollout(inst, h), f"rollout{h}")
         if method != before and inst.n_uavs > 1 and not clock.expired():
             take(coordinate_descent(inst, plan, clock=clock), method + "+cd")
-    replayed = _replay(env, plan)
+    replayed = (users, total) if env is None else replay(env, plan)
     if replayed != (users, total):
         raise AssertionError(
             f"oracle: the plan scores {users} users (Σ delay {total}) by the oracle's serving rule "

@@ -3,10 +3,12 @@ reset, then replays the planned actions. Privileged: it knows every user's path 
 
 Its plan is proved best only where ``episode_info()["optimal"]`` is True; elsewhere it is the best
 plan found, and another policy may cover more users in that episode. With altitude levels the plan
-uses climb and descend (actions 9 and 10); it refuses ``coverage.model: sinr`` (its searches
-score interference-free coverage, so its plan's numbers would not be the env's; its upper bound
-stays sound there, since SINR coverage is a subset); with a capacity its numbers are the env's own replay of
+uses climb and descend (actions 9 and 10); with a capacity its numbers are the env's own replay of
 the plan and the bound is that of the uncapacitated episode (see :mod:`uavmulti.oracle.solve`).
+Under ``coverage.model: sinr``, batteries (``uavs.energy``) and no-fly zones (``area.no_fly``)
+the bound is that of a relaxed episode (no interference, no landing after the last slot a
+battery allows, the zones open) and the plan is the relaxed plan replayed by the env's rules
+(:mod:`uavmulti.oracle.relaxed`); ``method`` names the relaxation.
 
 On city-size episodes (:func:`uavmulti.oracle.at_scale`) the oracle's full search takes minutes;
 there the policy first plays the ``coordinated`` policy on a copy of the episode and hands its
@@ -27,7 +29,6 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from ..oracle import OracleSolution, at_scale, solve_episode
-from ..scenario.sources import source_of
 from .base import Policy, register_policy
 from .coordinated import CoordinatedPolicy
 
@@ -90,15 +91,6 @@ class OraclePolicy(Policy):
 
     def reset(self, env: CoverageParallelEnv, seed: int | None) -> None:
         super().reset(env, seed)
-        if env.rules.no_fly:  # its moves and shortest paths do not know the zones
-            where = source_of(env.scenario) or f"scenario {env.scenario.name!r}"
-            raise ValueError(f"{where}: area.no_fly: the oracle does not plan around no-fly zones")
-        if env.rules.sinr is not None:  # it plans (and proves) interference-free coverage
-            where = source_of(env.scenario) or f"scenario {env.scenario.name!r}"
-            raise ValueError(
-                f"{where}: coverage.model: sinr: the oracle plans interference-free coverage, "
-                "so its plan's users and 'optimal' would not be those the env scores by SINR"
-            )
         self.solution = solve_episode(
             env,
             time_limit=self.time_limit,
