@@ -4,7 +4,8 @@ Modules, one search each: :mod:`.instance` (the episode as arrays of UAV states 
 altitude level —, plan values with the capacity rule, the reachability bound), :mod:`.beam` (and
 its exhaustive form), :mod:`.sequences` (visit-sequence evaluation and local search),
 :mod:`.branch_and_bound`, :mod:`.milp`, :mod:`.rollout` (receding horizon, for capacitated
-episodes), :mod:`.lp_bound` (the arrival LP bound), and :mod:`.solve` (the driver :func:`solve_episode`).
+episodes), :mod:`.lp_bound` (the arrival LP bound), :mod:`.relaxed` (relaxations for SINR coverage, batteries
+and no-fly zones), and :mod:`.solve` (the driver :func:`solve_episode`).
 """
 
 from __future__ import annotations

@@ -53,6 +53,12 @@ a copy of the episode), and those are the numbers reported; a replay that disagr
 oracle's own scoring raises ``AssertionError``. ``optimal`` is True only where the replayed users
 equal the bound.
 
+**SINR coverage, batteries and no-fly zones** (``coverage.model: sinr``, ``uavs.energy``,
+``area.no_fly``): the searches above run on a relaxation of the episode (the interference-free
+disks, the episode cut to the last slot a battery can last, the zones open), whose bound is
+sound for the true one, and the plan reported is the relaxed plan (or one searched with the
+zones closed) replayed by the env's rules (:mod:`uavmulti.oracle.relaxed`).
+
 Timings and proved fractions: ``benchmarks/oracle_speed.py``.
 
 Determinism: every search is bounded by counted work, not by time: beam widths, local-search
