@@ -5,7 +5,8 @@ altitude level —, plan values with the capacity rule, the reachability bound),
 its exhaustive form), :mod:`.sequences` (visit-sequence evaluation and local search),
 :mod:`.branch_and_bound`, :mod:`.milp`, :mod:`.rollout` (receding horizon, for capacitated
 episodes), :mod:`.lp_bound` (the arrival LP bound), :mod:`.colgen` (that LP by column generation, at
-scale), and :mod:`.solve` (the driver :func:`solve_episode`).
+scale), :mod:`.relaxed` (relaxations for SINR coverage, batteries and no-fly zones), and
+:mod:`.solve` (the driver :func:`solve_episode`).
 """
 
 from __future__ import annotations
