@@ -35,7 +35,7 @@ from uavmulti.cli.train_args import (
     run_script,
     train_and_report,
 )
-from uavmulti.rl.config import multi_uav_defaults
+from uavmulti.rl.config import multi_uav_defaults, preset
 
 #: Policies evaluated beside the DQN.
 BASELINES = ["greedy-seq", "greedy", "lookahead", "random"]
@@ -111,7 +111,9 @@ def run_scaling(args: Args) -> Path:
         "net": args.net,
         "seed": args.seed,
         "eval_episodes": 50 if args.eval_episodes is None else args.eval_episodes,
-        "eval_seed": args.eval_seed,
+        "eval_seed": preset(
+            args.preset, scenario=args.scenario, eval_seed=args.eval_seed
+        ).eval_seed,
         "overrides": {**parse_overrides(args.set), **scenario_overrides(args)},
         "train_kwargs": {**multi_uav_defaults(args.preset), "device": args.device},
         "reuse": args.reuse,

@@ -307,3 +307,36 @@ def test_training_flags_check_their_values() -> None:
             parser.parse_args(["paper/small_var_k4", flag, value])
     ok = parser.parse_args(["paper/small_var_k4", "--seed", "0", "--eval-episodes", "0"])
     assert (ok.seed, ok.eval_episodes, ok.bundled_table) == (0, 0, None)
+
+
+def test_the_evaluation_seed_is_the_presets_unless_given() -> None:
+    from uavmulti.rl.config import preset
+
+    parser = add_train_arguments(argparse.ArgumentParser())
+
+    def eval_seed(*argv: str) -> int:
+        return config_from_args(parser.parse_args(list(argv))).eval_seed
+
+    assert preset("generalist").eval_seed == 7_000_000
+    assert eval_seed("families/mixed", "--preset", "generalist") == 7_000_000
+    assert eval_seed("families/mixed", "--preset", "generalist", "--eval-seed", "5") == 5
+    assert eval_seed("families/mixed", "--preset", "generalist", "--eval-seed", "0") == 0
+    # the default preset (what `make run` trains) is unchanged
+    assert eval_seed("paper/large_var_k4") == preset("default").eval_seed == 0
+    assert eval_seed("paper/large_var_k4", "--eval-seed", "5") == 5
+    # the train/ scripts resolve it the same way
+    single = _script("single_uav")
+    assert config_from_args(single.parse_args(["--preset", "generalist"])).eval_seed == 7_000_000
+    text = _flag_help(_train_help(), "--eval-seed")
+    assert "0 for default and paper, 7,000,000 for generalist" in text, text
+
+
+def test_no_command_line_default_shadows_a_preset() -> None:
+    """A flag with a value of its own (not None: the preset's) is one no preset changes."""
+    from uavmulti.rl.config import PRESETS, VARYING_LATTICE, TrainConfig
+
+    config = {f.name for f in fields(TrainConfig)}
+    changed = {k for table in (PRESETS, VARYING_LATTICE) for p in table.values() for k in p}
+    own = {f.name for f in fields(TrainArgs) if f.name in config and f.default is not None}
+    assert own, "TrainArgs has no fields of its own default"
+    assert not own & changed, sorted(own & changed)

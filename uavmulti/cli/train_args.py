@@ -119,8 +119,8 @@ class TrainArgs:
     """initial learning rate (default: the preset's, {by.lr})"""
     eval_episodes: int | None = field(default=None, metadata={"type": non_negative_int, **_QUOTES})
     """evaluation episodes per policy after training (seeds eval_seed..; 0: no evaluation; default: the preset's, {by.eval_episodes})"""
-    eval_seed: int = field(default=_BASE.eval_seed, metadata={"type": non_negative_int})
-    """first evaluation seed (episode i uses eval_seed + i, the same for every policy; default 0, with every preset)"""
+    eval_seed: int | None = field(default=None, metadata={"type": non_negative_int, **_QUOTES})
+    """first evaluation seed (episode i uses eval_seed + i, the same for every policy; default: the preset's, {by.eval_seed})"""
     out: str | None = None
     """run folder (default runs_dir/<scenario>__<algo>-<net>__<seed>)"""
     runs_dir: str = _BASE.runs_dir
