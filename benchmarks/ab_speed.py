@@ -21,16 +21,15 @@ from __future__ import annotations
 
 import argparse
 import importlib.util
-import platform
 import statistics
 import sys
-import time
+from collections.abc import Callable
 from pathlib import Path
 from types import ModuleType
 from typing import Any
 
-import env_throughput  # the random-action timing loop (this folder)
-import numpy as np
+import _timing  # the arguments and the random-action timing loop (this folder)
+import env_throughput
 
 import uavmulti
 import uavmulti.analysis.evaluation
@@ -66,18 +65,16 @@ def load_base(tree: Path, name: str = "uavmulti_base") -> ModuleType:
     return pkg
 
 
-def random_rate(pkg: Any, scn: str, n_uavs: int, steps: int) -> float:
-    """Random-action steps/s (``env_throughput.random_steps_per_s``) with ``pkg``'s env."""
+def random_rate(pkg: Any, scn: str, n_uavs: int, steps: int, clock: Callable[[], float]) -> float:
+    """Random-action steps/s (:func:`_timing.random_steps_per_s`) with ``pkg``'s env."""
     env = pkg.envs.coverage.CoverageParallelEnv(scn, n_uavs=n_uavs)
-    n_actions = int(env.action_space(env.possible_agents[0]).n)
-    return env_throughput.random_steps_per_s(env, n_actions, steps)
+    return _timing.random_steps_per_s(env, steps, clock=clock)
 
 
-def greedy_rate(pkg: Any, scn: str, episodes: int) -> float:
+def greedy_rate(pkg: Any, scn: str, episodes: int, clock: Callable[[], float]) -> float:
     """Greedy episodes/s with one UAV through ``pkg``'s ``run_episode``."""
     env = pkg.envs.coverage.CoverageParallelEnv(scn, n_uavs=1)
     pol = pkg.policies.make_policy("greedy")
-    clock = env_throughput.CLOCK
     t0 = clock()
     for i in range(episodes):
         pkg.analysis.evaluation.run_episode(env, pol, i)
@@ -87,31 +84,47 @@ def greedy_rate(pkg: Any, scn: str, episodes: int) -> float:
 def main(argv: list[str] | None = None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--base", required=True, help="the other tree (its uavmulti/ is loaded)")
-    ap.add_argument("--repeats", type=int, default=7, help="timed repeats per row (median)")
-    ap.add_argument("--steps", type=int, default=5000, help="env steps per random-action figure")
+    _timing.add_timing_arguments(
+        ap,
+        steps=5000,
+        steps_help="env steps per random-action figure",
+        repeats=7,
+        repeats_help="timed repeats per row (median)",
+    )
     ap.add_argument("--greedy-episodes", type=int, default=20, help="greedy episodes per figure")
-    ap.add_argument("--clock", choices=("wall", "cpu"), default="cpu", help="default: cpu")
+    _timing.add_clock_argument(ap, default="cpu")
     ap.add_argument("--tolerance", type=float, default=0.95, help="lowest ratio that passes")
     ap.add_argument("--only", default="", help="run the rows whose label contains this text")
     args = ap.parse_args(argv)
-    if args.repeats < 1 or args.steps < 1 or args.greedy_episodes < 1:
-        ap.error("--repeats, --steps and --greedy-episodes must be positive")
-    env_throughput.CLOCK = time.perf_counter if args.clock == "wall" else time.process_time
+    _timing.require_positive(
+        ap, repeats=args.repeats, steps=args.steps, greedy_episodes=args.greedy_episodes
+    )
+    clock = _timing.CLOCKS[args.clock]
     base = load_base(Path(args.base).resolve())
     pkgs = {"base": base, "this": uavmulti}
     rows: list[tuple[str, Any]] = []
     for scn, n in ENV_ROWS:
-        rows.append((f"{scn} random N={n}", lambda p, s=scn, k=n: random_rate(p, s, k, args.steps)))
+        rows.append(
+            (f"{scn} random N={n}", lambda p, s=scn, k=n: random_rate(p, s, k, args.steps, clock))
+        )
     for scn in RADIO_SCENARIOS:
         for n in (1, 4):
             rows.append(
-                (f"{scn} random N={n}", lambda p, s=scn, k=n: random_rate(p, s, k, args.steps))
+                (
+                    f"{scn} random N={n}",
+                    lambda p, s=scn, k=n: random_rate(p, s, k, args.steps, clock),
+                )
             )
     for scn in GREEDY_SCENARIOS:
-        rows.append((f"{scn} greedy N=1", lambda p, s=scn: greedy_rate(p, s, args.greedy_episodes)))
+        rows.append(
+            (
+                f"{scn} greedy N=1",
+                lambda p, s=scn: greedy_rate(p, s, args.greedy_episodes, clock),
+            )
+        )
     rows = [r for r in rows if args.only in r[0]]
     print(
-        f"python {platform.python_version()}, numpy {np.__version__}, {platform.machine()}; "
+        f"{_timing.versions()}; "
         f"base {base.__file__}, this {uavmulti.__file__}; repeats {args.repeats}, "
         f"steps {args.steps}, greedy episodes {args.greedy_episodes}, clock {args.clock}"
     )

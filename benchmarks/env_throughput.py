@@ -35,23 +35,20 @@ import shlex
 import statistics
 import sys
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
 
+import _timing
 import numpy as np
 
 from uavmulti.analysis.evaluation import run_episode
 from uavmulti.envs.coverage import CoverageParallelEnv
 from uavmulti.experiments.readme import replace_block
 from uavmulti.io import atomic_write_text
-from uavmulti.lattice import N_ACTIONS
 from uavmulti.policies import make_policy
 
 SCENARIOS = ("paper/large_var_k4", "paper/mobile_k4")
-#: The clock of every timing: ``time.perf_counter`` (wall) or ``time.process_time`` (this process's
-#: CPU time, which a busy shared machine disturbs less). Set by ``--clock``.
-CLOCK = time.perf_counter
 N_VALUES = (1, 4, 16)
 TARGET_N1, TARGET_N4, TARGET_GREEDY = 20.0, 10.0, 500.0
 #: The MPE2 reference env (``mpe2 >= 1.2`` ships ``simple_spread_v4``; earlier releases had v3,
@@ -62,45 +59,37 @@ MPE2_ENV = "simple_spread_v4"
 README_BLOCK = "speed"
 
 
-def random_steps_per_s(env: Any, n_actions: int, steps: int, seed: int = 0) -> float:
-    """Parallel-API steps/s of ``env`` with pre-drawn random actions (``0..n_actions-1``),
-    resets of finished episodes (seeds ``seed + 1, ...``) included in the time."""
-    agents = env.possible_agents
-    draws = np.random.default_rng(seed).integers(0, n_actions, size=(steps, len(agents))).tolist()
-    actions = [dict(zip(agents, row, strict=True)) for row in draws]
-    env.reset(seed=seed)
-    ep = seed
-    t0 = CLOCK()
-    for a in actions:
-        env.step(a)
-        if not env.agents:
-            ep += 1
-            env.reset(seed=ep)
-    return steps / (CLOCK() - t0)
+#: A clock (a value of :data:`_timing.CLOCKS`).
+Clock = Callable[[], float]
 
 
-def uav_steps_per_s(scenario: str, n_uavs: int, steps: int, seed: int = 0) -> float:
-    """Our env's steps/s (:func:`random_steps_per_s`)."""
-    return random_steps_per_s(CoverageParallelEnv(scenario, n_uavs=n_uavs), N_ACTIONS, steps, seed)
+def uav_steps_per_s(
+    scenario: str, n_uavs: int, steps: int, seed: int = 0, clock: Clock = time.perf_counter
+) -> float:
+    """Our env's steps/s (:func:`_timing.random_steps_per_s`)."""
+    env = CoverageParallelEnv(scenario, n_uavs=n_uavs)
+    return _timing.random_steps_per_s(env, steps, seed=seed, clock=clock)
 
 
-def greedy_episodes_per_s(scenario: str, episodes: int, seed: int = 0) -> float:
+def greedy_episodes_per_s(
+    scenario: str, episodes: int, seed: int = 0, clock: Clock = time.perf_counter
+) -> float:
     """Greedy episodes/s for one UAV through :func:`uavmulti.analysis.evaluation.run_episode`."""
     env = CoverageParallelEnv(scenario, n_uavs=1)
     pol = make_policy("greedy")
-    t0 = CLOCK()
+    t0 = clock()
     for i in range(episodes):
         run_episode(env, pol, seed + i)
-    return episodes / (CLOCK() - t0)
+    return episodes / (clock() - t0)
 
 
-def mpe2_steps_per_s(steps: int, seed: int = 0) -> float:
+def mpe2_steps_per_s(steps: int, seed: int = 0, clock: Clock = time.perf_counter) -> float:
     """MPE2 :data:`MPE2_ENV` (3 agents, parallel API), random actions, resets included."""
     from mpe2 import simple_spread_v4
 
     env = simple_spread_v4.parallel_env(N=3, continuous_actions=False)
     env.reset(seed=seed)  # the spaces are there after a reset
-    rate = random_steps_per_s(env, env.action_space(env.possible_agents[0]).n, steps, seed)
+    rate = _timing.random_steps_per_s(env, steps, seed=seed, clock=clock)
     env.close()
     return rate
 
@@ -116,23 +105,30 @@ class Measured:
     mpe: float
 
 
-def measure(repeats: int, steps: int, mpe_steps: int, greedy_episodes: int) -> Measured:
+def measure(
+    repeats: int,
+    steps: int,
+    mpe_steps: int,
+    greedy_episodes: int,
+    clock: Clock = time.perf_counter,
+) -> Measured:
     """Each repeat measures everything once, MPE2 first, so that a ratio compares figures taken
-    minutes apart at most; medians of the rates and of the per-repeat ratios."""
+    minutes apart at most; medians of the rates and of the per-repeat ratios, all timed with
+    ``clock``."""
     configs = [(scn, n) for scn in SCENARIOS for n in N_VALUES]
     mpe_runs: list[float] = []
     step_runs: dict[tuple[str, int], list[float]] = {c: [] for c in configs}
     ratio_runs: dict[tuple[str, int], list[float]] = {c: [] for c in configs}
     greedy_runs: dict[str, list[float]] = {scn: [] for scn in SCENARIOS}
     for _ in range(repeats):
-        mpe_r = mpe2_steps_per_s(mpe_steps)
+        mpe_r = mpe2_steps_per_s(mpe_steps, clock=clock)
         mpe_runs.append(mpe_r)
         for scn, n in configs:
-            rate = uav_steps_per_s(scn, n, steps)
+            rate = uav_steps_per_s(scn, n, steps, clock=clock)
             step_runs[(scn, n)].append(rate)
             ratio_runs[(scn, n)].append(rate / mpe_r)
         for scn in SCENARIOS:
-            greedy_runs[scn].append(greedy_episodes_per_s(scn, greedy_episodes))
+            greedy_runs[scn].append(greedy_episodes_per_s(scn, greedy_episodes, clock=clock))
     med = statistics.median
     return Measured(
         steps={c: med(v) for c, v in step_runs.items()},
@@ -214,18 +210,12 @@ def update_readme(measured: Path, readme: Path) -> bool:
 
 def main(argv: list[str] | None = None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--repeats", type=int, default=5, help="timed repeats per figure (median)")
-    ap.add_argument("--steps", type=int, default=20000, help="env steps per repeat (ours)")
+    _timing.add_timing_arguments(ap, steps=20000, steps_help="env steps per repeat (ours)")
     ap.add_argument(
         "--mpe-steps", type=int, default=None, help="MPE2 steps per repeat (default steps/10)"
     )
     ap.add_argument("--greedy-episodes", type=int, default=200, help="greedy episodes per repeat")
-    ap.add_argument(
-        "--clock",
-        choices=("wall", "cpu"),
-        default="wall",
-        help="wall: perf_counter; cpu: process_time (steadier on a busy machine)",
-    )
+    _timing.add_clock_argument(ap)
     ap.add_argument("--markdown", type=Path, help="also write the table as Markdown to this file")
     ap.add_argument(
         "--machine",
@@ -246,24 +236,17 @@ def main(argv: list[str] | None = None) -> None:
             ap.error(str(exc))
         print(f"{args.readme}: speed block {'updated' if changed else 'unchanged'}")
         return
-    global CLOCK
-    CLOCK = time.perf_counter if args.clock == "wall" else time.process_time
-    if args.repeats < 1 or args.steps < 1 or args.greedy_episodes < 1:
-        ap.error("--repeats, --steps and --greedy-episodes must be positive")
+    _timing.require_positive(
+        ap, repeats=args.repeats, steps=args.steps, greedy_episodes=args.greedy_episodes
+    )
     mpe_steps = args.mpe_steps or max(1000, args.steps // 10)
-    try:
-        import torch
-
-        torch.set_num_threads(1)
-    except ImportError:  # pragma: no cover
-        pass
-
     print(
-        f"python {platform.python_version()}, numpy {np.__version__}, {platform.machine()}; "
+        f"{_timing.versions()}; "
         f"repeats {args.repeats}, steps {args.steps}, mpe steps {mpe_steps}, "
         f"greedy episodes {args.greedy_episodes}, clock {args.clock}"
     )
-    m = measure(args.repeats, args.steps, mpe_steps, args.greedy_episodes)
+    clock = _timing.CLOCKS[args.clock]
+    m = measure(args.repeats, args.steps, mpe_steps, args.greedy_episodes, clock)
     print()
     print_table(m)
     print()

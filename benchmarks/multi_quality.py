@@ -26,6 +26,8 @@ import time
 from pathlib import Path
 from typing import Any
 
+import _timing
+
 BASELINES = ("greedy-seq", "greedy", "random")
 
 
@@ -57,7 +59,10 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     p.add_argument("--no-train", action="store_true", help="baselines only")
     p.add_argument("--reuse", action="store_true", help="keep models and results already in --out")
     p.add_argument("--out", default="runs/multi_quality", help="output folder")
-    return p.parse_args(argv)
+    _timing.add_threads_argument(p)
+    args = p.parse_args(argv)
+    _timing.require_positive(p, threads=args.threads)
+    return args
 
 
 def _csv(text: str) -> list[str]:
@@ -197,12 +202,17 @@ def markdown(data: dict[str, Any]) -> str:
 
 def main(argv: list[str] | None = None) -> int:
     args = parse_args(argv)
-    import torch
+    from uavmulti.rl.device import torch_threads
 
+    with torch_threads(args.threads):
+        return _run(args)
+
+
+def _run(args: argparse.Namespace) -> int:
+    """The work of :func:`main` (torch's thread count already set)."""
     from uavmulti import load_scenario
     from uavmulti.io import atomic_write_text, write_json
 
-    torch.set_num_threads(1)
     try:
         scn = load_scenario(args.scenario)
         extra = dict(kv.split("=", 1) for kv in args.set)

@@ -16,10 +16,9 @@ import argparse
 import statistics
 import time
 
-import numpy as np
+import _timing
 
 from uavmulti import parallel_env
-from uavmulti.lattice import N_ACTIONS
 
 MODES: list[tuple[str, dict]] = [
     ("paper", {"obs": "paper"}),
@@ -32,20 +31,10 @@ MODES: list[tuple[str, dict]] = [
 def env_steps_per_s(
     scenario: str, n_uavs: int, overrides: dict, steps: int, seed: int = 0
 ) -> float:
-    """Parallel-API steps per second (one step moves all N UAVs), resets included."""
+    """Parallel-API steps per second (one step moves all N UAVs), resets included
+    (:func:`_timing.random_steps_per_s`, wall clock)."""
     env = parallel_env(scenario, n_uavs=n_uavs, **overrides)
-    rng = np.random.default_rng(seed)
-    acts = rng.integers(0, N_ACTIONS, size=(steps, n_uavs)).tolist()
-    agents = env.possible_agents
-    env.reset(seed=seed)
-    ep = seed
-    t0 = time.perf_counter()
-    for row in acts:
-        if not env.agents:
-            ep += 1
-            env.reset(seed=ep)
-        env.step(dict(zip(agents, row, strict=True)))
-    return steps / (time.perf_counter() - t0)
+    return _timing.random_steps_per_s(env, steps, seed=seed)
 
 
 def train_steps_per_s(scenario: str, n_uavs: int, obs: str, episodes: int) -> tuple[float, float]:
@@ -88,7 +77,9 @@ def main() -> None:
     ap.add_argument("--repeats", type=int, default=3)
     ap.add_argument("--train", action="store_true", help="also time DQN training for N = 4")
     ap.add_argument("--train-episodes", type=int, default=100)
+    _timing.add_threads_argument(ap)
     args = ap.parse_args()
+    _timing.require_positive(ap, threads=args.threads)
     ns = [int(x) for x in args.ns.split(",")]
     print(
         f"scenario {args.scenario}, {args.steps} steps x {args.repeats} repeats (median), random actions"
@@ -104,11 +95,11 @@ def main() -> None:
             base = sps if base is None else base
             print(f"{n:>3} {label:<10} {sps:>12,.0f} {sps * n:>12,.0f} {sps / base:>9.2f}")
     if args.train:
-        import torch
+        from uavmulti.rl.device import torch_threads
 
-        torch.set_num_threads(1)
         env_sps = env_steps_per_s(args.scenario, 4, {"obs": "team"}, args.steps)
-        tsps, wall = train_steps_per_s(args.scenario, 4, "team", args.train_episodes)
+        with torch_threads(args.threads):
+            tsps, wall = train_steps_per_s(args.scenario, 4, "team", args.train_episodes)
         print(
             f"training N=4 obs=team mlp: {tsps:,.0f} UAV-steps/s ({args.train_episodes} episodes in "
             f"{wall:.1f} s); raw env {env_sps * 4:,.0f} UAV-steps/s -> training/env = {tsps / (env_sps * 4):.3f}"

@@ -17,70 +17,51 @@ The project's target for the informed ``demand`` mode is a ratio of at most
 from __future__ import annotations
 
 import argparse
-import platform
 import statistics
 import time
+from collections.abc import Callable
 
-import numpy as np
+import _timing
 
 from uavmulti.envs.coverage import CoverageParallelEnv
-from uavmulti.lattice import N_ACTIONS
 
 SCENARIOS = ("paper/large_var_k4", "paper/mobile_k4", "multi/k8_four_uavs")
 MODES = ("paper", "team", "map", "demand")
 #: The demand observation may cost at most this many times the paper observation per env step.
 TARGET_DEMAND = 3.0
-#: The clock of every timing (``--clock``): wall (``perf_counter``) or this process's CPU time.
-CLOCK = time.perf_counter
 
 
-def steps_per_s(scenario: str, mode: str, steps: int, seed: int = 0) -> float:
+def steps_per_s(
+    scenario: str,
+    mode: str,
+    steps: int,
+    seed: int = 0,
+    clock: Callable[[], float] = time.perf_counter,
+) -> float:
     """Parallel-API steps/s of ``scenario`` with observation ``mode``, random actions, resets
-    included."""
+    included (:func:`_timing.random_steps_per_s`)."""
     env = CoverageParallelEnv(scenario, obs=mode)
-    agents = env.possible_agents
-    draws = np.random.default_rng(seed).integers(0, N_ACTIONS, size=(steps, len(agents)))
-    actions = [dict(zip(agents, row, strict=True)) for row in draws.tolist()]
-    env.reset(seed=seed)
-    ep = seed
-    t0 = CLOCK()
-    for a in actions:
-        env.step(a)
-        if not env.agents:
-            ep += 1
-            env.reset(seed=ep)
-    rate = steps / (CLOCK() - t0)
+    rate = _timing.random_steps_per_s(env, steps, seed=seed, clock=clock)
     env.close()
     return rate
 
 
 def main(argv: list[str] | None = None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--repeats", type=int, default=5, help="timed repeats per figure (median)")
-    ap.add_argument("--steps", type=int, default=20000, help="env steps per mode and repeat")
+    _timing.add_timing_arguments(ap, steps=20000, steps_help="env steps per mode and repeat")
     ap.add_argument("--scenarios", nargs="+", default=list(SCENARIOS), help="bundled names")
-    ap.add_argument(
-        "--clock",
-        choices=("wall", "cpu"),
-        default="wall",
-        help="wall: perf_counter; cpu: process_time (steadier on a busy machine)",
-    )
+    _timing.add_clock_argument(ap)
     args = ap.parse_args(argv)
-    if args.repeats < 1 or args.steps < 1:
-        ap.error("--repeats and --steps must be positive")
-    global CLOCK
-    CLOCK = time.perf_counter if args.clock == "wall" else time.process_time
-    print(
-        f"python {platform.python_version()}, numpy {np.__version__}, {platform.machine()}; "
-        f"repeats {args.repeats}, steps {args.steps}, clock {args.clock}"
-    )
+    _timing.require_positive(ap, repeats=args.repeats, steps=args.steps)
+    clock = _timing.CLOCKS[args.clock]
+    print(f"{_timing.versions()}; repeats {args.repeats}, steps {args.steps}, clock {args.clock}")
     rates: dict[tuple[str, str], list[float]] = {}
     ratios: dict[tuple[str, str], list[float]] = {}
     for _ in range(args.repeats):
         for scn in args.scenarios:
             paper = None
             for mode in MODES:
-                r = steps_per_s(scn, mode, args.steps)
+                r = steps_per_s(scn, mode, args.steps, clock=clock)
                 paper = r if mode == "paper" else paper
                 rates.setdefault((scn, mode), []).append(r)
                 ratios.setdefault((scn, mode), []).append(paper / r)  # time ratio

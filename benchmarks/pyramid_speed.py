@@ -15,11 +15,9 @@ line). No asserts.
 from __future__ import annotations
 
 import argparse
-import platform
 import statistics
-import time
 
-import numpy as np
+import _timing
 import obs_speed
 
 #: (scenario, mode) pairs timed, each after ``paper`` on the same scenario.
@@ -30,28 +28,18 @@ TARGET = 2000.0
 
 def main(argv: list[str] | None = None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--repeats", type=int, default=5, help="timed repeats per figure (median)")
-    ap.add_argument("--steps", type=int, default=5000, help="env steps per case and repeat")
-    ap.add_argument(
-        "--clock",
-        choices=("wall", "cpu"),
-        default="wall",
-        help="wall: perf_counter; cpu: process_time (steadier on a busy machine)",
-    )
+    _timing.add_timing_arguments(ap, steps=5000, steps_help="env steps per case and repeat")
+    _timing.add_clock_argument(ap)
     args = ap.parse_args(argv)
-    if args.repeats < 1 or args.steps < 1:
-        ap.error("--repeats and --steps must be positive")
-    obs_speed.CLOCK = time.perf_counter if args.clock == "wall" else time.process_time
-    print(
-        f"python {platform.python_version()}, numpy {np.__version__}, {platform.machine()}; "
-        f"repeats {args.repeats}, steps {args.steps}, clock {args.clock}"
-    )
+    _timing.require_positive(ap, repeats=args.repeats, steps=args.steps)
+    clock = _timing.CLOCKS[args.clock]
+    print(f"{_timing.versions()}; repeats {args.repeats}, steps {args.steps}, clock {args.clock}")
     rates: dict[tuple[str, str], list[float]] = {}
     ratios: dict[tuple[str, str], list[float]] = {}
     for _ in range(args.repeats):
         for scn, mode in CASES:
-            paper = obs_speed.steps_per_s(scn, "paper", args.steps)
-            rate = obs_speed.steps_per_s(scn, mode, args.steps)
+            paper = obs_speed.steps_per_s(scn, "paper", args.steps, clock=clock)
+            rate = obs_speed.steps_per_s(scn, mode, args.steps, clock=clock)
             rates.setdefault((scn, "paper"), []).append(paper)
             rates.setdefault((scn, mode), []).append(rate)
             ratios.setdefault((scn, mode), []).append(paper / rate)

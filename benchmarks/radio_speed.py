@@ -23,12 +23,12 @@ from __future__ import annotations
 
 import argparse
 import math
-import platform
 import statistics
 import sys
 import time
+from collections.abc import Callable
 
-import numpy as np
+import _timing
 
 from uavmulti.analysis.evaluation import run_episode
 from uavmulti.envs.coverage import CoverageParallelEnv
@@ -47,7 +47,6 @@ MODELS: dict[str, str | None] = {
     "drift (disk)": None,
 }
 TARGET = 0.5
-CLOCK = time.perf_counter
 
 
 def scenario_of(name: str | None) -> Scenario:
@@ -61,58 +60,53 @@ def scenario_of(name: str | None) -> Scenario:
     return scn
 
 
-def random_steps_per_s(scn: Scenario, n_uavs: int, steps: int, seed: int = 0) -> float:
-    """Parallel-API steps/s with pre-drawn random actions, resets included in the time."""
+def random_steps_per_s(
+    scn: Scenario,
+    n_uavs: int,
+    steps: int,
+    seed: int = 0,
+    clock: Callable[[], float] = time.perf_counter,
+) -> float:
+    """Parallel-API steps/s with pre-drawn random actions over the scenario's own action count,
+    resets included in the time (:func:`_timing.random_steps_per_s`)."""
     env = CoverageParallelEnv(scn, n_uavs=n_uavs)
-    agents = env.possible_agents
-    n_actions = int(env.action_space(agents[0]).n)
-    draws = np.random.default_rng(seed).integers(0, n_actions, size=(steps, len(agents))).tolist()
-    actions = [dict(zip(agents, row, strict=True)) for row in draws]
-    env.reset(seed=seed)
-    ep = seed
-    t0 = CLOCK()
-    for a in actions:
-        env.step(a)
-        if not env.agents:
-            ep += 1
-            env.reset(seed=ep)
-    return steps / (CLOCK() - t0)
+    return _timing.random_steps_per_s(env, steps, seed=seed, clock=clock)
 
 
-def greedy_episodes_per_s(scn: Scenario, episodes: int, seed: int = 0) -> float:
+def greedy_episodes_per_s(
+    scn: Scenario, episodes: int, seed: int = 0, clock: Callable[[], float] = time.perf_counter
+) -> float:
     """Greedy episodes/s with one UAV."""
     env = CoverageParallelEnv(scn, n_uavs=1)
     pol = make_policy("greedy")
-    t0 = CLOCK()
+    t0 = clock()
     for i in range(episodes):
         run_episode(env, pol, seed + i)
-    return episodes / (CLOCK() - t0)
+    return episodes / (clock() - t0)
 
 
 def main(argv: list[str] | None = None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--repeats", type=int, default=5, help="timed repeats per figure (median)")
-    ap.add_argument("--steps", type=int, default=5000, help="env steps per random-action figure")
+    _timing.add_timing_arguments(ap, steps=5000, steps_help="env steps per random-action figure")
     ap.add_argument("--greedy-episodes", type=int, default=40, help="greedy episodes per figure")
     ap.add_argument("--ns", default="1,4", help="team sizes of the random-action figures")
-    ap.add_argument(
-        "--clock",
-        choices=("wall", "cpu"),
-        default="wall",
-        help="wall: perf_counter; cpu: process_time (steadier on a busy machine)",
-    )
+    _timing.add_clock_argument(ap)
     args = ap.parse_args(argv)
-    global CLOCK
-    CLOCK = time.perf_counter if args.clock == "wall" else time.process_time
+    clock = _timing.CLOCKS[args.clock]
     try:
         ns = [int(n) for n in args.ns.split(",")]
     except ValueError:
         ap.error(f"--ns: expected team sizes such as 1,4, got {args.ns!r}")
-    if args.repeats < 1 or args.steps < 1 or args.greedy_episodes < 1 or min(ns) < 1:
-        ap.error("--repeats, --steps, --greedy-episodes and --ns must be positive")
+    _timing.require_positive(
+        ap,
+        repeats=args.repeats,
+        steps=args.steps,
+        greedy_episodes=args.greedy_episodes,
+        ns=min(ns),
+    )
 
     print(
-        f"python {platform.python_version()}, numpy {np.__version__}, {platform.machine()}; "
+        f"{_timing.versions()}; "
         f"repeats {args.repeats}, steps {args.steps}, greedy episodes {args.greedy_episodes}, "
         f"clock {args.clock}; users of {BASELINE}"
     )
@@ -124,8 +118,8 @@ def main(argv: list[str] | None = None) -> None:
 
     def measure(scn: Scenario, w: str) -> float:
         if w.startswith("random"):
-            return random_steps_per_s(scn, int(w.split("=")[1]), args.steps)
-        return greedy_episodes_per_s(scn, args.greedy_episodes)
+            return random_steps_per_s(scn, int(w.split("=")[1]), args.steps, clock=clock)
+        return greedy_episodes_per_s(scn, args.greedy_episodes, clock=clock)
 
     for _ in range(args.repeats):
         for w in what:

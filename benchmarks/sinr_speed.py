@@ -19,12 +19,10 @@ machine). Prints a table and pass/fail against the target: sinr ≥ 0.3× the di
 from __future__ import annotations
 
 import argparse
-import platform
 import statistics
-import time
 from typing import Any
 
-import numpy as np
+import _timing
 import radio_speed
 
 from uavmulti.scenario import Scenario, load_scenario
@@ -51,16 +49,17 @@ def variants() -> dict[str, Scenario]:
 
 def main(argv: list[str] | None = None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--repeats", type=int, default=5, help="timed repeats per figure (median)")
-    ap.add_argument("--steps", type=int, default=5000, help="env steps per figure")
-    ap.add_argument("--clock", choices=("wall", "cpu"), default="wall", help="as radio_speed.py")
+    _timing.add_timing_arguments(ap, steps=5000, steps_help="env steps per figure")
+    _timing.add_clock_argument(ap, clock_help="as radio_speed.py")
     args = ap.parse_args(argv)
-    radio_speed.CLOCK = time.perf_counter if args.clock == "wall" else time.process_time
-    if args.repeats < 1 or args.steps < 1:
-        ap.error("--repeats and --steps must be positive")
-    steps_per_s = radio_speed.random_steps_per_s
+    _timing.require_positive(ap, repeats=args.repeats, steps=args.steps)
+    clock = _timing.CLOCKS[args.clock]
+
+    def steps_per_s(scn: Scenario, n_uavs: int, steps: int) -> float:
+        return radio_speed.random_steps_per_s(scn, n_uavs, steps, clock=clock)
+
     print(
-        f"python {platform.python_version()}, numpy {np.__version__}, {platform.machine()}; "
+        f"{_timing.versions()}; "
         f"repeats {args.repeats}, steps {args.steps}, clock {args.clock}; world {WORLD}"
     )
     rows = variants()

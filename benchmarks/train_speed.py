@@ -8,8 +8,8 @@ For each network and preset it builds the model exactly as ``uavmulti.rl.train.t
 fills the replay buffer up to ``learning_starts`` (not timed), then times ``--steps``
 transitions of learning. It prints steps/s, the ratio to the raw env, and the projected wall
 time of the paper's budget (500 episodes × 67 slots = 33,500 transitions). Medians of
-``--repeats`` timings; one torch thread (on a busy shared machine two threads made the medians
-5–10× slower, one stayed steady).
+``--repeats`` timings; one torch thread unless ``--threads`` says otherwise (on a busy shared
+machine two threads made the medians 5–10× slower, one stayed steady).
 """
 
 from __future__ import annotations
@@ -21,11 +21,12 @@ import time
 import warnings
 from dataclasses import replace
 
+import _timing
 import numpy as np
-import torch
 
 from uavmulti.envs.coverage import CoverageParallelEnv
 from uavmulti.rl.config import preset, training_only
+from uavmulti.rl.device import torch_threads
 from uavmulti.rl.train import build_model, train
 from uavmulti.rl.vec_env import make_vec_env
 
@@ -93,9 +94,15 @@ def main(argv: list[str] | None = None) -> int:
         action="store_true",
         help="also run train() on the paper's budget (default preset)",
     )
+    _timing.add_threads_argument(p)
     args = p.parse_args(argv)
-    torch.set_num_threads(1)
+    _timing.require_positive(p, threads=args.threads)
+    with torch_threads(args.threads):
+        return _run(args)
 
+
+def _run(args: argparse.Namespace) -> int:
+    """The measurements of :func:`main` (torch's thread count already set)."""
     raw = statistics.median(
         raw_env_sps(args.scenario, args.env_seconds) for _ in range(args.repeats)
     )

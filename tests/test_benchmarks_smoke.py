@@ -114,7 +114,9 @@ CASES: dict[str, tuple[list[str], list[str]]] = {
 
 
 def test_every_benchmark_script_has_a_smoke_run() -> None:
-    assert sorted(p.name for p in BENCH.glob("*.py")) == sorted(CASES)
+    """Every script; the modules the scripts share (``_timing.py``) are not scripts."""
+    scripts = sorted(p.name for p in BENCH.glob("*.py") if not p.name.startswith("_"))
+    assert scripts == sorted(CASES)
 
 
 @pytest.mark.slow
