@@ -117,8 +117,10 @@ _SIDES = np.array([BASE * FACTOR**lv for lv in range(LEVELS)], dtype=np.int64)
 _SUM_SCALE = SCALE / (_SIDES.astype(np.float64) ** 2 / BASE**2)
 #: An offset o from the UAV's node lies in block (o + _BLOCK_BASE) // side of its level.
 _BLOCK_BASE = GRID // 2 * _SIDES + (_SIDES - 1) // 2
-#: Nodes per block of each level, (LEVELS, 1, 1) for the inside fractions.
-_AREAS = (_SIDES**2)[:, None, None]
+#: Per pyramid entry (l, gx, gy): the block sum's factor of its level and its level's nodes per
+#: block (for the inside fractions).
+_SUM_SCALE_P = np.repeat(_SUM_SCALE, GRID * GRID)
+_AREAS_P = np.repeat(_SIDES**2, GRID * GRID)
 
 
 def pyramid_layout() -> dict[str, slice]:
@@ -188,17 +190,23 @@ def integral_image(grid: np.ndarray) -> np.ndarray:
 def sparse_table(grid: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
     """(k+1, k+1, s, s) of ``grid``'s dtype, k = max(floor(log2 s), 1), for a square (s, s)
     grid: ``T[b, a, x, y]`` is the maximum of ``grid[x : x + 2^a, y : y + 2^b]`` where that fits
-    and 0 where it does not (so ``T[k, k, s − 1, ·]`` and ``T[k, ·, ·, s − 1]`` are 0). ``out``:
-    a table this function returned for a grid of the same shape and dtype, filled again (its
-    entries that do not fit stay 0)."""
+    (x + 2^a ≤ s and y + 2^b ≤ s); ``T[·, k, s − 1, ·]`` and ``T[k, ·, ·, s − 1]`` (which do
+    not fit) are 0, and the other entries that do not fit hold anything. ``out``: a table this
+    function returned for a grid of the same shape and dtype, filled again."""
     s = grid.shape[0]
     k = _table_levels(s)
-    cols = np.zeros((k + 1, s, s), dtype=grid.dtype)  # cols[b, y, x]: along y as whole rows
-    cols[0] = grid.T
-    _max_rows(cols, k)
     t = np.zeros((k + 1, k + 1, s, s), dtype=grid.dtype) if out is None else out
-    t[:, 0] = cols.transpose(0, 2, 1)
-    _max_rows(t.transpose(1, 0, 2, 3), k)  # along x, every b at once
+    t[0, 0] = grid
+    _max_rows(t[0], k)  # along x (whole rows), b = 0
+    # along y, every a at once, on the flat (a, x, y) block: a shift by 2^(b−1) entries is one
+    # by 2^(b−1) nodes along y where that fits; where it does not, it reads the next row
+    for b in range(1, k + 1):
+        h = 1 << (b - 1)
+        src, dst = t[b - 1].reshape(-1), t[b].reshape(-1)
+        np.maximum(src[:-h], src[h:], out=dst[:-h])
+    # (T[·, k, s − 1, ·]: rows of zeros never written but by maxima of zeros; the last h
+    # entries of each level b are never written at all)
+    t[k, :, :, s - 1] = 0
     return t
 
 
@@ -210,23 +218,44 @@ def _table_levels(s: int) -> int:
 @functools.lru_cache(maxsize=8)
 def _axis_codes(n1: int) -> tuple[np.ndarray, ...]:
     """Per half-cell coordinate h = 0..n1−1 along one axis (read-only, per grid side n1), the
-    parts of the flat indices :func:`block_queries` reads, the x part and the y part apart:
-    the block edges clipped to the grid times (n1 + 1) and as they are ((n1, LEVELS, GRID+1),
-    the integral image), the sparse-table entries of each block's first and last 2^a nodes
-    ((n1, 2, LEVELS, GRID); an empty range points at an entry that is 0), the node counts
-    ((n1, LEVELS, GRID))."""
+    parts of the flat indices :func:`block_queries` reads, laid out over the P = LEVELS·GRID²
+    pyramid entries (l, gx, gy) so that a UAV's x part plus its y part is the whole index:
+    the integral image at the four corners of each block ((n1, 4, P) x parts and y parts:
+    (x1, y1), (x0, y1), (x1, y0), (x0, y0), with the block edges clipped to the grid), the
+    sparse-table entries of the four squares of 2^ax × 2^ay nodes that cover each block ((n1, 4,
+    P): first or last 2^ax nodes along x, times first or last 2^ay along y; an empty range points
+    at an entry that is 0), and the nodes of each block inside the grid along x and along y
+    ((n1, P) each)."""
     lo, hi = block_edges()
     h = np.arange(n1)[:, None, None]
-    e = np.clip(h + np.concatenate([lo, hi[:, -1:]], axis=1), 0, n1)
+    e = np.clip(h + np.concatenate([lo, hi[:, -1:]], axis=1), 0, n1)  # (n1, LEVELS, GRID + 1)
     length = e[..., 1:] - e[..., :-1]
     k, empty = _table_levels(n1), length == 0
     a = np.where(empty, k, _floor_log2(n1)[length])
     first = np.where(empty, n1 - 1, np.minimum(e[..., :-1], n1 - 1))
     last = np.where(empty, n1 - 1, np.maximum(e[..., 1:] - (1 << a), 0))
     sq = n1 * n1
-    x_max = np.stack([a * sq + first * n1, a * sq + last * n1], axis=1)
-    y_max = np.stack([a * (k + 1) * sq + first, a * (k + 1) * sq + last], axis=1)
-    out = (e * (n1 + 1), e, x_max, y_max, length)
+    x0, x1 = e[..., :-1] * (n1 + 1), e[..., 1:] * (n1 + 1)
+    x_max = (a * sq + first * n1, a * sq + last * n1)
+    y_max = (a * (k + 1) * sq + first, a * (k + 1) * sq + last)
+
+    def along_x(*parts: np.ndarray) -> np.ndarray:  # (n1, LEVELS, GRID) each -> (n1, len, P)
+        v = np.stack(parts, axis=1)[..., :, None]
+        return np.broadcast_to(v, (*v.shape[:-1], GRID)).reshape(n1, len(parts), -1).copy()
+
+    def along_y(*parts: np.ndarray) -> np.ndarray:
+        v = np.stack(parts, axis=1)[..., None, :]
+        return np.broadcast_to(v, (*v.shape[:-2], GRID, GRID)).reshape(n1, len(parts), -1).copy()
+
+    e0, e1 = e[..., :-1], e[..., 1:]
+    out = (
+        along_x(x1, x0, x1, x0),
+        along_y(e1, e1, e0, e0),
+        along_x(x_max[0], x_max[0], x_max[1], x_max[1]),
+        along_y(y_max[0], y_max[1], y_max[0], y_max[1]),
+        along_x(length)[:, 0],
+        along_y(length)[:, 0],
+    )
     for v in out:
         v.setflags(write=False)
     return out
@@ -239,16 +268,15 @@ def block_queries(
     and :func:`sparse_table`, each (K, LEVELS, GRID, GRID): the exact sum (int64) and maximum
     (the table's dtype) of the grid over every pyramid block, and the number of grid nodes in
     it. Blocks outside the grid give 0."""
-    xs, ys, xm, ym, length = _axis_codes(table.shape[-1])
-    k = len(hx)
-    # the integral image at every block corner (neighbouring blocks share theirs)
-    c = integral.reshape(-1)[xs[hx][..., :, None] + ys[hy][..., None, :]]
-    sums = c[..., 1:, 1:] - c[..., :-1, 1:] - c[..., 1:, :-1] + c[..., :-1, :-1]
-    # each block's maximum: of four 2^a × 2^b squares that cover it
-    mx = table.reshape(-1)[xm[hx][:, :, None, :, :, None] + ym[hy][:, None, :, :, None, :]]
-    mx = mx.reshape(k, 4, LEVELS, GRID, GRID).max(axis=1)
-    nodes = length[hx][..., :, None] * length[hy][..., None, :]
-    return sums, mx, nodes
+    xs, ys, xm, ym, lx, ly = _axis_codes(table.shape[-1])
+    shape = (len(hx), LEVELS, GRID, GRID)
+    # the integral image at every block's four corners, then the sum inside
+    c = integral.reshape(-1)[xs[hx] + ys[hy]]
+    sums = c[:, 0] - c[:, 1] - c[:, 2] + c[:, 3]
+    # each block's maximum: of the four 2^a × 2^b squares that cover it
+    mx = table.reshape(-1)[xm[hx] + ym[hy]].max(axis=1)
+    nodes = lx[hx] * ly[hy]
+    return sums.reshape(shape), mx.reshape(shape), nodes.reshape(shape)
 
 
 class DemandPyramidObservation(DemandObservation):
@@ -289,41 +317,42 @@ class DemandPyramidObservation(DemandObservation):
             self._pyr_of[level] = clipped
         return self._pyr[level]
 
-    def _rows(self, out: np.ndarray, who: slice | list[int], level: int, pos: np.ndarray) -> None:
-        """Demand window and pyramid of the UAVs ``who`` (at ``pos``), all at altitude level
-        ``level``."""
+    def _rows(
+        self, out: np.ndarray, who: slice | list[int], level: int, pos: np.ndarray, win: np.ndarray
+    ) -> None:
+        """Demand window and pyramid of the UAVs ``who`` (at ``pos``, window nodes ``win``), all
+        at altitude level ``level``."""
         lay = self._slices
         a, b = lay["demand_window"]
-        nodes = pos[:, 0] * (self._n + 1) + pos[:, 1]
-        out[who, a:b] = self._scaled[level][index_tables(self._n)[0][nodes]]
+        out[who, a:b] = self._scaled[level][win]
         sums, mx, inn = block_queries(*self._tables(level), pos[:, 0], pos[:, 1])
         m, p = len(pos), LEVELS * GRID * GRID
-        for part, v in (
-            ("pyramid_sum", sums * _SUM_SCALE[:, None, None]),
-            ("pyramid_max", mx * np.float64(SCALE)),
-            ("pyramid_inside", inn / _AREAS),
-        ):
-            a = lay[part][0]
-            out[who, a : a + p] = v.reshape(m, p)
+        a = lay["pyramid_sum"][0]
+        out[who, a : a + p] = sums.reshape(m, p) * _SUM_SCALE_P
+        a = lay["pyramid_max"][0]
+        out[who, a : a + p] = mx.reshape(m, p) * np.float64(SCALE)
+        a = lay["pyramid_inside"][0]
+        out[who, a : a + p] = inn.reshape(m, p) / _AREAS_P
 
     def _build(self, state: WorldState) -> np.ndarray:
-        k, nodes, n = state.n_uavs, state.nodes, self._n
+        k, n = state.n_uavs, self._n
         levels = self._levels(state)
         counts = [self._update_maps(state, lv) for lv in range(len(self._counters))]
         lay = self._slices
-        win, inside = index_tables(n)[0], self._inside
         out = np.zeros((k, self.n_features), dtype=np.float32)
         pos = np.array(state.pos, dtype=np.int64).reshape(k, 2)
+        nodes = pos[:, 0] * (n + 1) + pos[:, 1]
+        win = index_tables(n)[0][nodes]  # (K, (2W+1)²): each UAV's window nodes
         if self._alt is None:
-            self._rows(out, slice(None), 0, pos)
+            self._rows(out, slice(None), 0, pos, win)
         else:
             for lv in sorted(set(levels)):
                 who = [i for i, x in enumerate(levels) if x == lv]
-                self._rows(out, who, lv, pos[who])
+                self._rows(out, who, lv, pos[who], win[who])
         a, b = lay["inside_window"]
-        out[:, a:b] = inside[nodes]
+        out[:, a:b] = self._inside[nodes]
         a, b = lay["visited_window"]
-        out[:, a:b] = self._visited[win[nodes]]
+        out[:, a:b] = self._visited[win]
         left = state.slots - state.t
         s0 = lay["scalars"][0]
         out[:, s0 : s0 + 3] = (
@@ -332,10 +361,8 @@ class DemandPyramidObservation(DemandObservation):
             1.0 - state.tally.covered.bit_count() / state.n_users,
         )
         out[:, s0 + 3] = self._max[0] if self._alt is None else [self._max[lv] for lv in levels]
-        edges = np.empty((k, 4), dtype=np.int64)  # west x, east n − x, south y, north n − y
-        edges[:, 0::2] = pos
-        edges[:, 1::2] = n - pos
-        out[:, s0 + 4 : s0 + 8] = np.minimum(edges, EDGE) / EDGE
+        # west x, east n − x, south y, north n − y: min(d, EDGE) / EDGE
+        out[:, s0 + 4 : s0 + 8] = _edge_fractions(n)[pos].reshape(k, 4)
         if k > 1:
             if self.exclude_teammates:
                 self._claims(out, state, counts)
@@ -349,45 +376,60 @@ class DemandPyramidObservation(DemandObservation):
 
     def _team_parts(self, out: np.ndarray, pos: np.ndarray) -> None:
         """Teammates window, pyramid teammates and rank of K ≥ 2 UAVs at half-cell ``pos``:
-        every pair (i, j), each UAV itself included and then taken out of its own node (the
-        middle of its window and of every level)."""
+        each pair (i, j) of two UAVs counts one in every entry of i's window and pyramid that
+        holds j's node."""
         k, n = pos.shape[0], self._n
         lay = self._slices
-        dx = pos[None, :, 0] - pos[:, None, 0] + n  # (K, K): where j stands seen from i, + n
-        dy = pos[None, :, 1] - pos[:, None, 1] + n
-        code = dx * (2 * n + 1) + dy
+        dx = pos[None, :, 0] - pos[:, None, 0]  # (K, K): where j stands seen from i
+        dy = pos[None, :, 1] - pos[:, None, 1]
         side2 = (2 * WINDOW + 1) ** 2
         # one count per (UAV i, entry): its window cells, then its pyramid entries
         p, f = LEVELS * GRID * GRID, side2 + LEVELS * GRID * GRID
-        cell = offset_tables(n)[0][code]  # (K, K): a cell of i's window, or −1
-        tx, ty = _block_codes(n)
-        c = tx[dx] + ty[dy] + side2  # (K, K, LEVELS): an entry of i's pyramid, or < 0
-        rows = np.arange(k)[:, None] * f
-        hits = np.concatenate([(cell + rows)[cell >= 0], (c + rows[..., None])[c >= 0]])
-        both = np.bincount(hits, minlength=k * f).reshape(k, f)
-        both[:, _SELF] -= 1
+        e = _entry_codes(n)[(dx + n) * (2 * n + 1) + (dy + n)]  # (K, K, 1 + LEVELS)
+        hit = (e >= 0) & _apart(k)[..., None]
+        rows = np.arange(0, k * f, f)[:, None, None]
+        both = np.bincount((e + rows)[hit], minlength=k * f).reshape(k, f)
         a, b = lay["team_window"]
         out[:, a:b] = np.minimum(both[:, :side2], TEAM_CAP)
         a = lay["pyramid_team"][0]
         out[:, a : a + p] = np.minimum(both[:, side2:], TEAM_BLOCK_CAP)
-        lower = ((code == n * (2 * n + 2)) & _below(k)).sum(axis=1)  # same node, lower index
+        lower = ((dx == 0) & (dy == 0) & _below(k)).sum(axis=1)  # same node, lower index
         out[:, lay["team_rank"][0]] = np.minimum(lower, TEAM_CAP) / TEAM_CAP
 
 
 @functools.lru_cache(maxsize=8)
-def _block_codes(n: int) -> tuple[np.ndarray, np.ndarray]:
-    """For an offset o + n (o ∈ [−n, n]) along x and along y, per level ((2n+1, LEVELS), int64,
-    read-only): the x part ``l·GRID² + gx·GRID`` and the y part ``gy`` of the pyramid entry
-    of the block holding it, a large negative number where o is outside the level."""
-    o = np.arange(-n, n + 1)[:, None]
-    g = (o + _BLOCK_BASE) // _SIDES
+def _entry_codes(n: int) -> np.ndarray:
+    """For an offset (dx, dy) ∈ [−n, n]², code ``(dx + n)(2n + 1) + dy + n`` (read-only,
+    ((2n+1)², 1 + LEVELS) int16): the cell of the window that holds it (−1 outside the window),
+    then per level the entry ``(2W+1)² + l·GRID² + gx·GRID + gy`` of the pyramid block that
+    holds it (−1 outside the level)."""
+    d = np.arange(-n, n + 1)
+    g = (d[:, None] + _BLOCK_BASE) // _SIDES  # (2n+1, LEVELS): the block along one axis
     outside = (g < 0) | (g >= GRID)
-    far = -(10 * GRID**2 * LEVELS + 10)
-    tx = np.where(outside, far, np.arange(LEVELS) * GRID * GRID + g * GRID)
-    ty = np.where(outside, far, g)
-    tx.setflags(write=False)
-    ty.setflags(write=False)
-    return tx, ty
+    entry = (2 * WINDOW + 1) ** 2 + np.arange(LEVELS) * GRID * GRID + g[:, None] * GRID + g
+    blocks = np.where(outside[:, None] | outside[None, :], -1, entry)
+    cell = offset_tables(n)[0].reshape(2 * n + 1, 2 * n + 1, 1)
+    out = np.concatenate([cell, blocks], axis=2).reshape(-1, 1 + LEVELS).astype(np.int16)
+    out.setflags(write=False)
+    return out
+
+
+@functools.lru_cache(maxsize=8)
+def _edge_fractions(n: int) -> np.ndarray:
+    """(n+1, 2) float64, read-only: for a half-cell coordinate h, ``min(h, EDGE) / EDGE`` and
+    ``min(n − h, EDGE) / EDGE``, the distances to the two edges along that axis."""
+    h = np.arange(n + 1)
+    out = np.minimum(np.stack([h, n - h], axis=1), EDGE) / EDGE
+    out.setflags(write=False)
+    return out
+
+
+@functools.lru_cache(maxsize=64)
+def _apart(k: int) -> np.ndarray:
+    """(K, K) bool, read-only: ``j ≠ i``."""
+    out = ~np.eye(k, dtype=bool)
+    out.setflags(write=False)
+    return out
 
 
 @functools.lru_cache(maxsize=64)
@@ -396,16 +438,6 @@ def _below(k: int) -> np.ndarray:
     out = np.tri(k, k, -1, dtype=bool)
     out.setflags(write=False)
     return out
-
-
-#: A UAV's own node among its teammate counts: the middle of its window, then the middle block
-#: of every level (the pyramid entries follow the window's).
-_SELF = np.concatenate(
-    [
-        [(2 * WINDOW + 1) ** 2 // 2],
-        (2 * WINDOW + 1) ** 2 + np.arange(LEVELS) * GRID * GRID + (GRID // 2) * (GRID + 1),
-    ]
-)
 
 
 assert USER_CAP < 256  # the sparse table holds clipped counts as uint8
