@@ -219,12 +219,12 @@ def _table_levels(s: int) -> int:
 def _axis_codes(n1: int) -> tuple[np.ndarray, ...]:
     """Per half-cell coordinate h = 0..n1−1 along one axis (read-only, per grid side n1), the
     parts of the flat indices :func:`block_queries` reads, laid out over the P = LEVELS·GRID²
-    pyramid entries (l, gx, gy) so that a UAV's x part plus its y part is the whole index:
-    the integral image at the four corners of each block ((n1, 4, P) x parts and y parts:
-    (x1, y1), (x0, y1), (x1, y0), (x0, y0), with the block edges clipped to the grid), the
-    sparse-table entries of the four squares of 2^ax × 2^ay nodes that cover each block ((n1, 4,
-    P): first or last 2^ax nodes along x, times first or last 2^ay along y; an empty range points
-    at an entry that is 0), and the nodes of each block inside the grid along x and along y
+    pyramid entries (l, gx, gy) so that a UAV's x part plus its y part is the whole index
+    ((n1, 8, P), the x parts and the y parts): the integral image at the four corners of each
+    block ((x1, y1), (x0, y1), (x1, y0), (x0, y0), the block edges clipped to the grid), then
+    the sparse-table entries of the four squares of 2^ax × 2^ay nodes that cover each block
+    (first or last 2^ax nodes along x, times first or last 2^ay along y; an empty range points
+    at an entry that is 0); and the nodes of each block inside the grid along x and along y
     ((n1, P) each)."""
     lo, hi = block_edges()
     h = np.arange(n1)[:, None, None]
@@ -249,10 +249,8 @@ def _axis_codes(n1: int) -> tuple[np.ndarray, ...]:
 
     e0, e1 = e[..., :-1], e[..., 1:]
     out = (
-        along_x(x1, x0, x1, x0),
-        along_y(e1, e1, e0, e0),
-        along_x(x_max[0], x_max[0], x_max[1], x_max[1]),
-        along_y(y_max[0], y_max[1], y_max[0], y_max[1]),
+        along_x(x1, x0, x1, x0, x_max[0], x_max[0], x_max[1], x_max[1]),
+        along_y(e1, e1, e0, e0, y_max[0], y_max[1], y_max[0], y_max[1]),
         along_x(length)[:, 0],
         along_y(length)[:, 0],
     )
@@ -265,17 +263,18 @@ def block_queries(
     integral: np.ndarray, table: np.ndarray, hx: np.ndarray, hy: np.ndarray
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """For UAVs at nodes (hx, hy) ((K,) int) of a square grid, with its :func:`integral_image`
-    and :func:`sparse_table`, each (K, LEVELS, GRID, GRID): the exact sum (int64) and maximum
+    and :func:`sparse_table`, each (K, LEVELS, GRID, GRID): the exact sum (the integral image's dtype) and maximum
     (the table's dtype) of the grid over every pyramid block, and the number of grid nodes in
     it. Blocks outside the grid give 0."""
-    xs, ys, xm, ym, lx, ly = _axis_codes(table.shape[-1])
+    xs, ys, lx, ly = _axis_codes(table.shape[-1])
     shape = (len(hx), LEVELS, GRID, GRID)
+    at = xs.take(hx, axis=0) + ys.take(hy, axis=0)
     # the integral image at every block's four corners, then the sum inside
-    c = integral.reshape(-1)[xs[hx] + ys[hy]]
+    c = integral.reshape(-1).take(at[:, :4])
     sums = c[:, 0] - c[:, 1] - c[:, 2] + c[:, 3]
     # each block's maximum: of the four 2^a × 2^b squares that cover it
-    mx = table.reshape(-1)[xm[hx] + ym[hy]].max(axis=1)
-    nodes = lx[hx] * ly[hy]
+    mx = table.reshape(-1).take(at[:, 4:]).max(axis=1)
+    nodes = lx.take(hx, axis=0) * ly.take(hy, axis=0)
     return sums.reshape(shape), mx.reshape(shape), nodes.reshape(shape)
 
 
@@ -390,9 +389,9 @@ class DemandPyramidObservation(DemandObservation):
         rows = np.arange(0, k * f, f)[:, None, None]
         both = np.bincount((e + rows)[hit], minlength=k * f).reshape(k, f)
         a, b = lay["team_window"]
-        out[:, a:b] = np.minimum(both[:, :side2], TEAM_CAP)
+        np.minimum(both[:, :side2], TEAM_CAP, out=out[:, a:b])
         a = lay["pyramid_team"][0]
-        out[:, a : a + p] = np.minimum(both[:, side2:], TEAM_BLOCK_CAP)
+        np.minimum(both[:, side2:], TEAM_BLOCK_CAP, out=out[:, a : a + p])
         lower = ((dx == 0) & (dy == 0) & _below(k)).sum(axis=1)  # same node, lower index
         out[:, lay["team_rank"][0]] = np.minimum(lower, TEAM_CAP) / TEAM_CAP
 
