@@ -220,7 +220,7 @@ def _axis_codes(n1: int) -> tuple[np.ndarray, ...]:
     """Per half-cell coordinate h = 0..n1−1 along one axis (read-only, per grid side n1), the
     parts of the flat indices :func:`block_queries` reads, laid out over the P = LEVELS·GRID²
     pyramid entries (l, gx, gy) so that a UAV's x part plus its y part is the whole index
-    ((n1, 8, P), the x parts and the y parts): the integral image at the four corners of each
+    ((n1, 8, P) int32, the x parts and the y parts): the integral image at the four corners of each
     block ((x1, y1), (x0, y1), (x1, y0), (x0, y0), the block edges clipped to the grid), then
     the sparse-table entries of the four squares of 2^ax × 2^ay nodes that cover each block
     (first or last 2^ax nodes along x, times first or last 2^ay along y; an empty range points
@@ -248,9 +248,9 @@ def _axis_codes(n1: int) -> tuple[np.ndarray, ...]:
         return np.broadcast_to(v, (*v.shape[:-2], GRID, GRID)).reshape(n1, len(parts), -1).copy()
 
     e0, e1 = e[..., :-1], e[..., 1:]
-    out = (
-        along_x(x1, x0, x1, x0, x_max[0], x_max[0], x_max[1], x_max[1]),
-        along_y(e1, e1, e0, e0, y_max[0], y_max[1], y_max[0], y_max[1]),
+    out = (  # the indices in int32: half the memory to add up per UAV (tables < 2^31 entries)
+        along_x(x1, x0, x1, x0, x_max[0], x_max[0], x_max[1], x_max[1]).astype(np.int32),
+        along_y(e1, e1, e0, e0, y_max[0], y_max[1], y_max[0], y_max[1]).astype(np.int32),
         along_x(length)[:, 0],
         along_y(length)[:, 0],
     )
@@ -379,12 +379,14 @@ class DemandPyramidObservation(DemandObservation):
         holds j's node."""
         k, n = pos.shape[0], self._n
         lay = self._slices
-        dx = pos[None, :, 0] - pos[:, None, 0]  # (K, K): where j stands seen from i
-        dy = pos[None, :, 1] - pos[:, None, 1]
+        # (K, K): where j stands seen from i, (dx + n)(2n + 1) + dy + n
+        at = pos[:, 0] * (2 * n + 1) + pos[:, 1]
+        code = at[None, :] - at[:, None]
+        code += n * (2 * n + 2)
         side2 = (2 * WINDOW + 1) ** 2
         # one count per (UAV i, entry): its window cells, then its pyramid entries
         p, f = LEVELS * GRID * GRID, side2 + LEVELS * GRID * GRID
-        e = _entry_codes(n)[(dx + n) * (2 * n + 1) + (dy + n)]  # (K, K, 1 + LEVELS)
+        e = _entry_codes(n)[code]  # (K, K, 1 + LEVELS)
         hit = (e >= 0) & _apart(k)[..., None]
         rows = np.arange(0, k * f, f)[:, None, None]
         both = np.bincount((e + rows)[hit], minlength=k * f).reshape(k, f)
@@ -392,7 +394,7 @@ class DemandPyramidObservation(DemandObservation):
         np.minimum(both[:, :side2], TEAM_CAP, out=out[:, a:b])
         a = lay["pyramid_team"][0]
         np.minimum(both[:, side2:], TEAM_BLOCK_CAP, out=out[:, a : a + p])
-        lower = ((dx == 0) & (dy == 0) & _below(k)).sum(axis=1)  # same node, lower index
+        lower = ((code == n * (2 * n + 2)) & _below(k)).sum(axis=1)  # same node, lower index
         out[:, lay["team_rank"][0]] = np.minimum(lower, TEAM_CAP) / TEAM_CAP
 
 
