@@ -11,6 +11,7 @@ import pytest
 from conftest import point_scenario
 from hypothesis import given
 from hypothesis import strategies as st
+from numpy.lib.stride_tricks import sliding_window_view
 from pettingzoo.test import parallel_api_test
 
 import uavmulti
@@ -96,6 +97,27 @@ def test_block_queries_equal_brute_force(side, seed, k):
                     assert sums[i, lv, a, b] == sum(vals)
                     assert mx[i, lv, a, b] == max(vals, default=0)
                     assert nodes[i, lv, a, b] == len(vals)
+
+
+@given(side=st.integers(1, 40), seed=st.integers(0, 2**32 - 1))
+def test_sparse_table_equals_brute_force_where_it_fits(side, seed):
+    """Every entry that fits is the maximum of its square; the entries an empty range reads
+    are 0; a table filled again for another grid is that grid's."""
+    rng = np.random.default_rng(seed)
+    grids = rng.integers(0, 101, size=(2, side, side)).astype(np.uint8)
+    table = sparse_table(grids[0])
+    for g in grids:
+        table = sparse_table(g, table)
+        k = table.shape[0] - 1
+        for b in range(k + 1):
+            for a in range(k + 1):
+                if (1 << a) > side or (1 << b) > side:
+                    continue  # no square of that size fits
+                # every window of 2^a × 2^b nodes that fits, at its first node
+                want = sliding_window_view(g, (1 << a, 1 << b)).max(axis=(2, 3))
+                fits = table[b, a, : side - (1 << a) + 1, : side - (1 << b) + 1]
+                np.testing.assert_array_equal(fits, want, err_msg=f"b={b}, a={a}")
+        assert not table[:, k, side - 1, :].any() and not table[k, :, :, side - 1].any()
 
 
 def brute_vector(env: CoverageParallelEnv) -> np.ndarray:

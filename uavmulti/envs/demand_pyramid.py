@@ -199,13 +199,14 @@ def sparse_table(grid: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
     t[0, 0] = grid
     _max_rows(t[0], k)  # along x (whole rows), b = 0
     # along y, every a at once, on the flat (a, x, y) block: a shift by 2^(b−1) entries is one
-    # by 2^(b−1) nodes along y where that fits; where it does not, it reads the next row
+    # by 2^(b−1) nodes along y where that fits; where it does not, it reads the next row (an
+    # entry that does not fit, never read by a fitting one). T[·, k, s − 1, ·] stays 0: in
+    # level b = 0 that row is never written, above it is the maximum of two zeros or (its last
+    # 2^(b−1) entries, the end of the block) never written either.
     for b in range(1, k + 1):
         h = 1 << (b - 1)
         src, dst = t[b - 1].reshape(-1), t[b].reshape(-1)
         np.maximum(src[:-h], src[h:], out=dst[:-h])
-    # (T[·, k, s − 1, ·]: rows of zeros never written but by maxima of zeros; the last h
-    # entries of each level b are never written at all)
     t[k, :, :, s - 1] = 0
     return t
 
@@ -220,8 +221,8 @@ def _axis_codes(n1: int) -> tuple[np.ndarray, ...]:
     """Per half-cell coordinate h = 0..n1−1 along one axis (read-only, per grid side n1), the
     parts of the flat indices :func:`block_queries` reads, laid out over the P = LEVELS·GRID²
     pyramid entries (l, gx, gy) so that a UAV's x part plus its y part is the whole index
-    ((n1, 8, P) int32, the x parts and the y parts): the integral image at the four corners of each
-    block ((x1, y1), (x0, y1), (x1, y0), (x0, y0), the block edges clipped to the grid), then
+    ((n1, 8, P) int32, the x parts and the y parts): the integral image at the four corners of
+    each block ((x1, y1), (x0, y1), (x1, y0), (x0, y0), the block edges clipped to the grid), then
     the sparse-table entries of the four squares of 2^ax × 2^ay nodes that cover each block
     (first or last 2^ax nodes along x, times first or last 2^ay along y; an empty range points
     at an entry that is 0); and the nodes of each block inside the grid along x and along y
@@ -263,9 +264,9 @@ def block_queries(
     integral: np.ndarray, table: np.ndarray, hx: np.ndarray, hy: np.ndarray
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """For UAVs at nodes (hx, hy) ((K,) int) of a square grid, with its :func:`integral_image`
-    and :func:`sparse_table`, each (K, LEVELS, GRID, GRID): the exact sum (the integral image's dtype) and maximum
-    (the table's dtype) of the grid over every pyramid block, and the number of grid nodes in
-    it. Blocks outside the grid give 0."""
+    and :func:`sparse_table`, each (K, LEVELS, GRID, GRID): the exact sum (the integral image's
+    dtype) and maximum (the table's dtype) of the grid over every pyramid block, and the number
+    of grid nodes in it. Blocks outside the grid give 0."""
     xs, ys, lx, ly = _axis_codes(table.shape[-1])
     shape = (len(hx), LEVELS, GRID, GRID)
     at = xs.take(hx, axis=0) + ys.take(hy, axis=0)
