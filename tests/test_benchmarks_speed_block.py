@@ -23,7 +23,11 @@ def _script() -> ModuleType:
         assert spec is not None and spec.loader is not None
         module = importlib.util.module_from_spec(spec)
         sys.modules[name] = module
-        spec.loader.exec_module(module)
+        sys.path.insert(0, str(ROOT / "benchmarks"))  # as when it runs: it imports _timing
+        try:
+            spec.loader.exec_module(module)
+        finally:
+            sys.path.remove(str(ROOT / "benchmarks"))
     return sys.modules[name]
 
 

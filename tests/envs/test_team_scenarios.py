@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import importlib.util
 import json
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -21,10 +22,15 @@ BENCH = Path(__file__).resolve().parents[2] / "benchmarks" / "multi_quality.py"
 
 
 def _bench():
-    """benchmarks/multi_quality.py as a module."""
+    """benchmarks/multi_quality.py as a module (its folder on the path while it loads, as when
+    it runs: it imports the folder's ``_timing``)."""
     spec = importlib.util.spec_from_file_location("multi_quality", BENCH)
     mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
+    sys.path.insert(0, str(BENCH.parent))
+    try:
+        spec.loader.exec_module(mod)
+    finally:
+        sys.path.remove(str(BENCH.parent))
     return mod
 
 
