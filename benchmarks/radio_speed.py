@@ -26,7 +26,8 @@ import math
 import statistics
 import sys
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
+from typing import Any
 
 import _timing
 
@@ -47,6 +48,8 @@ MODELS: dict[str, str | None] = {
     "drift (disk)": None,
 }
 TARGET = 0.5
+#: A clock (a value of :data:`_timing.CLOCKS`).
+Clock = Callable[[], float]
 
 
 def scenario_of(name: str | None) -> Scenario:
@@ -61,11 +64,7 @@ def scenario_of(name: str | None) -> Scenario:
 
 
 def random_steps_per_s(
-    scn: Scenario,
-    n_uavs: int,
-    steps: int,
-    seed: int = 0,
-    clock: Callable[[], float] = time.perf_counter,
+    scn: Scenario, n_uavs: int, steps: int, seed: int = 0, clock: Clock = time.perf_counter
 ) -> float:
     """Parallel-API steps/s with pre-drawn random actions over the scenario's own action count,
     resets included in the time (:func:`_timing.random_steps_per_s`)."""
@@ -73,8 +72,49 @@ def random_steps_per_s(
     return _timing.random_steps_per_s(env, steps, seed=seed, clock=clock)
 
 
+def measure_ratios(
+    rows: Mapping[str, tuple[Scenario, str, int]],
+    repeats: int,
+    steps: int,
+    clock: Clock = time.perf_counter,
+) -> dict[str, tuple[float, float]]:
+    """label -> (median steps/s, median ratio to its baseline) for rows ``label -> (scenario,
+    baseline label, team size)``; a baseline is its own row (ratio 1). Each repeat times every
+    baseline and then the rows, and a ratio is the median of the per-repeat ratios (comparable
+    on a busy machine); rates are medians over the repeats."""
+    rates: dict[str, list[float]] = {r: [] for r in rows}
+    ratios: dict[str, list[float]] = {r: [] for r in rows}
+    for _ in range(repeats):
+        base: dict[str, float] = {}
+        for label, (scn, of, k) in rows.items():
+            if of not in base:
+                base[of] = random_steps_per_s(rows[of][0], rows[of][2], steps, clock=clock)
+            rate = base[of] if label == of else random_steps_per_s(scn, k, steps, clock=clock)
+            rates[label].append(rate)
+            ratios[label].append(rate / base[of])
+    med = statistics.median
+    return {r: (med(rates[r]), med(ratios[r])) for r in rows}
+
+
+def paired_rates(
+    rows: Mapping[str, Any], base: str, measure: Callable[[Any], float], repeats: int
+) -> tuple[dict[str, list[float]], dict[str, list[float]]]:
+    """Per row, its rate and its ratio to the baseline row ``base`` in each of ``repeats``
+    repeats: each repeat measures the baseline first, then every other row, so a ratio compares
+    figures taken close together (comparable on a busy machine)."""
+    rates: dict[str, list[float]] = {r: [] for r in rows}
+    ratios: dict[str, list[float]] = {r: [] for r in rows}
+    for _ in range(repeats):
+        b = measure(rows[base])
+        for label, row in rows.items():
+            rate = b if label == base else measure(row)
+            rates[label].append(rate)
+            ratios[label].append(rate / b)
+    return rates, ratios
+
+
 def greedy_episodes_per_s(
-    scn: Scenario, episodes: int, seed: int = 0, clock: Callable[[], float] = time.perf_counter
+    scn: Scenario, episodes: int, seed: int = 0, clock: Clock = time.perf_counter
 ) -> float:
     """Greedy episodes/s with one UAV."""
     env = CoverageParallelEnv(scn, n_uavs=1)
@@ -123,11 +163,10 @@ def main(argv: list[str] | None = None) -> None:
 
     for _ in range(args.repeats):
         for w in what:
-            base = measure(rows["disk"], w)
-            for label, scn in rows.items():
-                rate = base if label == "disk" else measure(scn, w)
-                rates[(label, w)].append(rate)
-                ratios[(label, w)].append(rate / base)
+            got, rel = paired_rates(rows, "disk", lambda scn, w=w: measure(scn, w), 1)
+            for label in rows:
+                rates[(label, w)] += got[label]
+                ratios[(label, w)] += rel[label]
 
     med = statistics.median
     print()

@@ -63,14 +63,9 @@ def main(argv: list[str] | None = None) -> None:
         f"repeats {args.repeats}, steps {args.steps}, clock {args.clock}; world {WORLD}"
     )
     rows = variants()
-    rates: dict[str, list[float]] = {r: [] for r in rows}
-    ratios: dict[str, list[float]] = {r: [] for r in rows}
-    for _ in range(args.repeats):
-        base = steps_per_s(rows["disk"], 4, args.steps)
-        for label, scn in rows.items():
-            rate = base if label == "disk" else steps_per_s(scn, 4, args.steps)
-            rates[label].append(rate)
-            ratios[label].append(rate / base)
+    rates, ratios = radio_speed.paired_rates(
+        rows, "disk", lambda scn: steps_per_s(scn, 4, args.steps), args.repeats
+    )
     med = statistics.median
     print()
     print(f"| {'model':<16} | {'scenario':<22} | {'steps/s':>9} | × disk |")

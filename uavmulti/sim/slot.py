@@ -27,7 +27,9 @@ fields declared here. A slot, for K valid actions:
 With batteries (``uavs.energy``, :mod:`uavmulti.sim.energy`) a UAV whose battery was empty at
 the start of the slot has landed: it stays (any other action is refused,
 :func:`uavmulti.sim.legality.landed_refuses`) and covers nobody; after the record every flying
-UAV's battery draws the slot's energy.
+UAV's battery draws the slot's energy, and a UAV that hovered the slot at a charging point
+(flying or landed) charges instead (:meth:`uavmulti.sim.energy.EnergyModel.draw`): a landed UAV
+there flies again from the next slot.
 
 Without altitude levels and without a capacity (every scenario of the paper) each phase takes
 its first, shortest branch: the move table alone, one coverage, nothing to serve.
@@ -51,6 +53,7 @@ from .rewards import (
     overlap_flags,
     slot_rewards,
 )
+from .shading import BuildingShade
 from .sinr import SinrModel, slot_sinr
 from .state import WorldState
 
@@ -81,6 +84,18 @@ def level_move_targets(planar: np.ndarray, n_levels: int) -> np.ndarray:
     return np.concatenate(blocks)
 
 
+def _record_landed(world: WorldState, landed: Sequence[bool], t: int) -> None:
+    """The landed UAVs of slot ``t`` into ``world.first_landed`` and ``world.landed_slots``."""
+    first, count = world.first_landed, world.landed_slots
+    if first is None or count is None:
+        return
+    for i, down in enumerate(landed):
+        if down:
+            count[i] += 1
+            if first[i] is None:
+                first[i] = t
+
+
 def action_names(n_actions: int) -> tuple[str, ...]:
     """Action index -> name: the nine moves, then ``climb`` and ``descend`` with 11 actions."""
     return ACTION_NAMES + ("climb", "descend") if n_actions > N_ACTIONS else ACTION_NAMES
@@ -99,6 +114,7 @@ class SlotRule:
     refusals: tuple[tuple[tuple[bool, ...], ...], ...]
     energy: EnergyModel | None  # the batteries (None: none)
     sinr: SinrModel | None  # ``coverage.model: sinr`` (None: coverage without interference)
+    shade: BuildingShade | None  # ``area.buildings`` (None: no buildings)
 
     # ------------------------------------------------------------------ one slot
     def step(self, world: WorldState, actions: Sequence[int]) -> SlotRewards:
@@ -110,11 +126,13 @@ class SlotRule:
             raise RuntimeError("the episode is over: reset first")
         t = world.t + 1
         nodes, levels, out, new_point = self._move(world, actions)
-        landed = world.landed() if self.energy is not None else None
-        if landed is not None and any(landed):
+        energy = world.energy if self.energy is not None else None
+        # the landed UAVs (None: every UAV flies, or no batteries)
+        landed = world.landed() if energy is not None and min(energy) <= 0.0 else None
+        if landed is not None:
             self._ground(world, actions, landed, nodes, levels, out, new_point)
         cov = self._cover(world, nodes, levels, t)
-        if landed is not None and any(landed):
+        if landed is not None:
             cov = [0 if down else c for c, down in zip(cov, landed, strict=True)]
         if self.sinr is not None:
             cov = self._interfere(world, cov, nodes, levels, t, landed)
@@ -122,8 +140,10 @@ class SlotRule:
             cov = self._serve(world, cov, nodes, t)
         r = self._score(world.tally, cov, new_point, out, nodes)
         self._record(world, r, nodes, levels, cov, new_point)
-        if self.energy is not None and world.energy is not None:
-            world.energy = self.energy.draw(world.energy, actions, out)
+        if self.energy is not None and energy is not None:
+            if landed is not None:
+                _record_landed(world, landed, t)
+            world.energy = self.energy.draw(energy, actions, out, nodes, world.energy_charged)
         return r
 
     def _ground(
@@ -238,7 +258,9 @@ class SlotRule:
         uav_xy = np.array([node_halfcell[q] for q in nodes], dtype=np.float64) * self.lattice.half
         active = [True] * len(nodes) if landed is None else [not d for d in landed]
         los_u = None if world.los_u is None else world.los_u[min(t, world.slots)]
-        out = slot_sinr(self.sinr, cov, uav_xy, levels, active, world.users_at(t), los_u)
+        los_of = None if self.shade is None else self.shade.los
+        users = world.users_at(t)
+        out = slot_sinr(self.sinr, cov, uav_xy, levels, active, users, los_u, los_of)
         if world.sinr_log is not None:
             world.sinr_log.add(out)
         return out.cov

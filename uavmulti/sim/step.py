@@ -30,6 +30,7 @@ from .energy import EnergyModel
 from .legality import ground_masks, legal_move_table, mask_table, refusal_table
 from .mobility import draw_track
 from .rewards import RewardCoefficients, Tally
+from .shading import BuildingShade
 from .sinr import SinrLog, SinrModel
 from .slot import CLIMB, DESCEND, SlotRule, action_names
 from .state import WorldState
@@ -55,7 +56,14 @@ def start_points(
 def _energy_model(scenario: Scenario, lattice: Lattice) -> EnergyModel | None:
     """The batteries of ``uavs.energy`` on this lattice's cell side; None without."""
     cfg = scenario.uavs.energy
-    return None if cfg is None else EnergyModel.from_config(cfg, lattice.cell, scenario.n_actions)
+    if cfg is None:
+        return None
+    points = cfg.charging_points or []
+    n = lattice.n
+    nodes = tuple(
+        node_id(int(x), int(y), n) for x, y in lattice.to_half(np.array(points, dtype=np.float64))
+    )
+    return EnergyModel.from_config(cfg, lattice.cell, scenario.n_actions, nodes)
 
 
 class _RadioAndMobility(NamedTuple):
@@ -83,7 +91,7 @@ def _radio_and_mobility(scenario: Scenario) -> _RadioAndMobility:
         start_level=scenario.start_level,
         capacity=scenario.capacity,
         channel=scenario.channel,
-        los_radii=scenario.los_radii,
+        los_radii=scenario.los_radii if scenario.los_model == "random" else None,
         track_mobility=mob if mob is not None and mob.model != "drift" else None,
     )
 
@@ -120,6 +128,8 @@ class WorldRules(SlotRule):
     no_fly: tuple[int, ...] = ()
     energy: EnergyModel | None = None  # ``uavs.energy``: the batteries (None: none)
     sinr: SinrModel | None = None  # ``coverage.model: sinr`` (None: no interference)
+    #: ``area.buildings``: the line of sight by ray casting, per level (None: no buildings)
+    shade: BuildingShade | None = None
     #: set from the lattice and the levels (:func:`uavmulti.sim.legality.refusal_table`)
     refusals: tuple[tuple[tuple[bool, ...], ...], ...] = field(default=(), init=False)
 
@@ -176,6 +186,7 @@ class WorldRules(SlotRule):
             no_fly=no_fly,
             energy=_energy_model(scenario, lattice),
             sinr=SinrModel.from_scenario(scenario),
+            shade=BuildingShade.of(scenario, lattice),
         )
 
     def for_scenario(self, scenario: Scenario) -> WorldRules:
@@ -200,11 +211,51 @@ class WorldRules(SlotRule):
         return sum(world.energy) / (len(world.energy) * self.energy.battery_j)
 
     def energy_used(self, world: WorldState) -> list[float] | None:
-        """``uavs.energy``: the joules each UAV has used so far (at most its battery); None
-        without batteries."""
+        """``uavs.energy``: the joules each UAV has drawn so far (the battery less what is left,
+        plus what it charged); None without batteries."""
         if self.energy is None or world.energy is None:
             return None
-        return [self.energy.battery_j - e for e in world.energy]
+        b, charged = self.energy.battery_j, world.energy_charged
+        if charged is None:
+            return [b - e for e in world.energy]
+        return [b - e + c for e, c in zip(world.energy, charged, strict=True)]
+
+    def energy_fields(self, world: WorldState) -> dict[str, Any] | None:
+        """``uavs.energy``: an episode's energy fields for the results (``docs/airspace.md``),
+        in file order; None without batteries."""
+        used = self.energy_used(world)
+        if used is None or world.energy is None or world.landed_slots is None:
+            return None
+        out: dict[str, Any] = {"energy_used_j": used, "energy_left_j": list(world.energy)}
+        if world.energy_charged is not None:
+            out["energy_charged_j"] = list(world.energy_charged)
+        out["landed_slot"] = list(world.first_landed or [])
+        out["landed_slots"] = list(world.landed_slots)
+        return out
+
+    def energy_fractions(self, world: WorldState) -> list[float] | None:
+        """``uavs.energy``: each UAV's battery left as a fraction; None without batteries."""
+        if self.energy is None or world.energy is None:
+            return None
+        return self.energy.fractions(world.energy)
+
+    def emptying(self, world: WorldState, k: int) -> list[bool] | None:
+        """Per action: whether it would land UAV ``k`` (empty its battery) while a stay would
+        keep it flying (:meth:`uavmulti.sim.energy.EnergyModel.empties`), the planners' energy
+        rule; None without batteries and in the episode's last slot (after it nothing is
+        flown, so emptying the battery costs nothing)."""
+        e = self.energy
+        if e is None or world.energy is None or world.t + 1 >= world.slots:
+            return None
+        left, node = world.energy[k], world.nodes[k]
+        refused = self.refusals[world.level[k]][node]
+        return [e.empties(left, node, a, refused[a]) for a in range(self.n_actions)]
+
+    def energy_safe(self, world: WorldState, k: int, action: int) -> int:
+        """``action`` for UAV ``k``, or a stay where it would land the UAV and a stay would not
+        (:meth:`emptying`)."""
+        bad = self.emptying(world, k)
+        return 0 if bad is not None and bad[action] else action
 
     def sinr_figures(self, world: WorldState) -> dict[str, float] | None:
         """``coverage.model: sinr``: the episode's rate figures so far
@@ -262,6 +313,9 @@ class WorldRules(SlotRule):
             coverages=coverages,
             levels_trajectory=[level],
             energy=None if self.energy is None else [self.energy.battery_j] * k,
+            energy_charged=None if self.energy is None or not self.energy.charging else [0.0] * k,
+            first_landed=None if self.energy is None else [None] * k,
+            landed_slots=None if self.energy is None else [0] * k,
             sinr_log=None if self.sinr is None else SinrLog(),
         )
 
@@ -292,6 +346,18 @@ class WorldRules(SlotRule):
         """One :class:`EpisodeCoverage` per altitude level for these users (what :meth:`reset`
         builds; tests build hand-made worlds with it)."""
         lat, T = self.lattice, self.slots
+        shade = self.shade
+        if shade is not None:  # among buildings: R_LoS is the farthest a user is covered
+            reach = [s.r_los for s in shade.levels]
+            if track is None and velocity is None and jitter is None:  # a table per level
+                return tuple(
+                    EpisodeCoverage(lat, r, T, xy0, None, None, table=tab, shade=s)
+                    for r, tab, s in zip(reach, shade.tables(xy0), shade.levels, strict=True)
+                )
+            return tuple(
+                EpisodeCoverage(lat, r, T, xy0, velocity, jitter, track=track, shade=s)
+                for r, s in zip(reach, shade.levels, strict=True)
+            )
         if los_u is None:
             if track is None and self.n_levels == 1:
                 return (EpisodeCoverage(lat, self.radii[0], T, xy0, velocity, jitter),)
