@@ -16,9 +16,8 @@ buildings ≥ 0.3× the ``a2g`` model on the paper world. No asserts.
 from __future__ import annotations
 
 import argparse
-import platform
 
-import numpy as np
+import _timing
 import radio_speed
 
 from uavmulti.scenario import load_scenario
@@ -37,20 +36,18 @@ ROWS = {
 
 def main(argv: list[str] | None = None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    radio_speed.add_options(ap)
+    _timing.add_timing_arguments(ap, steps=5000, steps_help="env steps per figure")
+    _timing.add_clock_argument(ap)
     ap.add_argument("--no-city", action="store_true", help="leave out the 3 km city rows")
     args = ap.parse_args(argv)
-    radio_speed.use_clock(ap, args)
+    _timing.require_positive(ap, repeats=args.repeats, steps=args.steps)
     rows = {
         label: (load_scenario(name), of, k)
         for label, (name, of, k) in ROWS.items()
         if not (args.no_city and label.startswith("city"))
     }
-    print(
-        f"python {platform.python_version()}, numpy {np.__version__}, {platform.machine()}; "
-        f"repeats {args.repeats}, steps {args.steps}, clock {args.clock}"
-    )
-    out = radio_speed.measure_ratios(rows, args.repeats, args.steps)
+    print(f"{_timing.versions()}; repeats {args.repeats}, steps {args.steps}, clock {args.clock}")
+    out = radio_speed.measure_ratios(rows, args.repeats, args.steps, _timing.CLOCKS[args.clock])
     print()
     print(f"| {'row':<20} | {'scenario':<24} | {'steps/s':>9} |  × a2g |")
     print(f"|{'-' * 22}|{'-' * 26}|{'-' * 11}|{'-' * 8}|")

@@ -21,10 +21,9 @@ asserts.
 from __future__ import annotations
 
 import argparse
-import platform
 import statistics
 
-import numpy as np
+import _timing
 import radio_speed
 
 from uavmulti.scenario import Scenario, load_scenario
@@ -49,23 +48,18 @@ def variants(name: str) -> dict[str, Scenario]:
 
 def main(argv: list[str] | None = None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--repeats", type=int, default=5, help="timed repeats per figure (median)")
-    ap.add_argument("--steps", type=int, default=5000, help="env steps per figure")
-    ap.add_argument("--clock", choices=("wall", "cpu"), default="wall", help="as radio_speed.py")
+    _timing.add_timing_arguments(ap, steps=5000, steps_help="env steps per figure")
+    _timing.add_clock_argument(ap, clock_help="as radio_speed.py")
     ap.add_argument("--worlds", default=",".join(w for w, _ in WORLDS), help="worlds to time")
     args = ap.parse_args(argv)
-    radio_speed.set_clock(args.clock)
-    if args.repeats < 1 or args.steps < 1:
-        ap.error("--repeats and --steps must be positive")
+    _timing.require_positive(ap, repeats=args.repeats, steps=args.steps)
+    clock = _timing.CLOCKS[args.clock]
     known = dict(WORLDS)
     names = [w for w in args.worlds.split(",") if w]
     bad = [w for w in names if w not in known]
     if bad or not names:
         ap.error(f"--worlds: expected some of {', '.join(known)}, got {args.worlds!r}")
-    print(
-        f"python {platform.python_version()}, numpy {np.__version__}, {platform.machine()}; "
-        f"repeats {args.repeats}, steps {args.steps}, clock {args.clock}"
-    )
+    print(f"{_timing.versions()}; repeats {args.repeats}, steps {args.steps}, clock {args.clock}")
     med = statistics.median
     print()
     print(f"| {'world':<22} | {'K':>2} | {'batteries':<15} | {'steps/s':>9} | × off |")
@@ -77,7 +71,7 @@ def main(argv: list[str] | None = None) -> None:
         rates, ratios = radio_speed.paired_rates(
             rows,
             "off",
-            lambda scn, k=k: radio_speed.random_steps_per_s(scn, k, args.steps),
+            lambda scn, k=k: radio_speed.random_steps_per_s(scn, k, args.steps, clock=clock),
             args.repeats,
         )
         for label in rows:
