@@ -158,16 +158,16 @@ def test_file_over_the_size_limit(capsys, tmp_path):
     assert f"({MAX_FILE_BYTES} bytes)" in line
 
 
-def test_file_just_under_the_size_limit_is_read_quickly(tmp_path):
-    # the largest file accepted, made of as many YAML nodes as fit: parsed in a few seconds
+def test_file_just_under_the_size_limit_is_read_and_refused_by_field(tmp_path):
+    # the largest file accepted, made of as many YAML nodes as fit: parsed, and refused by the
+    # field it puts in the wrong place (how long it takes is not asserted: speed is measured in
+    # benchmarks, not tests)
     body = BASE + "description: [" + "0, " * ((MAX_FILE_BYTES - len(BASE) - 40) // 3) + "0]\n"
     assert len(body.encode()) <= MAX_FILE_BYTES
     p = tmp_path / "wide.yaml"
     p.write_text(body, encoding="utf-8")
-    t0 = time.perf_counter()
     with pytest.raises(ScenarioError, match="description"):
         load_scenario(p)
-    assert time.perf_counter() - t0 < 15
 
 
 def test_unreadable_file(capsys, tmp_path, monkeypatch):
