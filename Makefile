@@ -19,7 +19,7 @@ $(STAMP): pyproject.toml
 	$(PY) -m pip install -q "$(TORCH_SPEC)" $(if $(TORCH_INDEX),--index-url "$(TORCH_INDEX)")
 	# the extras may not pull another torch (BenchMARL's TorchRL would take the CUDA build)
 	echo "$(TORCH_SPEC)" > $(VENV)/torch-constraint.txt
-	$(PY) -m pip install -q -c $(VENV)/torch-constraint.txt -e ".[dev,ray,marl]"
+	$(PY) -m pip install -q -c $(VENV)/torch-constraint.txt -e ".[dev,ray,marl,maskable]"
 	touch $(STAMP)
 
 # The main job: train DQN on the default scenario beside the greedy and random baselines,

@@ -30,17 +30,15 @@ def no_benchmarl(monkeypatch: pytest.MonkeyPatch) -> None:
 
 
 def test_the_learners_that_train_and_the_reserved_names(no_benchmarl: None) -> None:
-    assert ALGOS == ("dqn", "ppo", "mappo", "ippo", "qmix", "vdn", "iql")
+    assert ALGOS == ("dqn", "ppo", "maskable_ppo", "mappo", "ippo", "qmix", "vdn", "iql")
     assert MARL_ALGOS == ("mappo", "ippo", "qmix", "vdn", "iql")
-    assert set(PLANNED) == {"maskable_ppo"}
+    assert PLANNED == {}
     for name in ("dqn", "ppo"):
         assert check_algo(name) == name
     for name in MARL_ALGOS:  # without BenchMARL: one line saying how to install it
         with pytest.raises(ValueError) as err:
             check_algo(name, "--algo")
         assert str(err.value) == f'--algo {name} needs BenchMARL: pip install "uavmulti[marl]"'
-    with pytest.raises(ValueError, match=r"^algo maskable_ppo: needs sb3-contrib"):
-        check_algo("maskable_ppo")
     with pytest.raises(ValueError, match="unknown learner 'a2c'"):
         check_algo("a2c")
 
@@ -98,13 +96,17 @@ def test_demonstrations_are_for_the_dqn() -> None:
     [
         ("mappo", 'uavmulti: error: --algo mappo needs BenchMARL: pip install "uavmulti[marl]"'),
         ("iql", 'uavmulti: error: --algo iql needs BenchMARL: pip install "uavmulti[marl]"'),
-        ("maskable_ppo", "uavmulti: error: --algo maskable_ppo: needs sb3-contrib"),
+        (
+            "maskable_ppo",
+            'uavmulti: error: --algo maskable_ppo needs sb3-contrib: pip install "uavmulti[maskable]"',
+        ),
         ("nope", "uavmulti: error: --algo: unknown learner 'nope'"),
     ],
 )
 def test_algo_errors_are_one_line_exit_2(
-    algo: str, match: str, tmp_path: Path, capsys, no_benchmarl: None
+    algo: str, match: str, tmp_path: Path, capsys, no_benchmarl: None, monkeypatch
 ) -> None:
+    monkeypatch.setitem(__import__("sys").modules, "sb3_contrib", None)  # hidden, installed or not
     argv = ["train", "paper/large_var_k4", "--algo", algo, "--timesteps", "10"]
     assert main([*argv, "--out", str(tmp_path / "run")]) == 2
     err = capsys.readouterr().err.strip()

@@ -78,6 +78,7 @@ def observation_kind(mode: str) -> str:
 LEARNERS = {
     "dqn": ("dqn", "DQN", "argmax Q"),
     "ppo": ("ppo", "PPO", "the actor's likeliest action"),
+    "maskable_ppo": ("maskable_ppo", "MaskablePPO", "the actor's likeliest legal action"),
     "mappo": ("mappo", "MAPPO", "the actor's likeliest action"),
     "ippo": ("ippo", "IPPO", "the actor's likeliest action"),
     "qmix": ("qmix", "QMIX", "argmax of the agent Q-network"),

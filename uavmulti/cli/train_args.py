@@ -28,7 +28,7 @@ from ..rl.config import (
     varying_team,
 )
 from ..rl.device import DEVICES
-from ..rl.learners import ALGOS, PLANNED, check_algo
+from ..rl.learners import ALGOS, check_algo
 from ..rl.networks import NETWORKS
 from ..rl.train import TrainOutcome, train_run
 from ..scenario import parse_overrides
@@ -85,7 +85,7 @@ def preset_help_values() -> dict[str, Any]:
 _BASE = TrainConfig()
 
 #: What the ``--algo`` help quotes.
-_ALGO_HELP = {"done": " or ".join(ALGOS), "planned": ", ".join(PLANNED)}
+_ALGO_HELP = {"done": ", ".join(ALGOS)}
 
 #: Field metadata of a help text that quotes the presets.
 _QUOTES = {"help_values": preset_help_values}
@@ -98,7 +98,7 @@ class TrainArgs:
     scenario: str = _BASE.scenario
     """bundled scenario name (paper/large_var_k4) or YAML file"""
     algo: str = field(default=_BASE.algo, metadata={"help_values": lambda: _ALGO_HELP})
-    """learner, one network shared by every UAV: {done} (mappo, ippo, qmix, vdn and iql need the marl extra: pip install "uavmulti[marl]"; {planned}: not available yet, refused)"""
+    """learner, one network shared by every UAV: {done} (maskable_ppo, PPO choosing among the legal moves only, needs the maskable extra: pip install "uavmulti[maskable]"; mappo, ippo, qmix, vdn and iql need the marl extra: pip install "uavmulti[marl]")"""
     preset: str = field(default=_BASE.preset, metadata={"choices": sorted(PRESETS), **_QUOTES})
     """hyperparameter preset: default (ours, measured), paper (the paper's CNN, lr {paper.lr:g}, {paper.episodes} episodes) or generalist (an informed DQN on the {generalist.obs} observation that learns from a planner first — the look-ahead, or the coordinated planner on a family whose lattice varies (docs/generalist.md): {generalist.demo_episodes} planner episodes per team size, {generalist.pretrain_steps:,} pre-training steps, {generalist.dagger_rounds} DAgger rounds; then {generalist.timesteps:,} transitions on every team size of a family)"""
     net: str | None = field(default=None, metadata={"choices": NET_CHOICES, **_QUOTES})

@@ -4,7 +4,9 @@ network shared by all UAVs.
 ``make_policy("learned", model="runs/x/model.zip")`` reads the model's ``uavmulti.json``
 (through the safe loader, :mod:`uavmulti.rl.loader`: nothing in the file is unpickled) and
 returns the policy of its learner: a DQN model gives :class:`~uavmulti.policies.dqn.DQNPolicy`
-(as ``dqn``), a PPO model :class:`PPOPolicy`. Both refuse, at ``reset``, an env the model was
+(as ``dqn``), a PPO model :class:`PPOPolicy`, a MaskablePPO model :class:`MaskablePPOPolicy`
+(as ``maskable_ppo``: the PPO's actor, always choosing among the legal actions, as it was
+trained; it runs without sb3-contrib). All refuse, at ``reset``, an env the model was
 not trained for, with the same one-line rules (:func:`~uavmulti.policies.dqn.check_compatible`).
 
 :class:`PPOPolicy` acts with the actor's most probable action (``deterministic``, the default;
@@ -26,13 +28,14 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from ..envs.action_masks import MASK_KEY, OBS_KEY
 from .base import Policy, register_policy
 from .dqn import DQNPolicy, batch_observations
 
 if TYPE_CHECKING:
     from ..envs.coverage import CoverageParallelEnv
 
-__all__ = ["MarlActorPolicy", "MarlQPolicy", "PPOPolicy", "make_learned"]
+__all__ = ["MarlActorPolicy", "MarlQPolicy", "MaskablePPOPolicy", "PPOPolicy", "make_learned"]
 
 
 class PPOPolicy(DQNPolicy):
@@ -65,6 +68,21 @@ class PPOPolicy(DQNPolicy):
             probs = np.where(masks != 0, probs, 0.0)
         acts = [int(self.rng.choice(len(p), p=p / p.sum())) for p in probs]
         return dict(zip(agents, acts, strict=True))
+
+
+class MaskablePPOPolicy(PPOPolicy):
+    """A MaskablePPO model's actor (as :class:`PPOPolicy`), always among the legal actions:
+    the env's masks (:meth:`~uavmulti.envs.coverage.CoverageParallelEnv.action_mask`) where the
+    observations do not carry them, as the model was trained."""
+
+    name = "maskable_ppo"
+
+    def act(self, env: CoverageParallelEnv, observations: dict[str, Any]) -> dict[str, int]:
+        if observations and not isinstance(next(iter(observations.values())), dict):
+            observations = {
+                a: {OBS_KEY: obs, MASK_KEY: env.action_mask(a)} for a, obs in observations.items()
+            }
+        return super().act(env, observations)
 
 
 def _read_marl(policy: Policy, model: str | Path) -> tuple[Path, dict[str, Any], Any, float]:
@@ -106,6 +124,7 @@ def make_learned(
 
     kind = read_metadata(model)["kind"]
     classes = {MODEL_KINDS["ppo"]: PPOPolicy, MODEL_KINDS["dqn"]: DQNPolicy}
+    classes[MODEL_KINDS["maskable_ppo"]] = MaskablePPOPolicy
     classes |= {MODEL_KINDS[a]: MarlActorPolicy for a in ("mappo", "ippo")}
     classes |= {MODEL_KINDS[a]: MarlQPolicy for a in ("qmix", "vdn", "iql")}
     cls = classes[kind]

@@ -125,10 +125,10 @@ def export_policy(src: str | Path, dst: str | Path) -> Path:
     import hashlib
 
     from .loader import load_model, load_ppo_model
-    from .model_zip import MODEL_KINDS, WEIGHTS_NAME
+    from .model_zip import PPO_KINDS, WEIGHTS_NAME
 
     src, dst = Path(src), Path(dst)
-    if read_metadata(src)["kind"] == MODEL_KINDS["ppo"]:
+    if read_metadata(src)["kind"] in PPO_KINDS:
         ppo = load_ppo_model(src)
         loaded_meta, kept = ppo.meta, f"{WEIGHTS_NAME} (actor and critic)"
         state = {k: v.detach().clone() for k, v in ppo.net.state_dict().items()}

@@ -43,6 +43,7 @@ from ..io import atomic_write_text
 from ..sim.metrics import avg_delay, first_cover_counts
 from .config import TrainConfig
 from .greedy import greedy_actions
+from .learners import MASKED_ALGOS
 from .vec_env import EPISODE_KEY
 
 __all__ = [
@@ -62,11 +63,14 @@ class StopTraining(Exception):
     """Raised by :class:`RunCallback` at a clean point after a stop request (checkpoint saved)."""
 
 
-def probe_policy(q_net: Any, envs: list[CoverageParallelEnv], seeds: list[int]) -> dict[str, float]:
+def probe_policy(
+    q_net: Any, envs: list[CoverageParallelEnv], seeds: list[int], masked: bool = False
+) -> dict[str, float]:
     """Run one deterministic (argmax-Q) episode per env and seed in lockstep, each until its
     episode ends (T may differ between the envs), one batched forward per slot over the envs
     still running; mean distinct users, Pr(U = N) (each episode's own N) and mean
-    first-coverage delay."""
+    first-coverage delay. ``masked``: the argmax over each UAV's legal actions (a learner
+    that acts among them only, :data:`~uavmulti.rl.learners.MASKED_ALGOS`)."""
     obs = [env.reset(seed=s)[0] for env, s in zip(envs, seeds, strict=True)]
     device = next(q_net.parameters()).device
     was_training = q_net.training
@@ -74,7 +78,10 @@ def probe_policy(q_net: Any, envs: list[CoverageParallelEnv], seeds: list[int]) 
     running = [j for j, env in enumerate(envs) if env.agents]
     while running:
         batch = np.stack([obs[j][a] for j in running for a in envs[j].agents])
-        acts = greedy_actions(q_net, batch, device)
+        masks = None
+        if masked:
+            masks = np.stack([envs[j].action_mask(a) for j in running for a in envs[j].agents])
+        acts = greedy_actions(q_net, batch, device, masks)
         i = 0
         for j in running:
             agents = envs[j].agents
@@ -206,7 +213,8 @@ class RunCallback(BaseCallback):
         """Probe the greedy policy; keep its weights if it beats the best probe so far."""
         cfg = self.cfg
         seeds = [cfg.probe_seed + i for i in range(cfg.probe_episodes)]
-        res: dict[str, Any] = probe_policy(self.model.q_net, self.probe_envs, seeds)
+        masked = cfg.algo in MASKED_ALGOS
+        res: dict[str, Any] = probe_policy(self.model.q_net, self.probe_envs, seeds, masked)
         res["timesteps"] = int(self.model.num_timesteps)
         res["episode"] = len(self.curve)
         self.probes.append(res)

@@ -3,12 +3,14 @@
 :class:`~uavmulti.rl.config.TrainConfig` takes its ``algo`` field and the ``ppo_*`` fields from
 :class:`LearnerSettings` (their defaults live here, once). Learners by name (:data:`ALGOS`):
 ``dqn`` (SB3's DQN, :mod:`uavmulti.rl.dqn`) and ``ppo`` (SB3's PPO, :mod:`uavmulti.rl.ppo`) are
-implemented, each with one network shared by every UAV; ``mappo``, ``ippo``, ``qmix``, ``vdn``
-and ``iql`` (:data:`MARL_ALGOS`) are BenchMARL's, trained by :mod:`uavmulti.rl.marl` when the
-``marl`` extra is installed (else refused in one line); the other names are reserved
-(:data:`PLANNED`) and refused in one line.
+implemented, each with one network shared by every UAV; ``maskable_ppo`` (sb3-contrib's
+MaskablePPO, :mod:`uavmulti.rl.maskable`: PPO sampling among the legal actions only) trains
+the same way when the ``maskable`` extra is installed (else refused in one line);
+``mappo``, ``ippo``, ``qmix``, ``vdn`` and ``iql`` (:data:`MARL_ALGOS`) are BenchMARL's,
+trained by :mod:`uavmulti.rl.marl` when the ``marl`` extra is installed (else refused in one
+line); the other names are reserved (:data:`PLANNED`) and refused in one line.
 
-PPO counts like the DQN: ``timesteps`` are transitions over all UAVs and env copies; a rollout
+PPO (and MaskablePPO: every ``ppo_*`` field is the same, :data:`SB3_PPO`) counts like the DQN: ``timesteps`` are transitions over all UAVs and env copies; a rollout
 takes ``ppo_n_steps`` *vector* steps, ``ppo_n_steps × n_envs × n_uavs`` transitions. By default
 a rollout is :data:`ROLLOUT_EPISODES` whole episodes of every copy, so each rollout starts at
 an episode's end: a clean point for checkpoints, resume and Ctrl-C
@@ -29,11 +31,14 @@ __all__ = [
     "MARL_ALGOS",
     "MARL_ON_POLICY",
     "MARL_Q_FIELDS",
+    "MASKED_ALGOS",
     "PLANNED",
+    "SB3_PPO",
     "ROLLOUT_EPISODES",
     "LearnerSettings",
     "check_algo",
     "marl_installed",
+    "maskable_installed",
     "check_learner",
     "ppo_batch_size",
     "ppo_rollout_steps",
@@ -44,12 +49,15 @@ __all__ = [
 MARL_ALGOS: tuple[str, ...] = ("mappo", "ippo", "qmix", "vdn", "iql")
 #: The on-policy ones among them (an actor and a critic; the others learn Q-values).
 MARL_ON_POLICY: tuple[str, ...] = ("mappo", "ippo")
+#: The PPO learners trained by SB3's loop (:mod:`uavmulti.rl.ppo`); ``maskable_ppo`` needs the
+#: ``maskable`` extra (sb3-contrib).
+SB3_PPO: tuple[str, ...] = ("ppo", "maskable_ppo")
+#: The learners that act among the legal actions only (in training, probes and evaluation).
+MASKED_ALGOS: tuple[str, ...] = ("maskable_ppo",)
 #: The learners that train today.
-ALGOS: tuple[str, ...] = ("dqn", "ppo", *MARL_ALGOS)
+ALGOS: tuple[str, ...] = ("dqn", *SB3_PPO, *MARL_ALGOS)
 #: Names reserved for learners to come -> why they are not here yet.
-PLANNED: dict[str, str] = {
-    "maskable_ppo": "needs sb3-contrib (pip install 'sb3-contrib==2.9.2'), not installed with uavmulti",
-}
+PLANNED: dict[str, str] = {}
 #: Episodes of every env copy in a PPO rollout when ``ppo_n_steps`` is None.
 ROLLOUT_EPISODES = 4
 
@@ -59,7 +67,7 @@ class LearnerSettings:
     """The learner of a run and PPO's hyperparameters (fields of ``TrainConfig``)."""
 
     algo: str = "dqn"
-    """Learner: ``dqn`` or ``ppo`` (one network shared by every UAV)."""
+    """Learner: one of :data:`ALGOS` (one network shared by every UAV)."""
     ppo_n_steps: int | None = None
     """PPO: vector steps per rollout (None: ``ROLLOUT_EPISODES`` episodes of the scenario's T)."""
     ppo_batch_size: int | None = None
@@ -144,11 +152,22 @@ def marl_installed() -> bool:
     return True
 
 
+def maskable_installed() -> bool:
+    """Whether sb3-contrib (the ``maskable`` extra) can be imported."""
+    try:
+        import sb3_contrib  # noqa: F401
+    except ImportError:
+        return False
+    return True
+
+
 def check_algo(name: Any, where: str = "algo") -> str:
     """``name`` when it is a learner of :data:`ALGOS` that can run here; else a one-line
-    ValueError (``<where> maskable_ppo: needs ...``; ``<where> mappo needs BenchMARL: ...``)."""
+    ValueError (``<where> mappo needs BenchMARL: ...``; ``<where>: unknown learner ...``)."""
     if name in MARL_ALGOS and not marl_installed():
         raise ValueError(f'{where} {name} needs BenchMARL: pip install "uavmulti[marl]"')
+    if name == "maskable_ppo" and not maskable_installed():
+        raise ValueError(f'{where} {name} needs sb3-contrib: pip install "uavmulti[maskable]"')
     if name in ALGOS:
         return str(name)
     if name in PLANNED:

@@ -42,6 +42,7 @@ from .model_zip import (
     METADATA_NAME,
     MODEL_KINDS,
     MODEL_MEMBERS,
+    PPO_KINDS,
     WEIGHTS_NAME,
     ModelFileError,
     fail,
@@ -266,7 +267,7 @@ def declared_parameters(meta: dict[str, Any], path: Path) -> int:
             path, f"{METADATA_NAME}: network.extractor_kwargs: sizes of an unexpected form"
         ) from None
     # a DQN's Q-head; a PPO model's actor and critic heads
-    outputs = [meta["n_actions"]] + ([1] if meta["kind"] == MODEL_KINDS["ppo"] else [])
+    outputs = [meta["n_actions"]] + ([1] if meta["kind"] in PPO_KINDS else [])
     head = 0
     for out in outputs:
         sizes = [features, *pkw["net_arch"], out]
@@ -411,20 +412,20 @@ def load_model(path: str | Path) -> LoadedModel:
     """
     path = Path(path)
     why = "not a DQN (evaluate it with --policy learned)"
-    meta, q_net = _load_network(path, "dqn", why, _build_q_net, _match)
+    meta, q_net = _load_network(path, {MODEL_KINDS["dqn"]}, why, _build_q_net, _match)
     return LoadedModel(path=path, meta=meta, q_net=q_net)
 
 
 def _load_network(
-    path: Path, learner: str, refusal: str, build: Any, match: Any
+    path: Path, kinds: set[str] | frozenset[str], refusal: str, build: Any, match: Any
 ) -> tuple[dict[str, Any], Any]:
-    """``(metadata, network)`` of model ``path`` of ``learner``'s kind (else ``refusal``): the
+    """``(metadata, network)`` of model ``path`` of one of ``kinds`` (else ``refusal``): the
     network ``build(meta, path)`` makes on the meta device, filled on the CPU with the tensors
     ``match(state, net, path)`` accepts, in eval mode."""
     with open_model_zip(path) as zf:
         meta = _parse_metadata(read_member(zf, METADATA_NAME, path), path)
         raw = read_member(zf, WEIGHTS_NAME, path)
-    if meta["kind"] != MODEL_KINDS[learner]:
+    if meta["kind"] not in kinds:
         raise fail(path, f"a {meta['kind']} model, {refusal}")
     net = build(meta, path)
     tensors = match(_load_tensors(raw, path), net, path)
@@ -486,8 +487,10 @@ def _match_ppo(state: dict[str, Any], net: Any, path: Path) -> dict[str, Any]:
 
 
 def load_ppo_model(path: str | Path) -> LoadedPPO:
-    """Read PPO model ``path`` safely (as :func:`load_model` reads a DQN): its metadata and its
-    actor-critic (CPU, eval mode); a one-line :class:`ModelFileError` otherwise."""
+    """Read PPO (or MaskablePPO) model ``path`` safely (as :func:`load_model` reads a DQN): its
+    metadata and its actor-critic (CPU, eval mode); a one-line :class:`ModelFileError`
+    otherwise."""
     path = Path(path)
-    meta, net = _load_network(path, "ppo", "not a PPO one", _build_actor_critic, _match_ppo)
+    why = "not a PPO one"
+    meta, net = _load_network(path, PPO_KINDS, why, _build_actor_critic, _match_ppo)
     return LoadedPPO(path=path, meta=meta, net=net)

@@ -43,6 +43,5 @@ def load_marl_model(path: str | Path) -> LoadedPPO:
         kind = _parse_metadata(read_member(zf, METADATA_NAME, path), path)["kind"]
     if kind not in MARL_KINDS:
         raise fail(path, f"a {kind} model, not a BenchMARL one")
-    algo = kind.removeprefix("uavmulti-")
-    meta, net = _load_network(path, algo, "not a BenchMARL one", _build, _match)
+    meta, net = _load_network(path, {kind}, "not a BenchMARL one", _build, _match)
     return LoadedPPO(path=path, meta=meta, net=net)

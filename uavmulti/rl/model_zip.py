@@ -22,7 +22,7 @@ import zlib
 from collections import Counter
 from pathlib import Path
 
-from .learners import MARL_ALGOS
+from .learners import MARL_ALGOS, SB3_PPO
 
 __all__ = [
     "METADATA_NAME",
@@ -31,6 +31,7 @@ __all__ = [
     "MAX_MODEL_BYTES",
     "MAX_METADATA_BYTES",
     "MARL_KINDS",
+    "PPO_KINDS",
     "MAX_NETWORK_PARAMETERS",
     "MODEL_KINDS",
     "MODEL_MEMBERS",
@@ -43,11 +44,17 @@ __all__ = [
 #: Name of the metadata file inside a model zip (written by :mod:`uavmulti.rl.artifacts`).
 METADATA_NAME = "uavmulti.json"
 #: The metadata's ``kind`` of a model by the learner that trained it (``TrainConfig.algo``).
-MODEL_KINDS = {"dqn": "uavmulti-dqn", "ppo": "uavmulti-ppo"} | {
-    # BenchMARL's learners (:mod:`uavmulti.rl.marl`): one shared network, ``marl_network``
-    algo: f"uavmulti-{algo}"
-    for algo in MARL_ALGOS
-}
+MODEL_KINDS = (
+    {"dqn": "uavmulti-dqn"}
+    | {algo: f"uavmulti-{algo}" for algo in SB3_PPO}
+    | {
+        # BenchMARL's learners (:mod:`uavmulti.rl.marl`): one shared network, ``marl_network``
+        algo: f"uavmulti-{algo}"
+        for algo in MARL_ALGOS
+    }
+)
+#: The kinds of the PPO learners' models (an actor-critic: :func:`uavmulti.rl.loader.load_ppo_model`).
+PPO_KINDS = frozenset(MODEL_KINDS[a] for a in SB3_PPO)
 #: The kinds of BenchMARL's learners' models (:mod:`uavmulti.rl.marl_loader`).
 MARL_KINDS = frozenset(MODEL_KINDS[a] for a in MARL_ALGOS)
 #: Version of the metadata layout (fields added later are optional: a reader must not need them).

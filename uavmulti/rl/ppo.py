@@ -4,8 +4,10 @@
 of a model: :attr:`UavPPO.q_net` (the network whose argmax is the greedy action: here the
 actor's logits, :class:`ActorCritic`), ``exploration_rate`` (0: PPO explores by sampling its
 policy), ``learning_starts`` (0: probes from the start) and ``replay_buffer`` (None: PPO keeps
-none between rollouts). :func:`new_ppo` builds
-one from a :class:`~uavmulti.rl.config.TrainConfig` (:func:`ppo_kwargs`: the SB3 arguments).
+none between rollouts), all from :class:`OnPolicyRun`. :func:`new_ppo` builds one from a
+:class:`~uavmulti.rl.config.TrainConfig` (:func:`ppo_kwargs`: the SB3 arguments), of the class
+its caller names (:func:`uavmulti.rl.ppo_learners.ppo_class`: ``maskable_ppo`` gives
+sb3-contrib's MaskablePPO, :mod:`uavmulti.rl.maskable`, with the same network and arguments).
 
 The network: the run's feature extractor (:mod:`uavmulti.rl.networks`, shared by the actor
 and the critic), then ``net_arch`` hidden layers with tanh (SB3's default for PPO) for each
@@ -26,7 +28,15 @@ from torch import nn
 from .config import TrainConfig
 from .learners import ppo_batch_size, ppo_rollout_steps
 
-__all__ = ["ACTIVATION", "ActorCritic", "UavPPO", "build_actor_critic", "new_ppo", "ppo_kwargs"]
+__all__ = [
+    "ACTIVATION",
+    "ActorCritic",
+    "OnPolicyRun",
+    "UavPPO",
+    "build_actor_critic",
+    "new_ppo",
+    "ppo_kwargs",
+]
 
 #: The hidden layers' activation of the actor and the critic (SB3's default for PPO).
 ACTIVATION = nn.Tanh
@@ -71,13 +81,14 @@ def build_actor_critic(
     )
 
 
-class UavPPO(PPO):
-    """SB3's PPO, with the attributes the run's callback and checkpoints read (module
-    docstring)."""
+class OnPolicyRun:
+    """What the run's callback and checkpoints read of an on-policy SB3 model (module
+    docstring); mixed into :class:`UavPPO` and the MaskablePPO."""
 
     exploration_rate: float = 0.0
     replay_buffer: Any = None
     learning_starts: int = 0
+    policy: Any
 
     @property
     def q_net(self) -> ActorCritic:
@@ -86,6 +97,11 @@ class UavPPO(PPO):
         net = ActorCritic(p.features_extractor, p.mlp_extractor, p.action_net, p.value_net)
         net.train(p.training)
         return net
+
+
+class UavPPO(OnPolicyRun, PPO):
+    """SB3's PPO, with the attributes the run's callback and checkpoints read (module
+    docstring)."""
 
 
 def ppo_kwargs(cfg: TrainConfig, slots: int, entries: int) -> dict[str, Any]:
@@ -113,10 +129,11 @@ def new_ppo(
     tensorboard_log: str | None,
     slots: int,
     device: str = "cpu",
-) -> UavPPO:
-    """A fresh :class:`UavPPO` of ``cfg`` on the vector env ``venv`` (``slots``: the scenario's
-    T) and torch ``device`` (seed it afterwards)."""
-    return UavPPO(
+    model_class: type[Any] = UavPPO,
+) -> Any:
+    """A fresh ``model_class`` (:class:`UavPPO` or the MaskablePPO) of ``cfg`` on the vector env
+    ``venv`` (``slots``: the scenario's T) and torch ``device`` (seed it afterwards)."""
+    return model_class(
         "MlpPolicy",
         venv,
         **ppo_kwargs(cfg, slots, venv.num_envs),

@@ -7,8 +7,8 @@ UAV and env copy). SB3 counts ``learning_starts``, ``target_update_interval`` an
 in transitions over all UAVs and copies; ``train_freq`` counts vector steps. The budget is
 ``cfg.timesteps`` transitions, or ``cfg.episodes`` episodes of the scenario's T
 (:func:`uavmulti.rl.config.training_budget`). ``cfg.algo`` ``ppo`` trains SB3's PPO instead
-(:mod:`uavmulti.rl.ppo`) on the same vector env, with the same probes, checkpoints, resume and
-run folder (demonstrations are the DQN's only). The training env
+(:mod:`uavmulti.rl.ppo`; ``maskable_ppo``: :mod:`uavmulti.rl.maskable`) on the same vector
+env, with the same probes, checkpoints, resume and run folder (demonstrations: DQN only). The training env
 gets the run's training reward (:mod:`uavmulti.rl.training_reward`); the probes see the
 scenario as it is. ``cfg.device`` picks the torch device (:mod:`uavmulti.rl.device`).
 
@@ -68,9 +68,10 @@ from .demo_store import (
 from .demonstrations import Demonstrations
 from .device import torch_threads
 from .dqn import UavDQN, new_dqn
-from .learners import MARL_ALGOS
+from .learners import MARL_ALGOS, SB3_PPO
 from .networks import policy_kwargs_for
 from .ppo import UavPPO, new_ppo
+from .ppo_learners import learner_env, ppo_class
 from .pretraining import demonstrations_of_a_resumed_run, learn_from_demonstrations
 from .training_reward import training_reward
 from .training_run import TrainingRun, resolve_run
@@ -137,7 +138,8 @@ def build_model(
         teams=list(run.teams) if run.teams else None,
     )
     set_random_seed(seed)
-    if cfg.algo == "ppo":
+    if cfg.algo in SB3_PPO:
+        venv = learner_env(cfg.algo, venv)
         return _build_ppo(run, venv, pkw, seed, checkpoint, tensorboard_log), venv
     if checkpoint:
         with warnings.catch_warnings():
@@ -164,14 +166,15 @@ def _build_ppo(
     checkpoint: dict[str, Any] | None,
     tensorboard_log: str | None,
 ) -> UavPPO:
-    """:func:`build_model`'s PPO: new (seeded) or the checkpoint's with every generator."""
+    """:func:`build_model`'s PPO or MaskablePPO: new (seeded) or the checkpoint's, generators too."""
     if checkpoint:
-        model = UavPPO.load(
+        model = ppo_class(run.cfg.algo).load(
             checkpoint["model"], env=venv, device=run.device, tensorboard_log=tensorboard_log
         )
         checkpoints.restore_rng(model, checkpoint["rng"])
         return model
-    model = new_ppo(run.cfg, venv, pkw, tensorboard_log, run.env.slots, device=run.device)
+    cls, slots = ppo_class(run.cfg.algo), run.env.slots
+    model = new_ppo(run.cfg, venv, pkw, tensorboard_log, slots, run.device, cls)
     _seed_everything(model, seed)
     return model
 
