@@ -4,6 +4,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import pytest
+
 from uavmulti.experiments.cells import expand
 from uavmulti.experiments.spec import load_sweep
 
@@ -59,6 +61,44 @@ def test_trained_dqn_label(tmp_path: Path) -> None:
         "  - {policy: dqn, train: {net: rnn, episodes: 3}}\n",
     )
     assert [p.label for p in sweep.policies] == ["dqn-default", "dqn-paper", "dqn-default-rnn"]
+
+
+def test_every_learner_gets_its_own_label_cells_and_training(tmp_path: Path) -> None:
+    from uavmulti.experiments.cells import train_config
+
+    pytest.importorskip("benchmarl")  # qmix's extra
+    sweep = _sweep(
+        tmp_path,
+        "name: p\nscenarios: [multi/k4_two_uavs]\nseeds: [0, 1]\npolicies:\n"
+        "  - {policy: dqn, train: {timesteps: 400}}\n"
+        "  - {policy: learned, algo: ppo, train: {timesteps: 400, ppo_epochs: 2}}\n"
+        "  - {policy: learned, algo: maskable_ppo, train: {timesteps: 400}}\n"
+        "  - {policy: learned, algo: qmix, train: {timesteps: 400, lr: 0.001}}\n"
+        "  - {policy: learned, algo: dqn, label: dqn-learned, train: {timesteps: 400}}\n"
+        "  - {policy: learned, algo: ppo, label: ppo-net, train: {net: cnn, timesteps: 400}}\n",
+    )
+    labels = [p.label for p in sweep.policies]
+    assert labels == [
+        "dqn-default",
+        "ppo-default",
+        "maskable_ppo-default",
+        "qmix-default",
+        "dqn-learned",
+        "ppo-net",
+    ]
+    cells = expand(sweep)
+    assert len({c.id for c in cells}) == len(cells) == 12
+    assert cells[2].id == "multi-k4_two_uavs__k2__ppo-default__s0"
+    by_label = {c.label: c for c in cells if c.seed == 1}
+    # the DQN's cell as it always was (no algo: older sweeps keep their cell definitions)
+    assert by_label["dqn-default"].policy == "dqn"
+    assert by_label["dqn-default"].train == {"timesteps": 400}
+    assert by_label["ppo-default"].policy == "learned"
+    assert by_label["ppo-default"].train == {"timesteps": 400, "ppo_epochs": 2, "algo": "ppo"}
+    for label, algo in [("ppo-default", "ppo"), ("qmix-default", "qmix"), ("dqn-learned", "dqn")]:
+        cfg = train_config(by_label[label], tmp_path / "run")
+        assert (cfg.algo, cfg.timesteps, cfg.seed, cfg.threads) == (algo, 400, 1, 1)
+    assert train_config(by_label["qmix-default"], tmp_path).lr == 0.001
 
 
 def test_gpu_request_only_for_cells_that_ask(tmp_path: Path) -> None:

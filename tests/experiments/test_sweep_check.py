@@ -163,6 +163,16 @@ def test_a_family_dqn_without_a_team_size_is_refused(tmp_path: Path) -> None:
         check_sweep(load_sweep(_file(tmp_path, text=text)))
 
 
+def test_a_benchmarl_learner_on_another_network_is_refused(tmp_path: Path) -> None:
+    pytest.importorskip("benchmarl")
+    text = BASE.format(policy="{policy: learned, algo: mappo, train: {net: cnn}}", episodes=2)
+    with pytest.raises(SweepError) as info:
+        check_sweep(load_sweep(_file(tmp_path, text=text)))
+    assert "policies[0].train: paper/large_var_k4: net cnn: --algo mappo trains an mlp" in str(
+        info.value
+    )
+
+
 def test_cuda_without_a_gpu_is_refused(tmp_path: Path) -> None:
     torch = pytest.importorskip("torch")
     if torch.cuda.is_available():

@@ -256,3 +256,49 @@ def test_run_sweep_stops_its_backend_after_a_failure_on_one_worker_by_default(
         run_sweep(sweep, tmp_path / "run", log=None)
     assert seen == {"backend": "local", "workers": 1, "closed": True}
     assert not list((tmp_path / "run" / CELLS).glob(".tmp-*"))
+
+
+@pytest.mark.slow
+def test_every_learner_trains_in_its_cell_and_resume_keeps_it(tmp_path: Path) -> None:
+    """``{policy: learned, algo: ..., train: {...}}`` cells train their learner, evaluate its
+    model as ``--policy learned`` does, aggregate beside the DQN's, and are never recomputed."""
+    algos = ["ppo", "maskable_ppo"]
+    for algo, module in [("mappo", "benchmarl"), ("vdn", "benchmarl")]:
+        try:
+            __import__(module)
+        except ImportError:
+            continue
+        algos.append(algo)
+    learned = "".join(
+        f"  - {{policy: learned, algo: {a}, train: {{timesteps: 300, n_envs: 1, eval_every: 0}}}}\n"
+        for a in algos
+    )
+    text = (
+        "name: learners\nscenarios: [multi/k8_four_uavs]\nseeds: [0]\npolicies:\n  - greedy\n"
+        "  - {policy: dqn, train: {timesteps: 300, n_envs: 1, eval_every: 0}}\n"
+        f"{learned}evaluate: {{episodes: 2, seed: 7}}\n"
+    )
+    sweep = _sweep(tmp_path, text)
+    out = tmp_path / "run"
+    first = run_sweep(sweep, out, workers=1, log=None)
+    assert first.complete and len(first.computed) == 2 + len(algos)
+    for algo in ["dqn", *algos]:
+        cell = out / CELLS / f"multi-k8_four_uavs__k4__{algo}-default__s0"
+        assert (cell / "model.zip").is_file() and (cell / "learning_curve.csv").is_file()
+        results = json.loads((cell / "results.json").read_text())
+        assert results["policy"] == algo and results["policy_info"]["model"] == "model.zip"
+        info = json.loads((cell / "train_info.json").read_text())
+        assert info["config"]["algo"] == algo and info["timesteps"] >= 300
+        assert json.loads((cell / "cell.json").read_text())["train_wall_s"] > 0
+    rows = read_table(out / "table.csv", drop_wall=True)
+    assert [r["policy"] for r in rows] == [
+        "greedy",
+        "dqn-default",
+        *(f"{a}-default" for a in algos),
+    ]
+    summary = (out / "summary.md").read_text()
+    for algo in algos:
+        assert f"| multi/k8_four_uavs | 4 | {algo}-default | 1 |" in summary
+    before = _mtimes(out)
+    again = run_sweep(sweep, out, workers=1, log=None)
+    assert again.computed == [] and _mtimes(out) == before

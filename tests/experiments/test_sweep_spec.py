@@ -70,8 +70,53 @@ def test_good_sweep_loads(tmp_path: Path) -> None:
         ),
         (
             ("[greedy, random]", "[{policy: greedy, train: {episodes: 3}}]"),
-            "policies[0].train: only a dqn policy is trained",
+            "policies[0].train: only a dqn or learned policy is trained",
         ),
+        (
+            ("[greedy, random]", "[{policy: learned, train: {timesteps: 99}}]"),
+            "policies[0].algo: a trained learned policy needs one of dqn, ppo, maskable_ppo",
+        ),
+        (
+            ("[greedy, random]", "[{policy: learned, algo: a2c, train: {}}]"),
+            "policies[0].algo: unknown learner 'a2c'",
+        ),
+        (
+            ("[greedy, random]", "[{policy: learned, algo: 3, train: {}}]"),
+            "policies[0].algo: unknown learner 3",
+        ),
+        (
+            ("[greedy, random]", "[{policy: dqn, algo: ppo, train: {}}]"),
+            "policies[0].algo: only a trained learned policy names its learner",
+        ),
+        (
+            ("[greedy, random]", "[{policy: learned, algo: ppo, options: {model: m.zip}}]"),
+            "policies[0].algo: only a trained learned policy names its learner",
+        ),
+        (
+            ("[greedy, random]", "[{policy: dqn, train: {algo: ppo}}]"),
+            "policies[0].train.algo: name the learner beside the policy",
+        ),
+        (
+            ("[greedy, random]", "[{policy: learned, algo: ppo, train: {lr: 0.01}}]"),
+            "policies[0].train.lr: not a setting of the learner ppo",
+        ),
+        (
+            ("[greedy, random]", "[{policy: dqn, train: {ppo_epochs: 2}}]"),
+            "policies[0].train.ppo_epochs: not a setting of the learner dqn",
+        ),
+        (
+            ("[greedy, random]", "[{policy: learned, algo: ppo, train: {ppo_lr: -1}}]"),
+            "policies[0].train: ppo_lr: expected a finite number > 0",
+        ),
+        (
+            ("[greedy, random]", "[{policy: learned, algo: ppo, train: {preset: generalist}}]"),
+            "policies[0].train: demo_episodes: learning from demonstrations is for --algo dqn",
+        ),
+        (
+            ("[greedy, random]", "[{policy: learned, algo: ppo, train: {}, options: {model: x}}]"),
+            "policies[0].options.model: not an option a learned cell takes",
+        ),
+        (("[greedy, random]", "[{policy: learned}]"), "policies[0]: a learned policy needs train"),
         (
             ("[greedy, random]", "[{policy: lookahead, options: {depth: 2}}]"),
             "policies[0].options: lookahead: unknown option 'depth'",
@@ -133,3 +178,21 @@ def test_paper_sweep_has_the_paper_policies() -> None:
     assert by["dqn-paper"].train == {"preset": "paper"}
     assert by["dqn-rnn"].train is not None and by["dqn-rnn"].train["net"] == "rnn"
     assert by["dqn-rnn"].scenarios == ("paper/mobile_k4", "paper/mobile_k8")
+
+
+@pytest.mark.parametrize(
+    ("algo", "module", "extra"),
+    [
+        ("mappo", "benchmarl", 'BenchMARL: pip install "uavmulti[marl]"'),
+        ("maskable_ppo", "sb3_contrib", 'sb3-contrib: pip install "uavmulti[maskable]"'),
+    ],
+)
+def test_a_learner_whose_extra_is_missing_is_refused_in_one_line(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, algo: str, module: str, extra: str
+) -> None:
+    monkeypatch.setitem(__import__("sys").modules, module, None)  # hidden, installed or not
+    text = GOOD.replace("[greedy, random]", f"[{{policy: learned, algo: {algo}, train: {{}}}}]")
+    path = _write(tmp_path, text)
+    with pytest.raises(SweepError) as info:
+        load_sweep(path)
+    assert str(info.value) == f"{path}: policies[0].algo {algo} needs {extra}"

@@ -8,7 +8,8 @@ file: scenarios, then team sizes, then policies, then seeds.
 
 Evaluation seeds: the cell with seed s evaluates episodes ``evaluate.seed + s × episodes + i``
 (i = 0..episodes−1), so every policy of one seed meets the same user draws, and the seeds of a
-sweep meet disjoint ones. A trained DQN is trained with seed s.
+sweep meet disjoint ones. A trained policy (a DQN, or ``policy: learned`` with its ``algo``,
+which the cell's ``train`` carries) is trained with seed s.
 
 :func:`run_cell` works in a temporary folder and returns the cell's files as bytes
 (``results.json``, ``results.episodes.jsonl``, ``cell.json``, and for a trained policy
@@ -19,7 +20,7 @@ so a cell's memory does not grow with its trajectories: up to
 :data:`~uavmulti.analysis.results.INLINE_EPISODES` episodes ``results.json`` is format 1 (the
 per-episode lists inside, the same bytes as before streaming), beyond it format 2 (the
 episodes only in the lines file; read with :func:`uavmulti.analysis.results.load_results`). It runs torch on one thread, and trains and evaluates a
-DQN on the CPU unless ``train: {device: ...}`` or ``options: {device: ...}`` says otherwise.
+model on the CPU unless ``train: {device: ...}`` or ``options: {device: ...}`` says otherwise.
 """
 
 from __future__ import annotations
@@ -34,7 +35,7 @@ from typing import TYPE_CHECKING, Any
 
 from .. import __version__
 from ..io import to_jsonable
-from .spec import Sweep, id_part
+from .spec import TRAINED_POLICIES, Sweep, id_part
 
 if TYPE_CHECKING:
     from ..rl.config import TrainConfig
@@ -137,7 +138,8 @@ def cell_json(cell: Cell, train_wall_s: float | None, eval_wall_s: float) -> dic
 
 
 def train_config(cell: Cell, folder: Path) -> TrainConfig:
-    """The training configuration of the cell's DQN (trained into ``folder``)."""
+    """The training configuration of the cell's model (trained into ``folder``; the learner is
+    ``train``'s ``algo``, the DQN without one)."""
     from ..rl.config import preset
 
     assert cell.train is not None
@@ -158,7 +160,7 @@ def train_config(cell: Cell, folder: Path) -> TrainConfig:
 
 
 def _train(cell: Cell, folder: Path) -> tuple[Path, float, dict[str, Any]]:
-    """Train the cell's DQN into ``folder``: the model, the wall time and the scenario overrides
+    """Train the cell's model into ``folder``: the model, the wall time and the scenario overrides
     the model was trained with (``obs``, ``overrides``: its evaluation needs the same)."""
     from ..rl.config import scenario_overrides
     from ..rl.train import train_run
@@ -186,7 +188,7 @@ def run_cell(cell: Cell, workdir: str | None = None) -> dict[str, bytes]:
         ExitStack() as stack,
     ):
         run = Path(tmp) / "run"
-        if cell.policy == "dqn":
+        if cell.policy in TRAINED_POLICIES:
             from ..rl.device import torch_threads
 
             stack.enter_context(torch_threads(1))  # results bit for bit need a fixed count

@@ -10,8 +10,10 @@ cells it expands to, each failure one line naming the file and the field
   :func:`uavmulti.rl.precheck.check_config` (the check ``uavmulti train`` makes: finite
   learning rates, a family's team size, ``device: cuda`` without a GPU, a replay buffer larger
   than this machine's memory);
-- DQN models (``options: {model: ...}``): the file is read as the cell would (a file that is not
-  a model is refused) and checked against every scenario and team size it meets; its device;
+- models (``options: {model: ...}`` of a ``dqn`` or ``learned`` policy): the file is read as the
+  cell would (a file that is not a model is refused) and checked against every scenario and
+  team size it meets; its device; a BenchMARL learner's configuration
+  (:func:`uavmulti.rl.marl.check_marl_config`: an mlp network only);
 - the size of the evaluation: one episode of the random policy per scenario and team size gives
   the bytes of an episode's line in ``results.episodes.jsonl`` and a time per episode; the
   estimate (about so many bytes on disk, at least so much time: a policy adds its own time,
@@ -30,11 +32,13 @@ from ..analysis.evaluation import _record_line, episode_record, run_episode
 from ..envs.coverage import CoverageParallelEnv
 from ..policies import make_policy
 from ..rl.device import resolve_device
+from ..rl.learners import MARL_ALGOS
+from ..rl.marl import check_marl_config
 from ..rl.precheck import check_config
 from ..scenario import load_scenario
 from ..scenario.limits import _fmt_bytes
 from .cells import Cell, expand, train_config
-from .spec import MAX_NAME, Sweep, SweepError
+from .spec import MAX_NAME, TRAINED_POLICIES, Sweep, SweepError
 
 __all__ = ["FIGURE_SUFFIXES", "MAX_EPISODE_BYTES", "check_sweep"]
 
@@ -89,7 +93,7 @@ def _check_policies(sweep: Sweep, cells: list[Cell]) -> None:
     for c in cells:
         key = (c.scenario, c.n_uavs_given, c.label)
         where = _where(sweep, c)
-        if c.policy == "dqn" and "device" in c.options:
+        if c.policy in TRAINED_POLICIES and "device" in c.options:
             try:
                 resolve_device(c.options["device"], "device")
             except ValueError as exc:
@@ -97,13 +101,15 @@ def _check_policies(sweep: Sweep, cells: list[Cell]) -> None:
         if c.train is not None and key not in trained:
             trained.add(key)
             try:
-                check_config(train_config(c, Path("unused")))
+                cfg = check_config(train_config(c, Path("unused")))
+                if cfg.algo in MARL_ALGOS:
+                    check_marl_config(cfg)
             except (ValueError, TypeError) as exc:
                 raise SweepError(f"{where}.train: {c.scenario_name}: {exc}") from None
-        elif c.train is None and c.policy == "dqn":
+        elif c.train is None and c.policy in TRAINED_POLICIES:
             try:
                 if c.label not in models:
-                    models[c.label] = make_policy("dqn", **c.options)
+                    models[c.label] = make_policy(c.policy, **c.options)
                 policy = models[c.label]
                 scn = load_scenario(c.scenario)
                 env = CoverageParallelEnv(scn, n_uavs=c.n_uavs_given, **policy.env_overrides(scn))

@@ -12,20 +12,25 @@
       - {policy: dqn, train: {preset: default, episodes: 200}}   # any training option
       - {policy: lookahead, options: {horizon: 2}}              # policy options
       - {policy: dqn, label: dqn-rnn, train: {net: rnn}, scenarios: [paper/mobile_k4]}
+      - {policy: learned, algo: mappo, train: {timesteps: 50000}}   # any learner
     evaluate: {episodes: 50, seed: 1000}                # gap: true adds the oracle's gap
 
 A policy entry is a name or a mapping: ``policy`` (a registered policy), ``label`` (its name in
-cell ids and tables; default: the policy's name, ``dqn-<preset>`` for a trained DQN, with
-``-<net>`` when ``train.net`` is given), ``options`` (keyword options of the policy),
-``train`` (a DQN trained in each cell: any :class:`~uavmulti.rl.config.TrainConfig` field
-but the ones the sweep sets itself, :data:`SWEEP_SET`; ``preset`` picks the preset) and
-``scenarios`` (only these of the sweep's scenarios). A path to a scenario file is read
-relative to the sweep file's folder first.
+cell ids and tables; default: the policy's name, ``<algo>-<preset>`` for a trained policy,
+``dqn-<preset>`` for a trained DQN, with ``-<net>`` when ``train.net`` is given), ``options``
+(keyword options of the policy), ``train`` (a model trained in each cell: any
+:class:`~uavmulti.rl.config.TrainConfig` field the learner reads but the ones the sweep sets
+itself, :data:`SWEEP_SET`, and ``algo``; ``preset`` picks the preset), ``algo`` (with
+``policy: learned`` and ``train``: the learner, one of :data:`uavmulti.rl.learners.ALGOS`;
+``policy: dqn`` trains the DQN) and ``scenarios`` (only these of the sweep's scenarios). A
+trained policy is evaluated as ``uavmulti evaluate --policy learned`` (``dqn`` for a DQN) runs
+its model. A path to a scenario file is read relative to the sweep file's folder first.
 
 :func:`load_sweep` reads the file with :mod:`uavmulti.scenario.yamlfile` and raises
 :class:`SweepError` (a ValueError) with one line naming the file and the field: an unknown
 field or policy, empty or repeated seeds, a scenario that does not exist, a bad episode count,
-a training option a DQN cannot take. :func:`.check.check_sweep` then checks the cells the
+an unknown learner or one whose extra is not installed, a training option the learner does not
+take or cannot take with that value. :func:`.check.check_sweep` then checks the cells the
 file gives (ids, training configurations, models, the size of the evaluation) before any runs.
 """
 
@@ -42,6 +47,7 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError
 from ..envs.coverage import CoverageParallelEnv
 from ..policies import POLICIES, make_policy, policy_names
 from ..rl.config import TrainConfig, preset
+from ..rl.learners import ALGOS, check_algo, unused_fields
 from ..scenario import load_scenario
 from ..scenario.errors import validation_message
 from ..scenario.yamlfile import read_yaml_file
@@ -49,6 +55,7 @@ from ..scenario.yamlfile import read_yaml_file
 __all__ = [
     "MAX_NAME",
     "SWEEP_SET",
+    "TRAINED_POLICIES",
     "PolicySpec",
     "ScenarioSpec",
     "Sweep",
@@ -74,7 +81,9 @@ SWEEP_SET = frozenset(
     }
 )
 _LABEL = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.-]*$")
-#: Options of a ``dqn`` policy a sweep may give (``model`` only when it does not train).
+#: The policies that run a model: trained in the cell (``train``) or read from ``options.model``.
+TRAINED_POLICIES = ("dqn", "learned")
+#: Options of such a policy a sweep may give (``model`` only when it does not train).
 _DQN_OPTIONS = ("model", "deterministic", "allow_other_scenario", "device")
 
 
@@ -93,6 +102,7 @@ Seed = Annotated[int, Field(ge=0)]
 class PolicyEntry(_Model):
     policy: str
     label: str | None = None
+    algo: Any = None  # checked by the learners' own check (one line naming ``algo``)
     options: dict[str, Any] = {}
     train: dict[str, Any] | None = None
     scenarios: list[str] | None = None
@@ -190,30 +200,62 @@ def _scenario(given: str, i: int, src: str, base: Path) -> ScenarioSpec:
     return ScenarioSpec(given=given, source=source, name=scn.name, default_uavs=k)
 
 
-def _check_train(train: dict[str, Any], where: str, scenario: str) -> None:
-    known = {f.name for f in fields(TrainConfig)} - SWEEP_SET
+def _check_train(train: dict[str, Any], where: str, scenario: str, algo: str) -> None:
+    """``train`` of an entry whose learner is ``algo``: known fields the learner reads, values
+    the configuration accepts."""
+    unused = set(unused_fields(algo))
+    known = {f.name for f in fields(TrainConfig)} - SWEEP_SET - {"algo"} - unused
     for key in train:
+        if key == "algo":
+            raise SweepError(
+                f"{where}.algo: name the learner beside the policy "
+                "({policy: learned, algo: ..., train: {...}})"
+            )
+        if key in unused:
+            raise SweepError(f"{where}.{key}: not a setting of the learner {algo}")
         if key not in known:
             why = "set by the sweep" if key in SWEEP_SET else "unknown training option"
             raise SweepError(f"{where}.{key}: {why} (allowed: {', '.join(sorted(known))})")
     rest = {k: v for k, v in train.items() if k != "preset"}
     try:
-        preset(str(train.get("preset", "default")), scenario=scenario, **rest)
+        preset(str(train.get("preset", "default")), scenario=scenario, algo=algo, **rest)
     except (ValueError, TypeError) as exc:
         raise SweepError(f"{where}: {exc}") from None
 
 
-def _check_options(entry: PolicyEntry, where: str) -> None:
+def _learner(entry: PolicyEntry, where: str) -> str | None:
+    """The learner an entry trains (None: it trains nothing), checked: installed, and named
+    where it belongs (``algo`` with ``policy: learned`` and ``train`` only)."""
+    if entry.algo is not None and (entry.policy != "learned" or entry.train is None):
+        raise SweepError(
+            f"{where}.algo: only a trained learned policy names its learner "
+            "({policy: learned, algo: ..., train: {...}}; a model file says its own)"
+        )
+    if entry.train is None:
+        return None
+    if entry.policy not in TRAINED_POLICIES:
+        raise SweepError(f"{where}.train: only a dqn or learned policy is trained")
     if entry.policy == "dqn":
+        return "dqn"
+    if entry.algo is None:
+        raise SweepError(f"{where}.algo: a trained learned policy needs one of {', '.join(ALGOS)}")
+    try:
+        return check_algo(entry.algo, f"{where}.algo")
+    except ValueError as exc:
+        raise SweepError(str(exc)) from None
+
+
+def _check_options(entry: PolicyEntry, where: str) -> None:
+    if entry.policy in TRAINED_POLICIES:
         for key in entry.options:
             if key not in _DQN_OPTIONS or (key == "model" and entry.train is not None):
                 raise SweepError(
-                    f"{where}.options.{key}: not an option a dqn cell takes "
+                    f"{where}.options.{key}: not an option a {entry.policy} cell takes "
                     f"({', '.join(o for o in _DQN_OPTIONS if o != 'model' or entry.train is None)})"
                 )
         if entry.train is None and "model" not in entry.options:
             raise SweepError(
-                f"{where}: a dqn policy needs train: {{...}} or options: {{model: FILE}}"
+                f"{where}: a {entry.policy} policy needs train: {{...}} or options: {{model: FILE}}"
             )
         return
     try:
@@ -253,12 +295,11 @@ def _policy(
     known = policy_names()
     if entry.policy not in known:
         raise SweepError(f"{where}: unknown policy {entry.policy!r} (known: {', '.join(known)})")
-    if entry.train is not None:
-        if entry.policy != "dqn":
-            raise SweepError(f"{where}.train: only a dqn policy is trained")
-        _check_train(entry.train, f"{where}.train", scenarios[0])
+    algo = _learner(entry, where)
+    if entry.train is not None and algo is not None:
+        _check_train(entry.train, f"{where}.train", scenarios[0], algo)
     _check_options(entry, where)
-    if entry.policy == "dqn":
+    if entry.policy in TRAINED_POLICIES:
         entry = _model_path(entry, where, base)
     if entry.scenarios is not None:
         for j, s in enumerate(entry.scenarios):
@@ -270,7 +311,7 @@ def _policy(
     if label is None:
         label = entry.policy
         if entry.train is not None:
-            label = f"dqn-{entry.train.get('preset', 'default')}"
+            label = f"{algo}-{entry.train.get('preset', 'default')}"
             if "net" in entry.train:
                 label += f"-{entry.train['net']}"
     if not _LABEL.match(label):
@@ -279,9 +320,17 @@ def _policy(
         label=label,
         policy=entry.policy,
         options=dict(entry.options),
-        train=None if entry.train is None else dict(entry.train),
+        train=_cell_train(entry, algo),
         scenarios=None if entry.scenarios is None else tuple(entry.scenarios),
     )
+
+
+def _cell_train(entry: PolicyEntry, algo: str | None) -> dict[str, Any] | None:
+    """The training options a cell gets: ``train``, with the learner for ``policy: learned``
+    (a DQN's are as written, so the cells of older sweeps keep their definitions)."""
+    if entry.train is None:
+        return None
+    return {**entry.train, "algo": algo} if entry.policy == "learned" else dict(entry.train)
 
 
 def parse_sweep(data: Any, src: str, base: Path) -> Sweep:
