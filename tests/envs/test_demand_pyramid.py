@@ -28,10 +28,11 @@ from uavmulti.envs.demand_pyramid import (
     sparse_table,
 )
 from uavmulti.envs.observations import OBSERVATION_MODES
+from uavmulti.lattice import MOVES
 from uavmulti.scenario import bundled_families, bundled_scenarios, load_scenario
 
 MODE = "demand_pyramid"
-F = 1017
+F = 1033
 
 
 def with_mode(name: str):
@@ -48,6 +49,8 @@ def test_layout_and_reach():
     lay = pyramid_layout()
     assert max(v.stop for v in lay.values()) == F
     assert lay["pyramid_sum"] == slice(605, 705) and lay["team_rank"] == slice(1016, 1017)
+    assert lay["rank_bits"] == slice(1018, 1023) and lay["node_team"] == slice(1023, 1024)
+    assert lay["last_move"] == slice(1024, 1033)
     lo, hi = block_edges()
     # every level's blocks tile one run of nodes centred on the UAV's node
     assert (lo[:, 1:] == hi[:, :-1]).all() and (lo[:, 0] == -(hi[:, -1] - 1)).all()
@@ -154,6 +157,15 @@ def brute_vector(env: CoverageParallelEnv) -> np.ndarray:
         ]
         lower = sum(1 for j in range(i) if w.pos[j] == (px, py))
         out[i, lay["team_rank"].start] = min(lower, 4) / 4
+        if len(w.trajectory) > 1:
+            qx, qy = w.trajectory[-2][i]
+            move = MOVES.tolist().index([px - qx, py - qy])
+            out[i, lay["last_move"].start + move] = 1.0
+        if w.n_uavs > 1:
+            out[i, lay["rank_fine"].start] = min(lower, 31) / 31
+            for bit in range(5):
+                out[i, lay["rank_bits"].start + bit] = (min(lower, 31) >> bit) & 1
+            out[i, lay["node_team"].start] = min(others(i, px, py), 31) / 31
     return out
 
 
@@ -305,3 +317,36 @@ def test_family_with_drawn_lattices_keeps_one_space():
 def test_pettingzoo_parallel_api(name):
     env = CoverageParallelEnv(with_mode(name).replace(slots=12))
     parallel_api_test(env, num_cycles=14)
+
+
+def test_rank_tells_up_to_32_uavs_on_one_node_apart():
+    """34 UAVs started on one node: ``demand``'s rank (capped at 4) leaves 30 of them one
+    vector; the finer rank and its bits tell the first 32 apart (ranks 31, 32, 33 clip to 31)."""
+    scn = point_scenario(
+        [(1.0, (500.0, 500.0))],
+        users={"count": 20},
+        uavs={"count": 34, "start": "center", "slots": 3},
+        observation={"mode": MODE},
+    )
+    env = CoverageParallelEnv(scn)
+    obs, _ = env.reset(seed=0)
+    check(env, obs)
+    lay = pyramid_layout()
+    got = np.stack([obs[a] for a in env.agents])
+    ranks = np.minimum(np.arange(34), 31)
+    bits = got[:, lay["rank_bits"]].astype(np.int64)
+    assert (bits @ (1 << np.arange(5)) == ranks).all()
+    np.testing.assert_array_equal(got[:, lay["rank_fine"].start], (ranks / 31).astype(np.float32))
+    assert (got[:, lay["node_team"].start] == 1.0).all()  # 33 others, clipped at 31
+    assert len({row.tobytes() for row in got}) == 32
+    assert len({row.tobytes() for row in got[:, : lay["team_rank"].stop]}) == 5
+    assert not got[:, lay["last_move"]].any()  # no move before the first slot
+    # one slot in which UAVs 0-9 move east and the others stay: two nodes, ranks from 0 on each
+    obs, *_ = env.step({a: (3 if i < 10 else 0) for i, a in enumerate(env.agents)})
+    check(env, obs)
+    got = np.stack([obs[a] for a in env.agents])
+    ranks = np.concatenate([np.arange(10), np.minimum(np.arange(24), 31)])
+    np.testing.assert_array_equal(got[:, lay["rank_fine"].start], (ranks / 31).astype(np.float32))
+    moves = got[:, lay["last_move"]]
+    assert (moves.sum(axis=1) == 1).all()
+    assert (moves[:10, 3] == 1).all() and (moves[10:, 0] == 1).all()  # E, then stay

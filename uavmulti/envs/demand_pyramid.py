@@ -30,7 +30,7 @@ Sums come from an integral image (``np.cumsum``) of the clipped counts, maxima f
 table (``max`` over 2^a × 2^b squares), both O(1) per block and built once per change of the
 counts.
 
-**Layout** (a flat float32 ``Box`` of F = 1017 floats, whatever the scenario):
+**Layout** (a flat float32 ``Box`` of F = 1033 floats, whatever the scenario):
 
 ==========  ===================================================================  ========
 index       content                                                              range
@@ -50,7 +50,20 @@ index       content                                                             
             ``min(d, 120) / 120``
 1013–1015   altitude scalars (``demand``'s; 0 without altitude levels)           [0, 10]
 1016        rank at the node: lower-indexed UAVs on this UAV's node, ``min(r, 4)/4``  [0, 1]
+1017        the same rank finer: ``min(r, RANK_CAP)/RANK_CAP`` (``RANK_CAP = 31``)   [0, 1]
+1018–1022   bits 0–4 of ``min(r, RANK_CAP)``                                     {0, 1}
+1023        OTHER UAVs on this UAV's node, ``min(c, RANK_CAP)/RANK_CAP``           [0, 1]
+1024–1032   last move: 1 at the action (``lattice.ACTION_NAMES`` order) whose     {0, 1}
+            displacement took the UAV from its previous hover point to this one
+            (``stay`` also for a refused move or a climb); all 0 before the first slot
 ==========  ===================================================================  ========
+
+The rank tells UAVs on one node apart: under one shared network, UAVs that see the same vector
+take the same action and stay together for good. ``demand``'s rank stops at 4, so of 32 UAVs
+started on one node 28 would see one vector; the finer rank and its bits tell up to 32 apart
+(the family's largest team), and the node count says how many share the node. The last move
+lets a network keep its way: without it a UAV between two places it rates alike can go back
+and forth between two nodes for the rest of its battery.
 
 :func:`pyramid_layout` gives the ranges by name. There is no x / L: a position as a fraction of
 the side means another place on every lattice; the edge distances are counted in nodes (50 m on
@@ -78,6 +91,7 @@ from typing import ClassVar
 import numpy as np
 from gymnasium import spaces
 
+from ..lattice import MOVES, N_ACTIONS
 from ..sim.state import WorldState
 from .demand import (
     ALTITUDE_SCALARS,
@@ -100,6 +114,10 @@ FACTOR = 3
 GRID = 5
 #: Teammates per pyramid block are clipped at this count.
 TEAM_BLOCK_CAP = 8
+#: The finer rank at the node and the node's teammate count are clipped at this count.
+RANK_CAP = 31
+#: Bits of the clipped rank.
+RANK_BITS = 5
 #: The edge distances are ``min(d, EDGE) / EDGE`` in nodes.
 EDGE = 120
 PYRAMID_SCALARS = (
@@ -137,6 +155,10 @@ def pyramid_layout() -> dict[str, slice]:
         ("scalars", len(PYRAMID_SCALARS)),
         ("altitude_scalars", len(ALTITUDE_SCALARS)),
         ("team_rank", 1),
+        ("rank_fine", 1),
+        ("rank_bits", RANK_BITS),
+        ("node_team", 1),
+        ("last_move", N_ACTIONS),
     ]
     out, i = {}, 0
     for name, size in sizes:
@@ -252,7 +274,7 @@ def block_queries(
 
 
 class DemandPyramidObservation(DemandObservation):
-    """The ``demand_pyramid`` mode (module docstring): ``Box(0, high, (1017,), float32)`` on
+    """The ``demand_pyramid`` mode (module docstring): ``Box(0, high, (1033,), float32)`` on
     every scenario. Reuses :class:`~uavmulti.envs.demand.DemandObservation`'s demand maps,
     teammates' claims, visited nodes and altitude parts; builds its own vector."""
 
@@ -336,6 +358,10 @@ class DemandPyramidObservation(DemandObservation):
         edges[:, 0::2] = pos
         edges[:, 1::2] = n - pos
         out[:, s0 + 4 : s0 + 8] = np.minimum(edges, EDGE) / EDGE
+        if len(state.trajectory) > 1:
+            step = pos - np.array(state.trajectory[-2], dtype=np.int64).reshape(k, 2)
+            a = lay["last_move"][0]
+            out[np.arange(k), a + _MOVE_CODE[(step[:, 0] + 2) * 5 + step[:, 1] + 2]] = 1.0
         if k > 1:
             if self.exclude_teammates:
                 self._claims(out, state, counts)
@@ -370,8 +396,14 @@ class DemandPyramidObservation(DemandObservation):
         out[:, a:b] = np.minimum(both[:, :side2], TEAM_CAP)
         a = lay["pyramid_team"][0]
         out[:, a : a + p] = np.minimum(both[:, side2:], TEAM_BLOCK_CAP)
-        lower = ((code == n * (2 * n + 2)) & _below(k)).sum(axis=1)  # same node, lower index
+        same = code == n * (2 * n + 2)  # (K, K): j on i's node (j = i included)
+        lower = (same & _below(k)).sum(axis=1)  # same node, lower index
         out[:, lay["team_rank"][0]] = np.minimum(lower, TEAM_CAP) / TEAM_CAP
+        fine = np.minimum(lower, RANK_CAP)
+        out[:, lay["rank_fine"][0]] = fine / RANK_CAP
+        a, b = lay["rank_bits"]
+        out[:, a:b] = (fine[:, None] >> np.arange(RANK_BITS)) & 1
+        out[:, lay["node_team"][0]] = np.minimum(same.sum(axis=1) - 1, RANK_CAP) / RANK_CAP
 
 
 @functools.lru_cache(maxsize=8)
@@ -398,6 +430,12 @@ def _below(k: int) -> np.ndarray:
     return out
 
 
+#: A displacement (dx, dy) ∈ {−2..2}² of one slot, as ``(dx + 2)·5 + dy + 2``, -> its action.
+_MOVE_CODE = np.zeros(25, dtype=np.int64)
+_MOVE_CODE[(MOVES[:, 0] + 2) * 5 + MOVES[:, 1] + 2] = np.arange(len(MOVES))
+_MOVE_CODE.setflags(write=False)
+
+
 #: A UAV's own node among its teammate counts: the middle of its window, then the middle block
 #: of every level (the pyramid entries follow the window's).
 _SELF = np.concatenate(
@@ -409,3 +447,4 @@ _SELF = np.concatenate(
 
 
 assert USER_CAP < 256  # the sparse table holds clipped counts as uint8
+assert 2**RANK_BITS > RANK_CAP  # the bits hold the clipped rank

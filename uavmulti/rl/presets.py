@@ -94,9 +94,10 @@ MULTI_UAV_DEFAULTS: dict[str, Any] = {"batch_size": 128, "n_steps": 3}
 #: scale). Its budgets are those of worlds of thousands of users and tens of UAVs on a 2-core
 #: CPU in about an hour and 4 GB: demonstrations counted in transitions (8,000 per team size and
 #: round; a 32-UAV episode of 150 slots holds 4,800, and a row of ``demand_pyramid`` is 4 kB),
-#: 10,000 pre-training steps per round, 1,000,000 DQN transitions, a replay buffer of 100,000,
-#: fewer and shorter probes, and the evaluation after training (20 episodes) beside the
-#: coordinated planner.
+#: 10,000 pre-training steps per round and three DAgger rounds (the network's own states, where
+#: a team started on one node must learn to split), 1,000,000 DQN transitions, a replay buffer
+#: of 100,000, fewer and shorter probes, and the evaluation after training (20 episodes) beside
+#: the coordinated planner.
 VARYING_LATTICE: dict[str, dict[str, Any]] = {
     "generalist": {
         "obs": "demand_pyramid",
@@ -104,6 +105,7 @@ VARYING_LATTICE: dict[str, dict[str, Any]] = {
         "demo_episodes": 60,
         "demo_transitions": 8_000,
         "pretrain_steps": 10_000,
+        "dagger_rounds": 3,
         "timesteps": 1_000_000,
         "buffer_size": 100_000,
         "eval_every": 50_000,
