@@ -29,7 +29,7 @@ and ``γ^k`` (0 where the episode ended within the n slots).
 Collection is deterministic: the same arguments give the same arrays (a run keeps them in its
 folder for a resume, :mod:`uavmulti.rl.demo_store`). Memory: ``M × F × 4`` bytes for M
 transitions of F floats (the demand observation: 733 floats, ≈ 2.9 kB a transition;
-``demand_pyramid``: 1,017 floats, ≈ 4.1 kB).
+``demand_pyramid``: 1,033 floats, ≈ 4.1 kB).
 """
 
 from __future__ import annotations
