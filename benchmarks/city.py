@@ -4,7 +4,8 @@ Every policy plays the same E episodes of every world (seeds ``--seed`` .. ``--s
 the default first seed, 920 000, is used by no other benchmark or test), through
 :func:`uavmulti.analysis.evaluation.evaluate`. It writes one Markdown table per run: mean
 distinct users ± 95 % CI (Student t over the episodes), the ratio of each policy to
-``lookahead`` h = 2 and to ``greedy-seq`` in mean users, and CPU milliseconds per UAV decision
+``lookahead`` h = 2, to ``greedy-seq`` and (when it is run) to ``coordinated`` in mean users,
+and CPU milliseconds per UAV decision
 (``time.process_time`` of the whole evaluation divided by episodes · slots · UAVs: on a shared
 machine the wall clock measures the other jobs). ``--model`` adds ``dqn`` with that model; a
 model that cannot run a world says why in one line and that row is left out. ``--oracle`` adds
@@ -12,6 +13,8 @@ the oracle's plan (``--policy oracle``, with ``--oracle-time-limit`` seconds per
 per episode on these worlds, so it is off by default) and a ``× oracle`` column. No asserts: it
 measures.
 
+``--allow-other-scenario`` lets the model run on worlds outside the family it was trained on
+(the paper's six 1 km scenarios for a city model; otherwise those rows are left out).
 ``--held-out`` plays, instead of the bundled worlds, worlds drawn from ``families/city`` with
 family seeds from 930 000 (no training run, probe or evaluation draws them: training resets its
 copies with small seeds and continues their generators, probes start at 10 000, evaluations at 0
@@ -23,6 +26,7 @@ every cluster moving; 32 UAVs. Default 20 episodes each.
     python benchmarks/city.py --episodes 1 --worlds city/corners_4km_k8 --policies coordinated
     python benchmarks/city.py --paper     # the paper's six 1 km scenarios instead (coordinated vs lookahead)
     python benchmarks/city.py --held-out --model runs/city/model.zip   # drawn worlds, 20 episodes
+    python benchmarks/city.py --paper --model runs/city/model.zip --allow-other-scenario
 
 The table goes to ``--out`` (default ``benchmarks/measured/city/city.md``, or ``paper.md`` with
 ``--paper``) and the figures beside it as JSON (atomic writes).
@@ -91,6 +95,11 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     )
     p.add_argument("--policies", default=",".join(POLICIES), help="comma-separated policies")
     p.add_argument("--model", default=None, help="also evaluate dqn with this model")
+    p.add_argument(
+        "--allow-other-scenario",
+        action="store_true",
+        help="run the model on worlds outside its family too (the paper's six for a city model)",
+    )
     p.add_argument("--out", default=None, help="the Markdown table (JSON beside it)")
     args = p.parse_args(argv)
     if args.episodes is None:
@@ -133,7 +142,7 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
 def run_one(world: str, policy: str, args: argparse.Namespace) -> dict[str, Any] | None:
     kwargs: dict[str, Any] = {}
     if policy == "dqn":
-        kwargs = {"model": args.model}
+        kwargs = {"model": args.model, "allow_other_scenario": args.allow_other_scenario}
     elif policy == "oracle" and args.oracle_time_limit is not None:
         kwargs = {"time_limit": args.oracle_time_limit}
     scenario = args.scenarios.get(world, world)
@@ -166,12 +175,14 @@ def _num(x: float | None, digits: int = 1) -> str:
 
 def table(rows: list[dict[str, Any]]) -> str:
     ref = {(r["world"], r["policy"]): r["users"] for r in rows}
+    coord = any(r["policy"] == "coordinated" for r in rows)
     oracle = any(r["policy"] == "oracle" for r in rows)
     head = "| world | K | N | policy | users ± 95 % CI | × lookahead | × greedy-seq |"
+    head += " × coordinated |" if coord else ""
     head += " × oracle |" if oracle else ""
     lines = [
         head + " ms / UAV decision |",
-        "|---|---:|---:|---|---:|---:|---:|" + "---:|" * (1 + oracle),
+        "|---|---:|---:|---|---:|---:|---:|" + "---:|" * (1 + coord + oracle),
     ]
     for r in rows:
         la, gs = ref.get((r["world"], "lookahead")), ref.get((r["world"], "greedy-seq"))
@@ -181,6 +192,9 @@ def table(rows: list[dict[str, Any]]) -> str:
             f"{_num(r['users'] / la if la else math.nan, 3)} | "
             f"{_num(r['users'] / gs if gs else math.nan, 3)} |"
         )
+        if coord:
+            co = ref.get((r["world"], "coordinated"))
+            line += f" {_num(r['users'] / co if co else math.nan, 3)} |"
         if oracle:
             orc = ref.get((r["world"], "oracle"))
             line += f" {_num(r['users'] / orc if orc else math.nan, 3)} |"
@@ -211,20 +225,24 @@ def _ratios(rows: list[dict[str, Any]], pol: str, ref_pol: str, worlds: list[str
 
 
 def summary(rows: list[dict[str, Any]]) -> str:
-    """Each policy's mean ratio to lookahead (and to the oracle's plan) and its worst ratio to
-    greedy-seq over the worlds; the drawn worlds and the first six apart, and together."""
+    """Each policy's mean ratio to lookahead, its worst ratio to greedy-seq, its mean and worst
+    ratio to coordinated and its mean ratio to the oracle's plan (those that were run) over the
+    worlds; the drawn worlds and the first six apart, and together."""
     out = []
     worlds = list(dict.fromkeys(r["world"] for r in rows))
     for pol in dict.fromkeys(r["policy"] for r in rows):
         for label, group in _groups(worlds).items():
             la = _ratios(rows, pol, "lookahead", group)
             gs = _ratios(rows, pol, "greedy-seq", group)
+            co = _ratios(rows, pol, "coordinated", group)
             orc = _ratios(rows, pol, "oracle", group)
             parts = [f"{pol}{label}:"]
             if la:
                 parts.append(f"mean × lookahead {sum(la) / len(la):.3f} over {len(la)} worlds")
             if gs:
                 parts.append(f"worst × greedy-seq {min(gs):.3f}")
+            if co and pol != "coordinated":
+                parts.append(f"mean × coordinated {sum(co) / len(co):.3f} worst {min(co):.3f}")
             if orc:
                 parts.append(f"mean × oracle {sum(orc) / len(orc):.3f} over {len(orc)} worlds")
             out.append(" ".join(parts))

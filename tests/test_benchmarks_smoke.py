@@ -23,7 +23,12 @@ CASES: dict[str, tuple[list[str], list[str]]] = {
     "city.py": (
         ["--episodes", "1", "--worlds", "city/a2g_3km_k12", "--policies", "greedy-seq,coordinated"]
         + ["--out", "{tmp}/city.md"],
-        ["| city/a2g_3km_k12 | 12 | 800 | coordinated |", "coordinated: worst × greedy-seq"],
+        [
+            "| city/a2g_3km_k12 | 12 | 800 | coordinated |",
+            "× coordinated | ms / UAV decision |",
+            "coordinated: worst × greedy-seq",
+            "greedy-seq: worst × greedy-seq 1.000 mean × coordinated ",
+        ],
     ),
     "env_throughput.py": (
         ["--repeats", "1", "--steps", "200", "--mpe-steps", "50", "--greedy-episodes", "2"],
