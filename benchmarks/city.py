@@ -5,7 +5,9 @@ the default first seed, 920 000, is used by no other benchmark or test), through
 :func:`uavmulti.analysis.evaluation.evaluate`. It writes one Markdown table per run: mean
 distinct users ± 95 % CI (Student t over the episodes), the ratio of each policy to
 ``lookahead`` h = 2, to ``greedy-seq`` and (when it is run) to ``coordinated`` in mean users,
-and CPU milliseconds per UAV decision
+how the team moved (``points / slot``: the distinct hover points its UAVs stand on after a
+slot, on average; ``reversals``: the share of moves that undo the UAV's move before, such as N
+after S) and CPU milliseconds per UAV decision
 (``time.process_time`` of the whole evaluation divided by episodes · slots · UAVs: on a shared
 machine the wall clock measures the other jobs). ``--model`` adds ``dqn`` with that model; a
 model that cannot run a world says why in one line and that row is left out. ``--oracle`` adds
@@ -146,10 +148,16 @@ def run_one(world: str, policy: str, args: argparse.Namespace) -> dict[str, Any]
     elif policy == "oracle" and args.oracle_time_limit is not None:
         kwargs = {"time_limit": args.oracle_time_limit}
     scenario = args.scenarios.get(world, world)
+    moves: list[tuple[float, float]] = []
     t0 = time.process_time()
     try:
         res = evaluate(
-            scenario, policy, episodes=args.episodes, seed=args.seed, policy_kwargs=kwargs
+            scenario,
+            policy,
+            episodes=args.episodes,
+            seed=args.seed,
+            policy_kwargs=kwargs,
+            on_episode=lambda _, r: moves.append(how_it_moved(r.trajectory)),
         )
     except ValueError as exc:  # a model that does not fit the world: say so, go on
         print(f"  {world} {policy}: not run: {exc}", file=sys.stderr)
@@ -165,8 +173,24 @@ def run_one(world: str, policy: str, args: argparse.Namespace) -> dict[str, Any]
         "users": s["distinct_users_mean"],
         "users_ci95": s["distinct_users_ci95"],
         "ms_per_uav_decision": cpu / decisions * 1000.0,
+        "points_per_slot": sum(m[0] for m in moves) / len(moves),
+        "reversals": sum(m[1] for m in moves) / len(moves),
         "per_episode": res.get("per_episode", {}).get("distinct_users"),
     }
+
+
+def how_it_moved(trajectory: list[list[tuple[int, int]]]) -> tuple[float, float]:
+    """Of one episode's hover points (start, then each slot's, per UAV): the mean number of
+    distinct points the team stands on after each slot, and the share of UAV moves after the
+    first that undo the move before (a displacement the opposite of the previous one)."""
+    slots = trajectory[1:]
+    points = sum(len(set(p)) for p in slots) / max(len(slots), 1)
+    back = total = 0
+    for a, b, c in zip(trajectory, trajectory[1:], trajectory[2:], strict=False):
+        for (ax, ay), (bx, by), (cx, cy) in zip(a, b, c, strict=True):
+            total += 1
+            back += (cx - bx, cy - by) == (ax - bx, ay - by) != (0, 0)
+    return points, back / max(total, 1)
 
 
 def _num(x: float | None, digits: int = 1) -> str:
@@ -181,8 +205,8 @@ def table(rows: list[dict[str, Any]]) -> str:
     head += " × coordinated |" if coord else ""
     head += " × oracle |" if oracle else ""
     lines = [
-        head + " ms / UAV decision |",
-        "|---|---:|---:|---|---:|---:|---:|" + "---:|" * (1 + coord + oracle),
+        head + " points / slot | reversals | ms / UAV decision |",
+        "|---|---:|---:|---|---:|---:|---:|" + "---:|" * (3 + coord + oracle),
     ]
     for r in rows:
         la, gs = ref.get((r["world"], "lookahead")), ref.get((r["world"], "greedy-seq"))
@@ -198,7 +222,10 @@ def table(rows: list[dict[str, Any]]) -> str:
         if oracle:
             orc = ref.get((r["world"], "oracle"))
             line += f" {_num(r['users'] / orc if orc else math.nan, 3)} |"
-        lines.append(f"{line} {_num(r['ms_per_uav_decision'], 3)} |")
+        lines.append(
+            f"{line} {_num(r['points_per_slot'])} | {_num(r['reversals'], 3)} | "
+            f"{_num(r['ms_per_uav_decision'], 3)} |"
+        )
     return "\n".join(lines)
 
 

@@ -25,7 +25,7 @@ CASES: dict[str, tuple[list[str], list[str]]] = {
         + ["--out", "{tmp}/city.md"],
         [
             "| city/a2g_3km_k12 | 12 | 800 | coordinated |",
-            "× coordinated | ms / UAV decision |",
+            "× coordinated | points / slot | reversals | ms / UAV decision |",
             "coordinated: worst × greedy-seq",
             "greedy-seq: worst × greedy-seq 1.000 mean × coordinated ",
         ],
