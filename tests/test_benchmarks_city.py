@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-import importlib.util
+import runpy
 from pathlib import Path
 
 import pytest
@@ -10,15 +10,8 @@ import pytest
 BENCH = Path(__file__).resolve().parents[1] / "benchmarks" / "city.py"
 
 
-def _bench():
-    spec = importlib.util.spec_from_file_location("city_bench", BENCH)
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
-
-
 def test_how_it_moved_by_hand():
-    how = _bench().how_it_moved
+    how = runpy.run_path(str(BENCH))["how_it_moved"]
     # two UAVs from one node: uav_0 goes E, W (back), W; uav_1 goes N, N, stays
     traj = [
         [(4, 4), (4, 4)],
