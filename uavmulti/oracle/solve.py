@@ -28,7 +28,8 @@ The searches, cheapest first (each in its own module):
   (:mod:`uavmulti.oracle.branch_and_bound`), which proves the number of users and then the delay;
 * the time-expanded MILP, on tiny instances (:mod:`uavmulti.oracle.milp`);
 * last, where the plan is below the bound: the arrival LP bound (:mod:`uavmulti.oracle.lp_bound`),
-  which charges the travel (it changes the bound, never the plan).
+  which charges the travel (it changes the bound, never the plan); at scale, with static
+  coverage, that LP is solved by column generation (:mod:`uavmulti.oracle.colgen`).
 
 **At scale** (K × T × states ≥ :data:`AT_SCALE`, the city worlds) the searches above take
 minutes; :func:`solve_episode` then starts from the ``seeds`` plans it is given (the ``oracle``
@@ -53,6 +54,12 @@ a copy of the episode), and those are the numbers reported; a replay that disagr
 oracle's own scoring raises ``AssertionError``. ``optimal`` is True only where the replayed users
 equal the bound.
 
+**SINR coverage, batteries and no-fly zones** (``coverage.model: sinr``, ``uavs.energy``,
+``area.no_fly``): the searches above run on a relaxation of the episode (the interference-free
+disks, the episode cut to the last slot a battery can last, the zones open), whose bound is
+sound for the true one, and the plan reported is the relaxed plan (or one searched with the
+zones closed) replayed by the env's rules (:mod:`uavmulti.oracle.relaxed`).
+
 Timings and proved fractions: ``benchmarks/oracle_speed.py``.
 
 Determinism: every search is bounded by counted work, not by time: beam widths, local-search
@@ -66,7 +73,7 @@ wall-clock cap on top; results under such a cap depend on the machine and its lo
 
 from __future__ import annotations
 
-import copy
+import functools
 import math
 import time
 from collections.abc import Sequence
@@ -76,9 +83,11 @@ from typing import TYPE_CHECKING
 from .beam import EXACT_STATES, SMALL_BEAM, WIDE_BEAM, beam_search, coordinate_descent, exact_search
 from .branch_and_bound import BB_NODES, DELAY_BB_NODES, sequence_search
 from .clock import Clock
+from .colgen import CG_ITERS, colgen_bound
 from .instance import Instance, build_instance, plan_value, trivial_bound
 from .lp_bound import LAGRANGE_ITERS, lagrangian_bound
 from .milp import MILP_MAX_TINY, MILP_MAX_VARS, MILP_NODES, milp_size, milp_solve
+from .relaxed import relaxations, replay, solve_relaxed
 from .rollout import ROLLOUT_HORIZONS, rollout
 from .sequences import LOCAL_EVALS, improve_plan, sequence_plan
 
@@ -92,10 +101,12 @@ __all__ = ["AT_SCALE", "OracleSolution", "at_scale", "solve_episode"]
 #: wide beam, coordinate descent and the exact searches are skipped.
 AT_SCALE = 1_000_000
 #: Local-search work at scale: evaluations per UAV = SCALE_WORK / (UAVs × slots × users), within
-#: :data:`SCALE_EVALS` (an evaluation costs about slots × users; measured, 2–5 ms on the city
-#: worlds, so the local search takes some 20–40 s there).
-SCALE_WORK = 800_000_000
-SCALE_EVALS = (100, 2000)
+#: :data:`SCALE_EVALS`. Measured (CPU, one episode, on a shared box): three times the work of
+#: before (800,000,000, within 100–2,000) took `city/corners_4km_k8` from 973 to 1,000 users for
+#: 25 → 32 s and `city/spread_5km_k16_short` from 1,981 to 1,984 for 39 → 37 s; six times gave
+#: 1,007 on the first for 45 s.
+SCALE_WORK = 2_400_000_000
+SCALE_EVALS = (100, 6000)
 #: Rounds of that local search at scale: SCALE_ROUND_WORK / (UAVs × slots × users), 1 to 3 (more
 #: rounds where the episode is smaller; a round that improves nothing ends it).
 SCALE_ROUND_WORK = 1_500_000
@@ -210,14 +221,30 @@ def solve_episode(
     clock = Clock(limit)
     inst = build_instance(env)
     plans = [_checked_seed(inst, p) for p in seeds]
-    if inst.capacity is None and _at_scale(inst):
-        sol = _solve_at_scale(inst, plans, clock, effort)
-    elif inst.capacity is None:
-        sol = _solve(inst, clock, dlimit, effort, plans)
+    if relaxations(env):  # SINR, batteries, no-fly zones: bound by a relaxation (.relaxed)
+        search = functools.partial(_search, clock=clock, dlimit=dlimit, effort=effort, env=None)
+        sol = solve_relaxed(env, inst, search, plans, clock, effort, _at_scale(inst))
     else:
-        sol = _solve_capacity(env, inst, clock, dlimit, effort, plans)
+        sol = _search(inst, plans, clock, dlimit, effort, env)
     sol.solve_seconds = time.perf_counter() - t0
     return sol
+
+
+def _search(
+    inst: Instance,
+    plans: list[list[list[int]]],
+    clock: Clock,
+    dlimit: float | None,
+    effort: float,
+    env: CoverageParallelEnv | None,
+) -> OracleSolution:
+    """The searches on ``inst`` (at scale, without or with a capacity); ``env``: the episode
+    whose rules a capacitated plan is checked against (None: no check, on a relaxed instance)."""
+    if inst.capacity is None and _at_scale(inst):
+        return _solve_at_scale(inst, plans, clock, effort)
+    if inst.capacity is None:
+        return _solve(inst, clock, dlimit, effort, plans)
+    return _solve_capacity(env, inst, clock, dlimit, effort, plans)
 
 
 def _large(n_uavs: int, slots: int, states: int) -> bool:
@@ -257,10 +284,15 @@ def _best_of(inst: Instance, plans: list[list[list[int]]]) -> list[list[int]] | 
 
 
 def _tighten(inst: Instance, users: int, ub: int, bound_by: str) -> tuple[int, str]:
-    """The arrival LP's bound (:mod:`.lp_bound`) where the plan does not reach ``ub``."""
+    """The arrival LP's bound (:mod:`.lp_bound`) where the plan does not reach ``ub``: solved
+    by column generation at scale with static coverage (:mod:`.colgen`), else its dual
+    function's subgradient steps."""
     if users >= ub:
         return ub, bound_by
-    lp = lagrangian_bound(inst, LAGRANGE_ITERS, lower=users, upper=ub)
+    if _at_scale(inst) and not inst.moving:
+        lp = colgen_bound(inst, CG_ITERS, lower=users, upper=ub)
+    else:
+        lp = lagrangian_bound(inst, LAGRANGE_ITERS, lower=users, upper=ub)
     if lp.bound is not None and lp.bound < ub:
         return lp.bound, "lp"
     return ub, bound_by
@@ -386,20 +418,8 @@ def _solve(
     return _solution(plan, users, total, ub, bound_by, method, delay_opt, nodes, evals)
 
 
-def _replay(env: CoverageParallelEnv, plan: list[list[int]]) -> tuple[int, int]:
-    """(distinct users, Σ first-coverage slot) of ``plan`` played by the env's own rules on a copy
-    of the episode (the env itself is not stepped)."""
-    world = copy.deepcopy(env.world)
-    assert world is not None
-    total = 0
-    for t, acts in enumerate(plan, start=1):
-        env.rules.step(world, acts)
-        total += t * world.newly[-1].bit_count()
-    return world.distinct_users, total
-
-
 def _solve_capacity(
-    env: CoverageParallelEnv,
+    env: CoverageParallelEnv | None,
     inst: Instance,
     clock: Clock,
     dlimit: float | None,
@@ -445,7 +465,7 @@ def _solve_capacity(
                 take(rollout(inst, h), f"rollout{h}")
         if method != before and inst.n_uavs > 1 and not clock.expired():
             take(coordinate_descent(inst, plan, clock=clock), method + "+cd")
-    replayed = _replay(env, plan)
+    replayed = (users, total) if env is None else replay(env, plan)
     if replayed != (users, total):
         raise AssertionError(
             f"oracle: the plan scores {users} users (Σ delay {total}) by the oracle's serving rule "

@@ -36,6 +36,7 @@ import numpy as np
 
 from ..oracle.instance import serve_words
 from ..sim.coverage import coverage_table
+from ..sim.energy import EnergyModel
 from ..sim.legality import legal_move_table
 from ..sim.slot import level_move_targets
 
@@ -128,11 +129,16 @@ class PlanningView:
             self.moves = level_moves(lattice.n, levels, blocked)
             self.grid_xy = np.tile(grid_xy, (levels, 1))  # (L·(n+1)², 2): per state
         self.slots = int(world.slots)
+        #: ``uavs.energy``: the batteries' rule (None: none)
+        self.energy: EnergyModel | None = rules.energy
         self.n_users = world.n_users
         self.words = max(1, (self.n_users + 63) // 64)
         #: one coverage table serves every slot (stationary users, no random line of sight)
         self.stationary = all(c.static for c in self._coverages())
         self._nodes = range(lattice.n_nodes)
+        #: among buildings, users no hover point covers (indoors, say) are left out of the
+        #: look-ahead's distance tie-break (:meth:`coverable`); elsewhere every user counts
+        self.shaded = rules.shade is not None
         self._cov: dict[int, np.ndarray] = {}
         self._users: dict[int, np.ndarray] = {}
 
@@ -151,6 +157,11 @@ class PlanningView:
             return list(w.nodes)
         return [lv * self.n_nodes + node for node, lv in zip(w.nodes, w.level, strict=True)]
 
+    def energy_left(self) -> list[float] | None:
+        """``uavs.energy``: every UAV's joules left now; None without batteries."""
+        e = self._world.energy
+        return None if e is None else list(e)
+
     def users(self, t: int) -> np.ndarray:
         """Users' positions (N, 2) in slot t."""
         key = 0 if self.stationary else t
@@ -166,12 +177,7 @@ class PlanningView:
         if c is None:
             bits: list[int] = []
             for cov in self._coverages():
-                if (
-                    cov.table is None
-                    and cov.events is None
-                    and cov.track is None
-                    and cov.radii is None
-                ):
+                if cov.table is None and cov.events is None and cov.track is None and cov.disk:
                     # users that jitter: the episode answers with the all-pairs test, slot by
                     # slot; coverage_table (the same bitsets) only tests the nodes near each user
                     bits += coverage_table(cov.lattice, self.users(t), cov.radius)
@@ -179,6 +185,13 @@ class PlanningView:
                     bits += cov.nodes(self._nodes, t)
             c = self._cov[key] = words_of_many(bits, self.words)
         return c
+
+    def coverable(self, t: int) -> np.ndarray | None:
+        """Among buildings, (W,) uint64: the users some state covers in slot t; None elsewhere
+        (every user is a target)."""
+        if not self.shaded:
+            return None
+        return np.bitwise_or.reduce(self.cov(t), axis=0)
 
     def serve(self, new: np.ndarray, states: np.ndarray, t: int) -> np.ndarray:
         """Of ``new`` ((m, W): users each of m UAVs at ``states`` covers in slot t that nobody has
