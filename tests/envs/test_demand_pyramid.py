@@ -230,14 +230,19 @@ def test_vector_equals_brute_force_on_bundled_worlds(name):
 def test_one_space_over_every_bundled_scenario_and_family():
     names = bundled_scenarios() + bundled_families()
     assert any(n.startswith("city/") for n in names) and "families/city" in names
-    spaces = []
+    spaces: dict[bool, list] = {False: [], True: []}  # without and with uavs.energy
     for name in names:
         env = CoverageParallelEnv(with_mode(name))
-        spaces.append((name, env.observation_space(env.possible_agents[0])))
-    first = spaces[0][1]
-    assert first.shape == (F,) and first.dtype == np.float32
-    for name, space in spaces:
-        assert space == first, name
+        energy = env.scenario.uavs.energy is not None
+        spaces[energy].append((name, env.observation_space(env.possible_agents[0])))
+    for energy, found in spaces.items():  # the battery entry is the one more with energy
+        if not found:
+            continue
+        first = found[0][1]
+        assert first.shape == (F + energy,) and first.dtype == np.float32
+        for name, space in found:
+            assert space == first, name
+    assert spaces[False]
 
 
 def test_space_independent_of_team_slots_users_and_lattice():
