@@ -4,7 +4,10 @@ Every policy plays the same E episodes of every world (seeds ``--seed`` .. ``--s
 the default first seed, 920 000, is used by no other benchmark or test), through
 :func:`uavmulti.analysis.evaluation.evaluate`. It writes one Markdown table per run: mean
 distinct users ± 95 % CI (Student t over the episodes), the ratio of each policy to
-``lookahead`` h = 2 and to ``greedy-seq`` in mean users, and CPU milliseconds per UAV decision
+``lookahead`` h = 2, to ``greedy-seq`` and (when it is run) to ``coordinated`` in mean users,
+how the team moved (``points / slot``: the distinct hover points its UAVs stand on after a
+slot, on average; ``reversals``: the share of moves that undo the UAV's move before, such as N
+after S) and CPU milliseconds per UAV decision
 (``time.process_time`` of the whole evaluation divided by episodes · slots · UAVs: on a shared
 machine the wall clock measures the other jobs). ``--model`` adds ``dqn`` with that model; a
 model that cannot run a world says why in one line and that row is left out. ``--oracle`` adds
@@ -12,6 +15,8 @@ the oracle's plan (``--policy oracle``, with ``--oracle-time-limit`` seconds per
 per episode on these worlds, so it is off by default) and a ``× oracle`` column. No asserts: it
 measures.
 
+``--allow-other-scenario`` lets the model run on worlds outside the family it was trained on
+(the paper's six 1 km scenarios for a city model; otherwise those rows are left out).
 ``--held-out`` plays, instead of the bundled worlds, worlds drawn from ``families/city`` with
 family seeds from 930 000 (no training run, probe or evaluation draws them: training resets its
 copies with small seeds and continues their generators, probes start at 10 000, evaluations at 0
@@ -23,6 +28,7 @@ every cluster moving; 32 UAVs. Default 20 episodes each.
     python benchmarks/city.py --episodes 1 --worlds city/corners_4km_k8 --policies coordinated
     python benchmarks/city.py --paper     # the paper's six 1 km scenarios instead (coordinated vs lookahead)
     python benchmarks/city.py --held-out --model runs/city/model.zip   # drawn worlds, 20 episodes
+    python benchmarks/city.py --paper --model runs/city/model.zip --allow-other-scenario
 
 The table goes to ``--out`` (default ``benchmarks/measured/city/city.md``, or ``paper.md`` with
 ``--paper``) and the figures beside it as JSON (atomic writes).
@@ -91,6 +97,11 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     )
     p.add_argument("--policies", default=",".join(POLICIES), help="comma-separated policies")
     p.add_argument("--model", default=None, help="also evaluate dqn with this model")
+    p.add_argument(
+        "--allow-other-scenario",
+        action="store_true",
+        help="run the model on worlds outside its family too (the paper's six for a city model)",
+    )
     p.add_argument("--out", default=None, help="the Markdown table (JSON beside it)")
     args = p.parse_args(argv)
     if args.episodes is None:
@@ -133,14 +144,20 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
 def run_one(world: str, policy: str, args: argparse.Namespace) -> dict[str, Any] | None:
     kwargs: dict[str, Any] = {}
     if policy == "dqn":
-        kwargs = {"model": args.model}
+        kwargs = {"model": args.model, "allow_other_scenario": args.allow_other_scenario}
     elif policy == "oracle" and args.oracle_time_limit is not None:
         kwargs = {"time_limit": args.oracle_time_limit}
     scenario = args.scenarios.get(world, world)
+    moves: list[tuple[float, float]] = []
     t0 = time.process_time()
     try:
         res = evaluate(
-            scenario, policy, episodes=args.episodes, seed=args.seed, policy_kwargs=kwargs
+            scenario,
+            policy,
+            episodes=args.episodes,
+            seed=args.seed,
+            policy_kwargs=kwargs,
+            on_episode=lambda _, r: moves.append(how_it_moved(r.trajectory)),
         )
     except ValueError as exc:  # a model that does not fit the world: say so, go on
         print(f"  {world} {policy}: not run: {exc}", file=sys.stderr)
@@ -156,8 +173,24 @@ def run_one(world: str, policy: str, args: argparse.Namespace) -> dict[str, Any]
         "users": s["distinct_users_mean"],
         "users_ci95": s["distinct_users_ci95"],
         "ms_per_uav_decision": cpu / decisions * 1000.0,
+        "points_per_slot": sum(m[0] for m in moves) / len(moves),
+        "reversals": sum(m[1] for m in moves) / len(moves),
         "per_episode": res.get("per_episode", {}).get("distinct_users"),
     }
+
+
+def how_it_moved(trajectory: list[list[tuple[int, int]]]) -> tuple[float, float]:
+    """Of one episode's hover points (start, then each slot's, per UAV): the mean number of
+    distinct points the team stands on after each slot, and the share of UAV moves after the
+    first that undo the move before (a displacement the opposite of the previous one)."""
+    slots = trajectory[1:]
+    points = sum(len(set(p)) for p in slots) / max(len(slots), 1)
+    back = total = 0
+    for a, b, c in zip(trajectory, trajectory[1:], trajectory[2:], strict=False):
+        for (ax, ay), (bx, by), (cx, cy) in zip(a, b, c, strict=True):
+            total += 1
+            back += (cx - bx, cy - by) == (ax - bx, ay - by) != (0, 0)
+    return points, back / max(total, 1)
 
 
 def _num(x: float | None, digits: int = 1) -> str:
@@ -166,12 +199,14 @@ def _num(x: float | None, digits: int = 1) -> str:
 
 def table(rows: list[dict[str, Any]]) -> str:
     ref = {(r["world"], r["policy"]): r["users"] for r in rows}
+    coord = any(r["policy"] == "coordinated" for r in rows)
     oracle = any(r["policy"] == "oracle" for r in rows)
     head = "| world | K | N | policy | users ± 95 % CI | × lookahead | × greedy-seq |"
+    head += " × coordinated |" if coord else ""
     head += " × oracle |" if oracle else ""
     lines = [
-        head + " ms / UAV decision |",
-        "|---|---:|---:|---|---:|---:|---:|" + "---:|" * (1 + oracle),
+        head + " points / slot | reversals | ms / UAV decision |",
+        "|---|---:|---:|---|---:|---:|---:|" + "---:|" * (3 + coord + oracle),
     ]
     for r in rows:
         la, gs = ref.get((r["world"], "lookahead")), ref.get((r["world"], "greedy-seq"))
@@ -181,10 +216,16 @@ def table(rows: list[dict[str, Any]]) -> str:
             f"{_num(r['users'] / la if la else math.nan, 3)} | "
             f"{_num(r['users'] / gs if gs else math.nan, 3)} |"
         )
+        if coord:
+            co = ref.get((r["world"], "coordinated"))
+            line += f" {_num(r['users'] / co if co else math.nan, 3)} |"
         if oracle:
             orc = ref.get((r["world"], "oracle"))
             line += f" {_num(r['users'] / orc if orc else math.nan, 3)} |"
-        lines.append(f"{line} {_num(r['ms_per_uav_decision'], 3)} |")
+        lines.append(
+            f"{line} {_num(r['points_per_slot'])} | {_num(r['reversals'], 3)} | "
+            f"{_num(r['ms_per_uav_decision'], 3)} |"
+        )
     return "\n".join(lines)
 
 
@@ -211,20 +252,24 @@ def _ratios(rows: list[dict[str, Any]], pol: str, ref_pol: str, worlds: list[str
 
 
 def summary(rows: list[dict[str, Any]]) -> str:
-    """Each policy's mean ratio to lookahead (and to the oracle's plan) and its worst ratio to
-    greedy-seq over the worlds; the drawn worlds and the first six apart, and together."""
+    """Each policy's mean ratio to lookahead, its worst ratio to greedy-seq, its mean and worst
+    ratio to coordinated and its mean ratio to the oracle's plan (those that were run) over the
+    worlds; the drawn worlds and the first six apart, and together."""
     out = []
     worlds = list(dict.fromkeys(r["world"] for r in rows))
     for pol in dict.fromkeys(r["policy"] for r in rows):
         for label, group in _groups(worlds).items():
             la = _ratios(rows, pol, "lookahead", group)
             gs = _ratios(rows, pol, "greedy-seq", group)
+            co = _ratios(rows, pol, "coordinated", group)
             orc = _ratios(rows, pol, "oracle", group)
             parts = [f"{pol}{label}:"]
             if la:
                 parts.append(f"mean × lookahead {sum(la) / len(la):.3f} over {len(la)} worlds")
             if gs:
                 parts.append(f"worst × greedy-seq {min(gs):.3f}")
+            if co and pol != "coordinated":
+                parts.append(f"mean × coordinated {sum(co) / len(co):.3f} worst {min(co):.3f}")
             if orc:
                 parts.append(f"mean × oracle {sum(orc) / len(orc):.3f} over {len(orc)} worlds")
             out.append(" ".join(parts))
