@@ -34,7 +34,7 @@ SHAPES = {
     "team": (10, 10),
     "map": (5, 21, 21),
     "demand": (734,),
-    "demand_pyramid": (1017,),
+    "demand_pyramid": (1033,),
 }
 
 

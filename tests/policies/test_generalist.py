@@ -42,14 +42,14 @@ def test_the_bundled_file_is_the_one_the_card_describes() -> None:
 
 
 def test_the_card_command_is_the_recorded_training_run() -> None:
-    # `uavmulti train families/mixed --preset generalist --seed 0`, resolved as the CLI resolves
+    # `uavmulti train families/mixed --preset generalist --seed 0 --eval-seed 0`, resolved as the CLI resolves
     # it: every setting that shapes learning is the recorded one (a preset or CLI default
     # changed since would no longer reproduce the bundled file)
     import argparse
 
     from uavmulti.cli.train_args import add_train_arguments, config_from_args
 
-    assert CARD["command"] == "uavmulti train families/mixed --preset generalist --seed 0"
+    assert CARD["command"] == "uavmulti train families/mixed --preset generalist --seed 0 --eval-seed 0"
     words = CARD["command"].split()[2:]
     args = add_train_arguments(argparse.ArgumentParser()).parse_args(words)
     expected = asdict(config_from_args(args))
