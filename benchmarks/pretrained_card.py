@@ -11,7 +11,7 @@ probe, training wall time) and, per check scenario, the distinct users of each o
 ``tests/policies/test_generalist.py`` checks the bundled file against this record (its
 metadata exactly, the scores within the tolerance a CPU with other float kernels allows).
 
-    uavmulti train families/mixed --preset generalist --seed 0 --eval-seed 0 --out runs/gen   # the training
+    uavmulti train families/mixed --preset generalist --seed 0 --out runs/gen   # the training
     python benchmarks/pretrained_card.py --export runs/gen/model.zip     # ship it, with its card
     python benchmarks/pretrained_card.py                                 # the card again
 """
@@ -35,7 +35,7 @@ from uavmulti.rl.loader import read_metadata
 
 ROOT = Path(__file__).resolve().parent.parent
 #: What the bundled model was trained by (the model card's command).
-COMMAND = "uavmulti train families/mixed --preset generalist --seed 0 --eval-seed 0"
+COMMAND = "uavmulti train families/mixed --preset generalist --seed 0"
 CHECKS = ("paper/small_var_k4", "paper/large_var_k4", "multi/k8_four_uavs")
 DEFAULT_SEED = 7_000_000
 RECORDED = ("scenario", "preset", "seed", "obs_mode", "obs_shape", "n_actions", "net", "timesteps")

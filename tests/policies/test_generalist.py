@@ -25,8 +25,11 @@ from uavmulti.rl.loader import read_metadata
 
 ROOT = Path(__file__).resolve().parents[2]
 CARD = json.loads((ROOT / "uavmulti" / "models" / "generalist.card.json").read_text())
-#: Settings that do not change what is learned (where the run is written, what it prints).
-NOT_LEARNING = {"out", "runs_dir", "resume", "progress", "tensorboard", "device", "eval_episodes"}
+#: Settings that do not change what is learned (where the run is written, what it prints, the
+#: evaluation after training: its episodes and seeds; probes have their own seeds).
+NOT_LEARNING = {
+    "out", "runs_dir", "resume", "progress", "tensorboard", "device", "eval_episodes", "eval_seed",
+}  # fmt: skip
 #: At most this many episodes of a check may end otherwise than the card says (a flipped
 #: near-tie on another CPU), and the mean may move by at most this many users.
 MAX_CHANGED_EPISODES = 2
@@ -42,14 +45,14 @@ def test_the_bundled_file_is_the_one_the_card_describes() -> None:
 
 
 def test_the_card_command_is_the_recorded_training_run() -> None:
-    # `uavmulti train families/mixed --preset generalist --seed 0 --eval-seed 0`, resolved as the CLI resolves
+    # `uavmulti train families/mixed --preset generalist --seed 0`, resolved as the CLI resolves
     # it: every setting that shapes learning is the recorded one (a preset or CLI default
     # changed since would no longer reproduce the bundled file)
     import argparse
 
     from uavmulti.cli.train_args import add_train_arguments, config_from_args
 
-    assert CARD["command"] == "uavmulti train families/mixed --preset generalist --seed 0 --eval-seed 0"
+    assert CARD["command"] == "uavmulti train families/mixed --preset generalist --seed 0"
     words = CARD["command"].split()[2:]
     args = add_train_arguments(argparse.ArgumentParser()).parse_args(words)
     expected = asdict(config_from_args(args))
