@@ -186,7 +186,10 @@ def cmd_render(args: argparse.Namespace) -> int:
 def _add_train(sub: argparse._SubParsersAction, wanted: bool) -> None:
     """The ``train`` subcommand from :mod:`uavmulti.cli.train_args` (imported only when asked for:
     it loads torch and SB3)."""
-    helptext = "train a DQN or PPO policy (stable-baselines3 through SuperSuit)"
+    helptext = (
+        "train a policy: DQN, PPO or MaskablePPO (stable-baselines3 through SuperSuit), or"
+        " MAPPO, IPPO, QMIX, VDN or IQL (BenchMARL)"
+    )
     if not wanted:
         p = sub.add_parser("train", help=helptext, description=helptext)
         p.add_argument("rest", nargs=argparse.REMAINDER, help=argparse.SUPPRESS)
