@@ -15,8 +15,8 @@ scenarios:
   - radio/models_k3_rate
   - radio/models_k3_energy
   - radio/models_k3_no_fly
-  # the buildings row (line of sight by ray casting): uncomment once area.buildings is merged
-  # - radio/models_k3_buildings
+  # a buildings row (line of sight by ray casting, docs/buildings.md) is not measured yet: a copy
+  # of radio/models_k3_reuse1 with `area.buildings`, listed here, adds it
 seeds: [0]
 policies:
   - greedy
