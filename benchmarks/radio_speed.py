@@ -79,21 +79,20 @@ def measure_ratios(
     clock: Clock = time.perf_counter,
 ) -> dict[str, tuple[float, float]]:
     """label -> (median steps/s, median ratio to its baseline) for rows ``label -> (scenario,
-    baseline label, team size)``; a baseline is its own row (ratio 1). Each repeat times every
-    baseline and then the rows, and a ratio is the median of the per-repeat ratios (comparable
-    on a busy machine); rates are medians over the repeats."""
-    rates: dict[str, list[float]] = {r: [] for r in rows}
-    ratios: dict[str, list[float]] = {r: [] for r in rows}
-    for _ in range(repeats):
-        base: dict[str, float] = {}
-        for label, (scn, of, k) in rows.items():
-            if of not in base:
-                base[of] = random_steps_per_s(rows[of][0], rows[of][2], steps, clock=clock)
-            rate = base[of] if label == of else random_steps_per_s(scn, k, steps, clock=clock)
-            rates[label].append(rate)
-            ratios[label].append(rate / base[of])
-    med = statistics.median
-    return {r: (med(rates[r]), med(ratios[r])) for r in rows}
+    baseline label, team size)``; a baseline is its own row (ratio 1). The rows of one baseline
+    are timed by :func:`paired_rates` (its baseline first in each repeat, so a ratio compares
+    figures taken close together); rates and ratios are medians over the repeats."""
+
+    def measure(row: tuple[Scenario, str, int]) -> float:
+        return random_steps_per_s(row[0], row[2], steps, clock=clock)
+
+    out: dict[str, tuple[float, float]] = {}
+    for of in dict.fromkeys(of for _, of, _ in rows.values()):
+        group = {label: row for label, row in rows.items() if row[1] == of}
+        rates, ratios = paired_rates(group, of, measure, repeats)
+        med = statistics.median
+        out.update({r: (med(rates[r]), med(ratios[r])) for r in group})
+    return {r: out[r] for r in rows}
 
 
 def paired_rates(
