@@ -59,7 +59,9 @@ __all__ = [
     "ground_radii",
     "ground_radius",
     "los_distance",
+    "los_nlos_loss_db",
     "los_probability",
+    "los_probability_at",
     "optimal_altitude",
     "optimal_angle",
     "reach_log10",
@@ -98,23 +100,84 @@ class Channel(NamedTuple):
         return cls(a, b, e_los, e_nlos, float(frequency_hz), float(threshold_db))
 
 
+#: ``|b|·(180° + |a|)`` below this bounds ``−b·(θ − a)`` for every angle ``atan2`` gives (in
+#: ``[−180°, 180°]``) well under the overflow of ``exp`` (709.78): no overflow to silence.
+_EXP_SAFE = 700.0
+
+# The functions below compute in place on a fresh array (the same operations in the same order as
+# the formulas of the module docstring, so the same floats, without a temporary per operation);
+# the public ones give numpy's scalar for a 0-d result, as its operators do.
+
+
+def _value(x: np.ndarray) -> ArrayLike:
+    """``x``, or its one float for a 0-d array."""
+    return x if x.ndim else x[()]
+
+
+def _los_p(theta: np.ndarray, a: float, b: float, angle: bool) -> np.ndarray:
+    """``P_LoS`` of the angles ``theta`` (degrees; overwritten and returned); ``angle``: they are
+    ``atan2``'s (no overflow to silence where :data:`_EXP_SAFE` bounds the exponent)."""
+    theta -= a
+    theta *= -b
+    if angle and abs(b) * (180.0 + abs(a)) < _EXP_SAFE:
+        np.exp(theta, out=theta)
+    else:
+        with np.errstate(over="ignore"):
+            np.exp(theta, out=theta)
+    theta *= a
+    theta += 1.0
+    return np.divide(1.0, theta, out=theta)
+
+
+def _fspl(d: np.ndarray, frequency_hz: float) -> np.ndarray:
+    """The free-space loss of the distances ``d`` (overwritten and returned)."""
+    d *= 4.0 * math.pi
+    d *= frequency_hz
+    d /= SPEED_OF_LIGHT
+    np.log10(d, out=d)
+    d *= 20.0
+    return d
+
+
+def _elevation(r: np.ndarray, h: np.ndarray) -> np.ndarray:
+    """:func:`elevation_deg` as a fresh array."""
+    theta = np.asarray(np.arctan2(h, r))  # numpy gives a scalar for 0-d arrays
+    return np.degrees(theta, out=theta)
+
+
 def los_probability(theta_deg: ArrayLike, a: float, b: float) -> ArrayLike:
     """``P_LoS(θ) = 1 / (1 + a·exp(−b·(θ − a)))``, ``θ`` in degrees (an overflow of the
     exponential gives ``P_LoS = 0``, its limit)."""
-    with np.errstate(over="ignore"):
-        return 1.0 / (1.0 + a * np.exp(-b * (np.asarray(theta_deg, dtype=np.float64) - a)))
+    return _value(_los_p(np.array(theta_deg, dtype=np.float64), a, b, angle=False))
 
 
 def fspl_db(d: ArrayLike, frequency_hz: float) -> ArrayLike:
     """Free-space path loss ``20·log10(4π·d·f / c)`` in dB at distance ``d`` metres."""
-    return 20.0 * np.log10(
-        4.0 * math.pi * np.asarray(d, dtype=np.float64) * frequency_hz / SPEED_OF_LIGHT
-    )
+    return _value(_fspl(np.array(d, dtype=np.float64), frequency_hz))
 
 
 def elevation_deg(r: ArrayLike, h: ArrayLike) -> ArrayLike:
     """The elevation angle ``atan2(h, r)`` in degrees."""
-    return np.degrees(np.arctan2(np.asarray(h, dtype=np.float64), r))
+    return _value(_elevation(np.asarray(r, dtype=np.float64), np.asarray(h, dtype=np.float64)))
+
+
+def _free(r: np.ndarray, h: np.ndarray, frequency_hz: float) -> np.ndarray:
+    """The free-space loss at the 3-D distance ``hypot(r, h)``, a fresh array."""
+    return _fspl(np.asarray(np.hypot(r, h)), frequency_hz)
+
+
+def los_probability_at(r: ArrayLike, h: ArrayLike, ch: Channel) -> ArrayLike:
+    """:func:`los_probability` at :func:`elevation_deg` ``(r, h)``: the chance of a line of
+    sight to a user at ground distance ``r`` from a UAV at altitude ``h``."""
+    r = np.asarray(r, dtype=np.float64)
+    return _value(_los_p(_elevation(r, np.asarray(h, dtype=np.float64)), ch.a, ch.b, angle=True))
+
+
+def los_nlos_loss_db(r: ArrayLike, h: ArrayLike, ch: Channel) -> tuple[ArrayLike, ArrayLike]:
+    """The LoS and the NLoS loss (dB), :func:`path_loss_db` ``"los"`` and ``"nlos"``, from one
+    free-space loss."""
+    free = _free(np.asarray(r, dtype=np.float64), np.asarray(h, dtype=np.float64), ch.frequency_hz)
+    return _value(free + ch.eta_los_db), _value(np.add(free, ch.eta_nlos_db, out=free))
 
 
 def path_loss_db(r: ArrayLike, h: ArrayLike, ch: Channel, kind: Kind = "mean") -> ArrayLike:
@@ -122,15 +185,19 @@ def path_loss_db(r: ArrayLike, h: ArrayLike, ch: Channel, kind: Kind = "mean") -
     ``"mean"`` (expected over LoS), ``"los"`` or ``"nlos"``."""
     r = np.asarray(r, dtype=np.float64)
     h = np.asarray(h, dtype=np.float64)
-    free = fspl_db(np.hypot(r, h), ch.frequency_hz)
-    if kind == "los":
-        return free + ch.eta_los_db
-    if kind == "nlos":
-        return free + ch.eta_nlos_db
-    if kind != "mean":
+    if kind not in ("mean", "los", "nlos"):
         raise ValueError(f"kind: expected 'mean', 'los' or 'nlos', got {kind!r}")
-    p = los_probability(elevation_deg(r, h), ch.a, ch.b)
-    return free + p * ch.eta_los_db + (1.0 - p) * ch.eta_nlos_db
+    free = _free(r, h, ch.frequency_hz)
+    if kind != "mean":
+        free += ch.eta_los_db if kind == "los" else ch.eta_nlos_db
+        return _value(free)
+    # free + P·η_LoS + (1 − P)·η_NLoS, left to right
+    p = _los_p(_elevation(r, h), ch.a, ch.b, angle=True)
+    free += p * ch.eta_los_db
+    np.subtract(1.0, p, out=p)
+    p *= ch.eta_nlos_db
+    free += p
+    return _value(free)
 
 
 def _pl(r: float, h: float, ch: Channel, kind: Kind) -> float:

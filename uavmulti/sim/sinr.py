@@ -40,7 +40,7 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
-from ..channel import Channel, elevation_deg, los_probability, path_loss_db
+from ..channel import Channel, los_nlos_loss_db, los_probability_at, path_loss_db
 
 __all__ = [
     "SinrLog",
@@ -79,13 +79,18 @@ def pair_loss_db(
     if los_u is None and los is None:
         return path_loss_db(r, h, ch, "mean")
     if los is None:
-        los = los_u[None, :] < los_probability(elevation_deg(r, h), ch.a, ch.b)
-    return np.where(los, path_loss_db(r, h, ch, "los"), path_loss_db(r, h, ch, "nlos"))
+        los = los_u[None, :] < los_probability_at(r, h, ch)
+    los_db, nlos_db = los_nlos_loss_db(r, h, ch)
+    np.copyto(nlos_db, los_db, where=los)
+    return nlos_db
 
 
-def rx_power_mw(tx_dbm: float, loss_db: np.ndarray) -> np.ndarray:
-    """Received power, mW: ``10^((P_tx − PL) / 10)``."""
-    return dbm_to_mw(tx_dbm - loss_db)
+def rx_power_mw(tx_dbm: float, loss_db: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
+    """Received power, mW: ``10^((P_tx − PL) / 10)`` (:func:`dbm_to_mw`; into ``out`` when
+    given, which may be ``loss_db`` itself)."""
+    x = np.subtract(tx_dbm, loss_db, out=out)
+    x /= 10.0
+    return np.power(10.0, x, out=x)
 
 
 def interference_matrix(channels: np.ndarray, active: np.ndarray) -> np.ndarray:
@@ -100,10 +105,17 @@ def sinr(rx_mw: np.ndarray, mix: np.ndarray, active: np.ndarray, noise_mw: float
     """(K, M) linear SINR of every UAV at every user: ``rx[k] / (noise + Σ_j mix[k, j]·rx[j])``
     (``mix``: :func:`interference_matrix` of the UAVs' channels and ``active``); 0 for an
     inactive UAV k."""
-    out = rx_mw / (noise_mw + mix @ rx_mw)
+    out = _sinr(rx_mw, mix, noise_mw)
     if not active.all():
         out[~active] = 0.0
     return out
+
+
+def _sinr(rx_mw: np.ndarray, mix: np.ndarray, noise_mw: float) -> np.ndarray:
+    """:func:`sinr` with every UAV active: ``rx / (noise + mix @ rx)``, a fresh array."""
+    den = mix @ rx_mw
+    den += noise_mw
+    return np.divide(rx_mw, den, out=den)
 
 
 def associate(sinr_lin: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -119,7 +131,9 @@ def served_rates(
     the users with ``sharing`` associated to it, each getting ``B / n_k · log2(1 + SINR)``; 0 for
     a user not sharing."""
     n_k = np.bincount(best[sharing], minlength=n_uavs)
-    rates = (bandwidth_hz / np.maximum(n_k, 1))[best] * np.log2(1.0 + best_sinr)
+    rates = np.add(best_sinr, 1.0)
+    np.log2(rates, out=rates)
+    rates *= (bandwidth_hz / np.maximum(n_k, 1))[best]
     rates *= sharing
     return n_k, rates
 
@@ -224,19 +238,26 @@ def slot_sinr(
         empty = np.zeros(0)
         return SlotSinr([0] * k, empty, empty.astype(bool))
     nb = (n + 7) // 8
-    raw = np.frombuffer(b"".join(c.to_bytes(nb, "little") for c in snr_cov), dtype=np.uint8)
-    disk = np.unpackbits(raw.reshape(k, nb), axis=1, count=n, bitorder="little").view(bool)
-    idx = np.flatnonzero(disk.any(axis=0))
+    union = 0
+    for c in snr_cov:
+        union |= c
+    # rows 0..K-1 the UAVs' disks, row K their union: the reachable users
+    rows = [c.to_bytes(nb, "little") for c in snr_cov]
+    rows.append(union.to_bytes(nb, "little"))
+    raw = np.frombuffer(b"".join(rows), dtype=np.uint8).reshape(k + 1, nb)
+    bits = np.unpackbits(raw, axis=1, count=n, bitorder="little").view(bool)
+    disk, idx = bits[:k], bits[k].nonzero()[0]
     h = model.heights(tuple(levels))
     users = user_xy[idx]
     los = None if los_of is None else los_of(uav_xy, h, users)
     loss = pair_loss_db(uav_xy, h, users, model.channel, None if los_u is None else los_u[idx], los)
     mix, on_arr = model.mix(tuple(active))
-    rx = rx_power_mw(model.tx_dbm, loss)
+    rx = rx_power_mw(model.tx_dbm, loss, out=loss)
     # sinr() without its inactive rows where every UAV transmits (the same floats)
-    s = rx / (model.noise_mw + mix @ rx) if all(active) else sinr(rx, mix, on_arr, model.noise_mw)
+    s = _sinr(rx, mix, model.noise_mw) if all(active) else sinr(rx, mix, on_arr, model.noise_mw)
     best, best_s = associate(s)
-    sharing = disk[best, idx] & (best_s >= model.gamma0)  # model.sharing, inlined
+    sharing = model.sharing(best_s)
+    sharing &= disk[best, idx]
     _, rates = served_rates(best, best_s, sharing, k, model.bandwidth_hz)
     covered = sharing if model.min_rate_bps is None else sharing & (rates >= model.min_rate_bps)
     out = [0] * k
@@ -247,29 +268,27 @@ def slot_sinr(
 
 @dataclass
 class SinrLog:
-    """Per slot played: the users' summed rate, the reachable users' rates and how many of them
-    were covered (the episode's figures: :meth:`figures`)."""
+    """Per slot played: the reachable users' rates and which of them were covered (the
+    episode's figures, from them: :meth:`figures`)."""
 
-    sum_rate: list[float] = field(default_factory=list)
     rates: list[np.ndarray] = field(default_factory=list)
-    reachable: int = 0
-    covered: int = 0
+    covered: list[np.ndarray] = field(default_factory=list)
 
     def add(self, slot: SlotSinr) -> None:
-        self.sum_rate.append(float(slot.rates.sum()))
         self.rates.append(slot.rates)
-        self.reachable += int(slot.rates.size)
-        self.covered += int(np.count_nonzero(slot.covered))
+        self.covered.append(slot.covered)
 
     def figures(self) -> dict[str, float]:
         """``sum_rate_bps``: the mean over slots of the users' summed rate; ``rate_p5_bps``: the
         5th percentile (linear interpolation) of the rate over the reachable user-slots;
         ``outage``: the share of the reachable user-slots not covered. NaN where there is no
         slot, or no reachable user-slot."""
-        t = len(self.sum_rate)
-        sum_rate = math.fsum(self.sum_rate) / t if t else math.nan
-        if not self.reachable:
+        t = len(self.rates)
+        sum_rate = math.fsum([float(r.sum()) for r in self.rates]) / t if t else math.nan
+        reachable = sum(r.size for r in self.rates)
+        if not reachable:
             return {"sum_rate_bps": sum_rate, "rate_p5_bps": math.nan, "outage": math.nan}
         p5 = float(np.percentile(np.concatenate(self.rates), 5.0))
-        outage = 1.0 - self.covered / self.reachable
+        covered = sum(int(np.count_nonzero(c)) for c in self.covered)
+        outage = 1.0 - covered / reachable
         return {"sum_rate_bps": sum_rate, "rate_p5_bps": p5, "outage": outage}
