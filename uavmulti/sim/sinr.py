@@ -41,6 +41,7 @@ from typing import Any, NamedTuple
 import numpy as np
 
 from ..channel import Channel, los_nlos_loss_db, los_probability_at, path_loss_db
+from .bitsets import bools_of
 
 __all__ = [
     "SinrLog",
@@ -237,16 +238,10 @@ def slot_sinr(
     if not any(snr_cov):
         empty = np.zeros(0)
         return SlotSinr([0] * k, empty, empty.astype(bool))
-    nb = (n + 7) // 8
     union = 0
     for c in snr_cov:
         union |= c
-    # rows 0..K-1 the UAVs' disks, row K their union: the reachable users
-    rows = [c.to_bytes(nb, "little") for c in snr_cov]
-    rows.append(union.to_bytes(nb, "little"))
-    raw = np.frombuffer(b"".join(rows), dtype=np.uint8).reshape(k + 1, nb)
-    bits = np.unpackbits(raw, axis=1, count=n, bitorder="little").view(bool)
-    disk, idx = bits[:k], bits[k].nonzero()[0]
+    idx = bools_of(union, n).nonzero()[0]  # the reachable users
     h = model.heights(tuple(levels))
     users = user_xy[idx]
     los = None if los_of is None else los_of(uav_xy, h, users)
@@ -257,8 +252,21 @@ def slot_sinr(
     s = _sinr(rx, mix, model.noise_mw) if all(active) else sinr(rx, mix, on_arr, model.noise_mw)
     best, best_s = associate(s)
     sharing = model.sharing(best_s)
-    sharing &= disk[best, idx]
+    # ... and in the UAV's SNR disk: each bitset tested, the covered bitsets built on the way
+    out = [0] * k
+    outside = False
+    for user, uav in zip(idx[sharing].tolist(), best[sharing].tolist(), strict=True):
+        bit = 1 << user
+        if snr_cov[uav] & bit:
+            out[uav] |= bit
+        else:
+            outside = True
+    if outside:  # a rounding case (SINR ≤ SNR): the users outside their UAV's disk drop out
+        disk = np.array([bools_of(c, n) for c in snr_cov])
+        sharing &= disk[best, idx]
     _, rates = served_rates(best, best_s, sharing, k, model.bandwidth_hz)
+    if model.min_rate_bps is None and not outside:
+        return SlotSinr(out, rates, sharing)
     covered = sharing if model.min_rate_bps is None else sharing & (rates >= model.min_rate_bps)
     out = [0] * k
     for user, uav in zip(idx[covered].tolist(), best[covered].tolist(), strict=True):
