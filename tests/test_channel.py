@@ -5,6 +5,7 @@ and against the published optimum of the model's source."""
 from __future__ import annotations
 
 import math
+import warnings
 
 import numpy as np
 import pytest
@@ -13,13 +14,16 @@ from hypothesis import strategies as st
 
 from uavmulti.channel import (
     ENVIRONMENTS,
+    SPEED_OF_LIGHT,
     Channel,
     elevation_deg,
     fspl_db,
     ground_radii,
     ground_radius,
     los_distance,
+    los_nlos_loss_db,
     los_probability,
+    los_probability_at,
     optimal_altitude,
     optimal_angle,
     path_loss_db,
@@ -194,3 +198,82 @@ def test_custom_channel_and_bad_kind():
     assert ch == URBAN
     with pytest.raises(ValueError, match="kind"):
         path_loss_db(1.0, 1.0, ch, "median")  # type: ignore[arg-type]
+
+
+# --------------------------------------------------------------- the formulas, bit for bit
+# The module works in place on fresh arrays; these are its formulas written out plainly, one
+# temporary per operation: the results must be the same floats (computed here, on this CPU).
+
+
+def _plain_fspl(d, f):
+    return 20.0 * np.log10(4.0 * math.pi * np.asarray(d, dtype=np.float64) * f / SPEED_OF_LIGHT)
+
+
+def _plain_los_p(theta, a, b):
+    with np.errstate(over="ignore"):
+        return 1.0 / (1.0 + a * np.exp(-b * (np.asarray(theta, dtype=np.float64) - a)))
+
+
+def _plain_losses(r, h, ch):
+    r, h = np.asarray(r, dtype=np.float64), np.asarray(h, dtype=np.float64)
+    free = _plain_fspl(np.hypot(r, h), ch.frequency_hz)
+    p = _plain_los_p(np.degrees(np.arctan2(h, r)), ch.a, ch.b)
+    mean = free + p * ch.eta_los_db + (1.0 - p) * ch.eta_nlos_db
+    return {"mean": mean, "los": free + ch.eta_los_db, "nlos": free + ch.eta_nlos_db}, p
+
+
+def _same_floats(x, y) -> bool:
+    x, y = np.asarray(x), np.asarray(y)
+    return x.shape == y.shape and x.dtype == y.dtype and x.tobytes() == y.tobytes()
+
+
+@settings(max_examples=150, deadline=None)
+@given(
+    env=st.sampled_from(sorted(ENVIRONMENTS)),
+    f=st.sampled_from([7e8, 2.0e9, 5.8e9]),
+    seed=st.integers(0, 2**32 - 1),
+    k=st.integers(1, 5),
+    m=st.integers(1, 40),
+)
+def test_losses_are_the_plain_formulas_bit_for_bit(env, f, seed, k, m):
+    ch = Channel.preset(env, f, 100.0)
+    rng = np.random.default_rng(seed)
+    r = rng.random((k, m)) * 3000.0  # a (K, M) block against (K, 1) altitudes, as the SINR slot
+    r[0, 0] = 0.0
+    h = rng.random((k, 1)) * 500.0 + 1.0
+    plain, p = _plain_losses(r, h, ch)
+    for kind, want in plain.items():
+        assert _same_floats(path_loss_db(r, h, ch, kind), want)
+    lo, nl = los_nlos_loss_db(r, h, ch)
+    assert _same_floats(lo, plain["los"]) and _same_floats(nl, plain["nlos"])
+    assert _same_floats(los_probability_at(r, h, ch), p)
+    theta = np.degrees(np.arctan2(h, r))
+    assert _same_floats(elevation_deg(r, h), theta)
+    assert _same_floats(los_probability(theta, ch.a, ch.b), p)
+    assert _same_floats(fspl_db(r + 1.0, f), _plain_fspl(r + 1.0, f))
+
+
+def test_scalars_give_numpy_floats_and_inputs_are_left_alone():
+    plain, p = _plain_losses(120.0, 80.0, URBAN)
+    for kind, want in plain.items():
+        got = path_loss_db(120.0, 80.0, URBAN, kind)
+        assert type(got) is np.float64 and got == want
+    assert type(los_probability(30.0, 9.61, 0.16)) is np.float64
+    assert type(fspl_db(100.0, 2e9)) is np.float64 and type(elevation_deg(1.0, 1.0)) is np.float64
+    d = np.array([10.0, 100.0])
+    theta = np.array([10.0, 80.0])
+    fspl_db(d, 2e9), los_probability(theta, 9.61, 0.16)
+    assert d.tolist() == [10.0, 100.0] and theta.tolist() == [10.0, 80.0]
+
+
+def test_a_steep_channel_overflows_to_no_line_of_sight_silently():
+    # −b·(θ − a) reaches a·b = 800 > 709.78 at the horizon: exp overflows, P_LoS is its limit 0
+    # (overhead, θ = 90°: exp(−100), P_LoS = 1 to float precision)
+    ch = Channel(80.0, 10.0, 1.0, 20.0, 2e9, 100.0)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        assert los_probability_at(1e6, 1.0, ch) == 0.0
+        assert los_probability(-80.0, ch.a, ch.b) == 0.0
+        mean = path_loss_db(np.array([1e6, 0.0]), 1.0, ch)
+    assert mean[0] == path_loss_db(1e6, 1.0, ch, "nlos")
+    assert mean[1] == pytest.approx(path_loss_db(0.0, 1.0, ch, "los"))

@@ -22,6 +22,8 @@ import math
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 from radio_worlds import hand_world, radio_scenario
 
 from uavmulti.channel import SPEED_OF_LIGHT, Channel
@@ -324,3 +326,91 @@ def test_oracle_bound_holds_for_every_sinr_scored_plan() -> None:
             best = max(best, world.distinct_users)
         assert best <= bound
         assert best > 0  # the world covers someone: the check is not vacuous
+
+
+# ------------------------------------------------------ the slot against the plain rule
+# slot_sinr works in place and tests the disks on the bitsets; this is the rule of the module
+# docstring written out plainly (one temporary per operation, numpy masks): the same bitsets
+# and the same floats (computed here, on this CPU).
+
+
+def _plain_slot(m, snr_cov, uav_xy, levels, active, user_xy, los_u, los_of):
+    k, n = len(snr_cov), user_xy.shape[0]
+    disk = np.array([[bool(c >> i & 1) for i in range(n)] for c in snr_cov]).reshape(k, n)
+    idx = np.flatnonzero(disk.any(axis=0))
+    if idx.size == 0:
+        return [0] * k, np.zeros(0), np.zeros(0, dtype=bool)
+    ch, users = m.channel, user_xy[idx]
+    h = np.array([m.altitudes[lv] for lv in levels])
+    r = np.hypot(uav_xy[:, 0:1] - users[:, 0], uav_xy[:, 1:2] - users[:, 1])
+    free = 20.0 * np.log10(
+        4.0 * math.pi * np.hypot(r, h[:, None]) * ch.frequency_hz / SPEED_OF_LIGHT
+    )
+    with np.errstate(over="ignore"):
+        p = 1.0 / (1.0 + ch.a * np.exp(-ch.b * (np.degrees(np.arctan2(h[:, None], r)) - ch.a)))
+    los = None if los_of is None else los_of(uav_xy, h, users)
+    if los_u is None and los is None:
+        loss = free + p * ch.eta_los_db + (1.0 - p) * ch.eta_nlos_db
+    else:
+        los = los_u[idx][None, :] < p if los is None else los
+        loss = np.where(los, free + ch.eta_los_db, free + ch.eta_nlos_db)
+    rx = np.power(10.0, (m.tx_dbm - loss) / 10.0)
+    on, chans = np.array(active), np.arange(k) % m.reuse
+    mix = (chans[:, None] == chans[None, :]) & ~np.eye(k, dtype=bool) & on[None, :]
+    s = rx / (m.noise_mw + mix.astype(np.float64) @ rx)
+    s[~on] = 0.0
+    best, best_s = np.argmax(s, axis=0), s.max(axis=0)
+    sharing = disk[best, idx] & (best_s >= m.gamma0)
+    n_k = np.bincount(best[sharing], minlength=k)
+    rates = (m.bandwidth_hz / np.maximum(n_k, 1))[best] * np.log2(1.0 + best_s) * sharing
+    covered = sharing if m.min_rate_bps is None else sharing & (rates >= m.min_rate_bps)
+    out = [0] * k
+    for user, uav in zip(idx[covered].tolist(), best[covered].tolist(), strict=True):
+        out[uav] |= 1 << user
+    return out, rates, covered
+
+
+@settings(max_examples=150, deadline=None)
+@given(
+    seed=st.integers(0, 2**32 - 1),
+    k=st.integers(1, 5),
+    n=st.integers(0, 40),
+    reuse=st.integers(1, 3),
+    noise_dbm=st.floats(-100.0, -60.0),
+    rate=st.booleans(),
+    los=st.sampled_from(["mean", "draws", "buildings"]),
+    p_disk=st.sampled_from([0.3, 0.9, 1.0]),
+)
+def test_slot_is_the_plain_rule_bit_for_bit(seed, k, n, reuse, noise_dbm, rate, los, p_disk):
+    rng = np.random.default_rng(seed)
+    m = SinrModel(
+        channel=Channel.preset("urban", 2.0e9, 100.0),
+        altitudes=(80.0, 150.0),
+        tx_dbm=10.0,
+        noise_mw=float(dbm_to_mw(noise_dbm)),
+        bandwidth_hz=1e6,
+        reuse=reuse,
+        min_sinr_db=None if rate else float(rng.uniform(-5.0, 15.0)),
+        min_rate_bps=float(rng.uniform(1e4, 3e6)) if rate else None,
+    )
+    users = rng.random((n, 2)) * 1000.0
+    uav_xy = np.round(rng.random((k, 2)) * 20.0) * 50.0  # hover points: half-cells of 50 m
+    levels = rng.integers(0, 2, k).tolist()
+    active = (rng.random(k) < 0.8).tolist()
+    # the interference-free disks: any subsets (an inactive UAV's is empty), so that the served
+    # test on them matters (a user whose best SINR comes from a UAV not covering it)
+    snr_cov = [sum(1 << i for i in range(n) if rng.random() < p_disk) if on else 0 for on in active]
+    draws = rng.random(n) if los == "draws" else None
+
+    def los_of(xy, h, pts):  # a line of sight per UAV and user, as buildings give it
+        assert xy is uav_xy and h.tolist() == [m.altitudes[lv] for lv in levels]
+        return np.floor((3.0 * xy[:, 0:1] + pts[:, 0] + h[:, None]) / 97.0) % 2 == 0
+
+    got = slot_sinr(
+        m, snr_cov, uav_xy, levels, active, users, draws, los_of if los == "buildings" else None
+    )
+    want = _plain_slot(
+        m, snr_cov, uav_xy, levels, active, users, draws, los_of if los == "buildings" else None
+    )
+    assert got.cov == want[0]
+    assert got.rates.tobytes() == want[1].tobytes() and got.covered.tolist() == want[2].tolist()

@@ -23,4 +23,4 @@ def bits_of(mask: np.ndarray) -> list[int]:
 def bools_of(bits: int, n: int) -> np.ndarray:
     """Bitset -> (n,) bool."""
     raw = np.frombuffer(bits.to_bytes((n + 7) // 8, "little"), dtype=np.uint8)
-    return np.unpackbits(raw, bitorder="little")[:n].astype(bool)
+    return np.unpackbits(raw, count=n, bitorder="little").view(bool)

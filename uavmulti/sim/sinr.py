@@ -122,7 +122,7 @@ def _sinr(rx_mw: np.ndarray, mix: np.ndarray, noise_mw: float) -> np.ndarray:
 def associate(sinr_lin: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Each user's UAV of best SINR ((M,) int64, ties: the lower index) and that SINR (the
     column's maximum: the very value at ``best``)."""
-    return np.argmax(sinr_lin, axis=0), sinr_lin.max(axis=0)
+    return sinr_lin.argmax(axis=0), np.maximum.reduce(sinr_lin, axis=0)
 
 
 def served_rates(
@@ -243,9 +243,10 @@ def slot_sinr(
         union |= c
     idx = bools_of(union, n).nonzero()[0]  # the reachable users
     h = model.heights(tuple(levels))
-    users = user_xy[idx]
+    users = user_xy.take(idx, axis=0)  # user_xy[idx] (take: the same rows, cheaper)
     los = None if los_of is None else los_of(uav_xy, h, users)
-    loss = pair_loss_db(uav_xy, h, users, model.channel, None if los_u is None else los_u[idx], los)
+    draws = None if los_u is None else los_u.take(idx)
+    loss = pair_loss_db(uav_xy, h, users, model.channel, draws, los)
     mix, on_arr = model.mix(tuple(active))
     rx = rx_power_mw(model.tx_dbm, loss, out=loss)
     # sinr() without its inactive rows where every UAV transmits (the same floats)

@@ -254,8 +254,10 @@ class SlotRule:
         interference-free sets ``cov`` (:func:`uavmulti.sim.sinr.slot_sinr`; a landed UAV
         neither serves nor interferes); the slot's rates go to ``world.sinr_log``."""
         assert self.sinr is not None
-        node_halfcell = self.moves.node_halfcell
-        uav_xy = np.array([node_halfcell[q] for q in nodes], dtype=np.float64) * self.lattice.half
+        node_halfcell, half = self.moves.node_halfcell, self.lattice.half
+        # the half-cell coordinates times the half cell: the floats of a float64 array times it
+        xy = [(node_halfcell[q][0] * half, node_halfcell[q][1] * half) for q in nodes]
+        uav_xy = np.array(xy, dtype=np.float64)
         active = [True] * len(nodes) if landed is None else [not d for d in landed]
         los_u = None if world.los_u is None else world.los_u[min(t, world.slots)]
         los_of = None if self.shade is None else self.shade.los
