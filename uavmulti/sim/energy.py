@@ -170,10 +170,11 @@ class EnergyModel:
         self, left: list[float], actions: Any, refused: Any, nodes: Any, charged: Any
     ) -> list[float]:
         """:meth:`draw` where some UAV is at a charging point."""
-        per, gain, full = self.per_action, self.charge_j, self.battery_j
+        per, gain, full, points = self.per_action, self.charge_j, self.battery_j, self.charging
         stay, out = per[0], []
         for i, (e, a, ref, q) in enumerate(zip(left, actions, refused, nodes, strict=True)):
-            if self.charges(q, a, ref or e <= 0.0):  # hovered there (or landed there): charges
+            # hovered there (or landed there): charges (a UAV off the points asks nothing)
+            if q in points and self.charges(q, a, ref or e <= 0.0):
                 new = e + gain if e + gain < full else full
                 if charged is not None:
                     charged[i] += new - e
