@@ -36,7 +36,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Any, NamedTuple
+from typing import Any
 
 import numpy as np
 
@@ -211,13 +211,36 @@ class SinrModel:
         return best_sinr >= self.gamma0
 
 
-class SlotSinr(NamedTuple):
+class SlotSinr:
     """One slot under SINR: the users each UAV covers (bitsets, UAV order), and for the reachable
-    users (ascending index) their rate (bit/s) and whether they are covered."""
+    users (ascending index) their rate (bit/s) and whether they are covered.
 
-    cov: list[int]
-    rates: np.ndarray
-    covered: np.ndarray
+    Under ``min_sinr_db`` nothing in the slot needs the rates: :func:`slot_sinr` leaves them
+    for ``rates``' first use (``late``: :func:`served_rates`' arguments but the sharers, which
+    are ``covered``), the same floats whenever they are asked for."""
+
+    __slots__ = ("_late", "_rates", "cov", "covered")
+
+    def __init__(
+        self,
+        cov: list[int],
+        rates: np.ndarray | None,
+        covered: np.ndarray,
+        late: tuple[np.ndarray, np.ndarray, int, float] | None = None,
+    ) -> None:
+        if rates is None and late is None:
+            raise ValueError("SlotSinr: give the rates or what computes them")
+        self.cov, self.covered, self._rates, self._late = cov, covered, rates, late
+
+    @property
+    def rates(self) -> np.ndarray:
+        """(M,) the reachable users' rates, bit/s."""
+        if self._rates is None:
+            assert self._late is not None
+            best, best_s, n_uavs, bandwidth_hz = self._late
+            self._rates = served_rates(best, best_s, self.covered, n_uavs, bandwidth_hz)[1]
+            self._late = None
+        return self._rates
 
 
 def slot_sinr(
@@ -265,14 +288,20 @@ def slot_sinr(
     if outside:  # a rounding case (SINR ≤ SNR): the users outside their UAV's disk drop out
         disk = np.array([bools_of(c, n) for c in snr_cov])
         sharing &= disk[best, idx]
+    if model.min_rate_bps is None:  # covered: the sharers (``out``); their rates on first use
+        return SlotSinr(out, None, sharing, (best, best_s, k, model.bandwidth_hz))
     _, rates = served_rates(best, best_s, sharing, k, model.bandwidth_hz)
-    if model.min_rate_bps is None and not outside:
-        return SlotSinr(out, rates, sharing)
-    covered = sharing if model.min_rate_bps is None else sharing & (rates >= model.min_rate_bps)
+    covered = sharing & (rates >= model.min_rate_bps)
+    return SlotSinr(_bitsets(k, idx, best, covered), rates, covered)
+
+
+def _bitsets(k: int, idx: np.ndarray, best: np.ndarray, covered: np.ndarray) -> list[int]:
+    """The users each of the K UAVs covers (bitsets) from the reachable users ``idx``, their
+    UAV ``best`` and whether they are ``covered``."""
     out = [0] * k
     for user, uav in zip(idx[covered].tolist(), best[covered].tolist(), strict=True):
         out[uav] |= 1 << user
-    return SlotSinr(out, rates, covered)
+    return out
 
 
 @dataclass
@@ -280,24 +309,23 @@ class SinrLog:
     """Per slot played: the reachable users' rates and which of them were covered (the
     episode's figures, from them: :meth:`figures`)."""
 
-    rates: list[np.ndarray] = field(default_factory=list)
-    covered: list[np.ndarray] = field(default_factory=list)
+    slots: list[SlotSinr] = field(default_factory=list)
 
     def add(self, slot: SlotSinr) -> None:
-        self.rates.append(slot.rates)
-        self.covered.append(slot.covered)
+        self.slots.append(slot)
 
     def figures(self) -> dict[str, float]:
         """``sum_rate_bps``: the mean over slots of the users' summed rate; ``rate_p5_bps``: the
         5th percentile (linear interpolation) of the rate over the reachable user-slots;
         ``outage``: the share of the reachable user-slots not covered. NaN where there is no
         slot, or no reachable user-slot."""
-        t = len(self.rates)
-        sum_rate = math.fsum([float(r.sum()) for r in self.rates]) / t if t else math.nan
-        reachable = sum(r.size for r in self.rates)
+        rates = [slot.rates for slot in self.slots]
+        t = len(rates)
+        sum_rate = math.fsum([float(r.sum()) for r in rates]) / t if t else math.nan
+        reachable = sum(r.size for r in rates)
         if not reachable:
             return {"sum_rate_bps": sum_rate, "rate_p5_bps": math.nan, "outage": math.nan}
-        p5 = float(np.percentile(np.concatenate(self.rates), 5.0))
-        covered = sum(int(np.count_nonzero(c)) for c in self.covered)
+        p5 = float(np.percentile(np.concatenate(rates), 5.0))
+        covered = sum(int(np.count_nonzero(slot.covered)) for slot in self.slots)
         outage = 1.0 - covered / reachable
         return {"sum_rate_bps": sum_rate, "rate_p5_bps": p5, "outage": outage}
