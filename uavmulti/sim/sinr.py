@@ -36,11 +36,12 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Any, NamedTuple
+from typing import Any
 
 import numpy as np
 
-from ..channel import Channel, elevation_deg, los_probability, path_loss_db
+from ..channel import Channel, los_nlos_loss_db, los_probability_at, path_loss_db
+from .bitsets import bools_of
 
 __all__ = [
     "SinrLog",
@@ -79,13 +80,18 @@ def pair_loss_db(
     if los_u is None and los is None:
         return path_loss_db(r, h, ch, "mean")
     if los is None:
-        los = los_u[None, :] < los_probability(elevation_deg(r, h), ch.a, ch.b)
-    return np.where(los, path_loss_db(r, h, ch, "los"), path_loss_db(r, h, ch, "nlos"))
+        los = los_u[None, :] < los_probability_at(r, h, ch)
+    los_db, nlos_db = los_nlos_loss_db(r, h, ch)
+    np.copyto(nlos_db, los_db, where=los)
+    return nlos_db
 
 
-def rx_power_mw(tx_dbm: float, loss_db: np.ndarray) -> np.ndarray:
-    """Received power, mW: ``10^((P_tx − PL) / 10)``."""
-    return dbm_to_mw(tx_dbm - loss_db)
+def rx_power_mw(tx_dbm: float, loss_db: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
+    """Received power, mW: ``10^((P_tx − PL) / 10)`` (:func:`dbm_to_mw`; into ``out`` when
+    given, which may be ``loss_db`` itself)."""
+    x = np.subtract(tx_dbm, loss_db, out=out)
+    x /= 10.0
+    return np.power(10.0, x, out=x)
 
 
 def interference_matrix(channels: np.ndarray, active: np.ndarray) -> np.ndarray:
@@ -100,16 +106,23 @@ def sinr(rx_mw: np.ndarray, mix: np.ndarray, active: np.ndarray, noise_mw: float
     """(K, M) linear SINR of every UAV at every user: ``rx[k] / (noise + Σ_j mix[k, j]·rx[j])``
     (``mix``: :func:`interference_matrix` of the UAVs' channels and ``active``); 0 for an
     inactive UAV k."""
-    out = rx_mw / (noise_mw + mix @ rx_mw)
+    out = _sinr(rx_mw, mix, noise_mw)
     if not active.all():
         out[~active] = 0.0
     return out
 
 
+def _sinr(rx_mw: np.ndarray, mix: np.ndarray, noise_mw: float) -> np.ndarray:
+    """:func:`sinr` with every UAV active: ``rx / (noise + mix @ rx)``, a fresh array."""
+    den = mix @ rx_mw
+    den += noise_mw
+    return np.divide(rx_mw, den, out=den)
+
+
 def associate(sinr_lin: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Each user's UAV of best SINR ((M,) int64, ties: the lower index) and that SINR (the
     column's maximum: the very value at ``best``)."""
-    return np.argmax(sinr_lin, axis=0), sinr_lin.max(axis=0)
+    return sinr_lin.argmax(axis=0), np.maximum.reduce(sinr_lin, axis=0)
 
 
 def served_rates(
@@ -119,7 +132,9 @@ def served_rates(
     the users with ``sharing`` associated to it, each getting ``B / n_k · log2(1 + SINR)``; 0 for
     a user not sharing."""
     n_k = np.bincount(best[sharing], minlength=n_uavs)
-    rates = (bandwidth_hz / np.maximum(n_k, 1))[best] * np.log2(1.0 + best_sinr)
+    rates = np.add(best_sinr, 1.0)
+    np.log2(rates, out=rates)
+    rates *= (bandwidth_hz / np.maximum(n_k, 1))[best]
     rates *= sharing
     return n_k, rates
 
@@ -196,13 +211,36 @@ class SinrModel:
         return best_sinr >= self.gamma0
 
 
-class SlotSinr(NamedTuple):
+class SlotSinr:
     """One slot under SINR: the users each UAV covers (bitsets, UAV order), and for the reachable
-    users (ascending index) their rate (bit/s) and whether they are covered."""
+    users (ascending index) their rate (bit/s) and whether they are covered.
 
-    cov: list[int]
-    rates: np.ndarray
-    covered: np.ndarray
+    Under ``min_sinr_db`` nothing in the slot needs the rates: :func:`slot_sinr` leaves them
+    for ``rates``' first use (``late``: :func:`served_rates`' arguments but the sharers, which
+    are ``covered``), the same floats whenever they are asked for."""
+
+    __slots__ = ("_late", "_rates", "cov", "covered")
+
+    def __init__(
+        self,
+        cov: list[int],
+        rates: np.ndarray | None,
+        covered: np.ndarray,
+        late: tuple[np.ndarray, np.ndarray, int, float] | None = None,
+    ) -> None:
+        if rates is None and late is None:
+            raise ValueError("SlotSinr: give the rates or what computes them")
+        self.cov, self.covered, self._rates, self._late = cov, covered, rates, late
+
+    @property
+    def rates(self) -> np.ndarray:
+        """(M,) the reachable users' rates, bit/s."""
+        if self._rates is None:
+            assert self._late is not None
+            best, best_s, n_uavs, bandwidth_hz = self._late
+            self._rates = served_rates(best, best_s, self.covered, n_uavs, bandwidth_hz)[1]
+            self._late = None
+        return self._rates
 
 
 def slot_sinr(
@@ -223,53 +261,71 @@ def slot_sinr(
     if not any(snr_cov):
         empty = np.zeros(0)
         return SlotSinr([0] * k, empty, empty.astype(bool))
-    nb = (n + 7) // 8
-    raw = np.frombuffer(b"".join(c.to_bytes(nb, "little") for c in snr_cov), dtype=np.uint8)
-    disk = np.unpackbits(raw.reshape(k, nb), axis=1, count=n, bitorder="little").view(bool)
-    idx = np.flatnonzero(disk.any(axis=0))
+    union = 0
+    for c in snr_cov:
+        union |= c
+    idx = bools_of(union, n).nonzero()[0]  # the reachable users
     h = model.heights(tuple(levels))
-    users = user_xy[idx]
+    users = user_xy.take(idx, axis=0)  # user_xy[idx] (take: the same rows, cheaper)
     los = None if los_of is None else los_of(uav_xy, h, users)
-    loss = pair_loss_db(uav_xy, h, users, model.channel, None if los_u is None else los_u[idx], los)
+    draws = None if los_u is None else los_u.take(idx)
+    loss = pair_loss_db(uav_xy, h, users, model.channel, draws, los)
     mix, on_arr = model.mix(tuple(active))
-    rx = rx_power_mw(model.tx_dbm, loss)
+    rx = rx_power_mw(model.tx_dbm, loss, out=loss)
     # sinr() without its inactive rows where every UAV transmits (the same floats)
-    s = rx / (model.noise_mw + mix @ rx) if all(active) else sinr(rx, mix, on_arr, model.noise_mw)
+    s = _sinr(rx, mix, model.noise_mw) if all(active) else sinr(rx, mix, on_arr, model.noise_mw)
     best, best_s = associate(s)
-    sharing = disk[best, idx] & (best_s >= model.gamma0)  # model.sharing, inlined
+    sharing = model.sharing(best_s)
+    # ... and in the UAV's SNR disk: each bitset tested, the covered bitsets built on the way
+    out = [0] * k
+    outside = False
+    for user, uav in zip(idx[sharing].tolist(), best[sharing].tolist(), strict=True):
+        bit = 1 << user
+        if snr_cov[uav] & bit:
+            out[uav] |= bit
+        else:
+            outside = True
+    if outside:  # a rounding case (SINR ≤ SNR): the users outside their UAV's disk drop out
+        disk = np.array([bools_of(c, n) for c in snr_cov])
+        sharing &= disk[best, idx]
+    if model.min_rate_bps is None:  # covered: the sharers (``out``); their rates on first use
+        return SlotSinr(out, None, sharing, (best, best_s, k, model.bandwidth_hz))
     _, rates = served_rates(best, best_s, sharing, k, model.bandwidth_hz)
-    covered = sharing if model.min_rate_bps is None else sharing & (rates >= model.min_rate_bps)
+    covered = sharing & (rates >= model.min_rate_bps)
+    return SlotSinr(_bitsets(k, idx, best, covered), rates, covered)
+
+
+def _bitsets(k: int, idx: np.ndarray, best: np.ndarray, covered: np.ndarray) -> list[int]:
+    """The users each of the K UAVs covers (bitsets) from the reachable users ``idx``, their
+    UAV ``best`` and whether they are ``covered``."""
     out = [0] * k
     for user, uav in zip(idx[covered].tolist(), best[covered].tolist(), strict=True):
         out[uav] |= 1 << user
-    return SlotSinr(out, rates, covered)
+    return out
 
 
 @dataclass
 class SinrLog:
-    """Per slot played: the users' summed rate, the reachable users' rates and how many of them
-    were covered (the episode's figures: :meth:`figures`)."""
+    """Per slot played: the reachable users' rates and which of them were covered (the
+    episode's figures, from them: :meth:`figures`)."""
 
-    sum_rate: list[float] = field(default_factory=list)
-    rates: list[np.ndarray] = field(default_factory=list)
-    reachable: int = 0
-    covered: int = 0
+    slots: list[SlotSinr] = field(default_factory=list)
 
     def add(self, slot: SlotSinr) -> None:
-        self.sum_rate.append(float(slot.rates.sum()))
-        self.rates.append(slot.rates)
-        self.reachable += int(slot.rates.size)
-        self.covered += int(np.count_nonzero(slot.covered))
+        self.slots.append(slot)
 
     def figures(self) -> dict[str, float]:
         """``sum_rate_bps``: the mean over slots of the users' summed rate; ``rate_p5_bps``: the
         5th percentile (linear interpolation) of the rate over the reachable user-slots;
         ``outage``: the share of the reachable user-slots not covered. NaN where there is no
         slot, or no reachable user-slot."""
-        t = len(self.sum_rate)
-        sum_rate = math.fsum(self.sum_rate) / t if t else math.nan
-        if not self.reachable:
+        rates = [slot.rates for slot in self.slots]
+        t = len(rates)
+        sum_rate = math.fsum([float(r.sum()) for r in rates]) / t if t else math.nan
+        reachable = sum(r.size for r in rates)
+        if not reachable:
             return {"sum_rate_bps": sum_rate, "rate_p5_bps": math.nan, "outage": math.nan}
-        p5 = float(np.percentile(np.concatenate(self.rates), 5.0))
-        outage = 1.0 - self.covered / self.reachable
+        p5 = float(np.percentile(np.concatenate(rates), 5.0))
+        covered = sum(int(np.count_nonzero(slot.covered)) for slot in self.slots)
+        outage = 1.0 - covered / reachable
         return {"sum_rate_bps": sum_rate, "rate_p5_bps": p5, "outage": outage}
