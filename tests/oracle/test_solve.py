@@ -7,6 +7,8 @@ import json
 import math
 
 import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
 from test_sequences import two_corners
 
 from uavmulti.analysis.evaluation import evaluate, run_episode
@@ -504,3 +506,77 @@ def test_the_milp_plan_is_taken_for_more_users_only(monkeypatch) -> None:
         assert (sol.distinct_users, sol.upper_bound, sol.optimal) == (8, 8, True)
         assert sol.method == f"{method}/milp", sol.method  # the plan's search / the bound's
         assert sol.avg_delay == pytest.approx(delay)
+
+
+def test_at_scale_a_beam_pass_between_the_local_search_rounds(monkeypatch) -> None:
+    """At scale, the second round of local search starts with one pass of coordinate descent
+    (a beam of :data:`SCALE_BEAM` per UAV against the other's plan). Hand-worked on the
+    two-corners world: from every UAV staying, a stubbed first round of local search brings UAV
+    0's three users (slot 1) and nothing after; the beam pass then adds UAV 1's five in slot 2,
+    the best plan of all (8 users, Σ delay 3·1 + 5·2 = 13), which the bound proves."""
+    import uavmulti.oracle.solve as solve_mod
+
+    monkeypatch.setattr(solve_mod, "AT_SCALE", 1)
+    env = CoverageParallelEnv(two_corners())
+    env.reset(seed=0)
+    inst = build_instance(env)
+    stay = [[0, 0]] * 3
+    uav0_only = [[2, 0], [0, 0], [0, 0]]
+    assert plan_value(inst, uav0_only) == (3, 3)
+    firsts: list[list[list[int]]] = []
+
+    def local(inst, plan, evals, rounds, clock):  # type: ignore[no-untyped-def]
+        firsts.append(plan)
+        return (uav0_only if len(firsts) == 1 else plan), 1
+
+    passes: list[dict] = []
+    real_cd = solve_mod.coordinate_descent
+
+    def cd(inst, plan, **kw):  # type: ignore[no-untyped-def]
+        passes.append(kw)
+        return real_cd(inst, plan, **kw)
+
+    monkeypatch.setattr(solve_mod, "improve_plan", local)
+    monkeypatch.setattr(solve_mod, "coordinate_descent", cd)
+    sol = solve_episode(env, seeds=[stay])
+    assert (sol.distinct_users, sol.avg_delay) == (8, 13 / 8)
+    assert sol.upper_bound == 8 and sol.optimal
+    assert sol.method.startswith("seed+local+cd/")
+    assert len(passes) == 1 and len(firsts) == 2  # local search, the beam pass, local search
+    w, per = solve_mod.SCALE_BEAM
+    assert (passes[0]["width"], passes[0]["per_pos"], passes[0]["rounds"]) == (w, per, 1)
+    assert plan_value(inst, firsts[1]) == (8, 13)  # the second round starts from the beam's plan
+    assert replay(env, 0, sol.actions) == (8, pytest.approx(13 / 8))
+
+
+@pytest.mark.slow
+@settings(max_examples=12, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(
+    seed=st.integers(0, 10_000),
+    acts=st.lists(
+        st.lists(st.integers(0, N_ACTIONS - 1), min_size=2, max_size=2), min_size=3, max_size=3
+    ),
+)
+def test_at_scale_the_plan_covers_what_it_claims(seed: int, acts: list[list[int]]) -> None:
+    """Random tiny worlds solved at scale from a random seed plan (two rounds of local search
+    with the beam pass between them): the plan is never below the seed, replayed through the
+    env it covers the users it claims, at most the brute-force optimum, which the bound never
+    goes below."""
+    import uavmulti.oracle.solve as solve_mod
+
+    env = CoverageParallelEnv(tiny(n_users=10, slots=3, n_uavs=2, start="random"))
+    env.reset(seed=seed)
+    best = brute_force(env)[0]
+    env.reset(seed=seed)
+    inst = build_instance(env)
+    assert min(solve_mod.SCALE_ROUNDS, solve_mod.SCALE_ROUND_WORK // 60) == 2
+    old, solve_mod.AT_SCALE = solve_mod.AT_SCALE, 1
+    try:
+        sol = solve_episode(env, seeds=[acts])
+    finally:
+        solve_mod.AT_SCALE = old
+    assert sol.method.startswith("seed")
+    assert plan_value(inst, acts)[0] <= sol.distinct_users <= best <= sol.upper_bound
+    users, delay = replay(env, seed, sol.actions)
+    assert users == sol.distinct_users
+    assert delay == pytest.approx(sol.avg_delay, nan_ok=True)

@@ -34,7 +34,9 @@ The searches, cheapest first (each in its own module):
 **At scale** (K × T × states ≥ :data:`AT_SCALE`, the city worlds) the searches above take
 minutes; :func:`solve_episode` then starts from the ``seeds`` plans it is given (the ``oracle``
 policy gives it the ``coordinated`` policy's rollout) or, without any, the small beam, runs up to
-three rounds of local search with a budget scaled to the episode's size, and proves the bounds.
+two rounds of local search with a budget scaled to the episode's size, with one pass of
+coordinate descent (each UAV re-planned by a small beam against the others) between them, and
+proves the bounds.
 
 Altitude levels change none of this: a UAV's state is (hover point, level), climb and descend are
 two more moves, and every search above runs on states (:mod:`uavmulti.oracle.instance`). Coverage
@@ -97,8 +99,9 @@ if TYPE_CHECKING:
 __all__ = ["AT_SCALE", "OracleSolution", "at_scale", "solve_episode"]
 
 #: Instances with (UAVs × slots × states) at least this are solved "at scale" (city episodes):
-#: the seed plans (or the small beam), then up to three rounds of local search (:data:`SCALE_WORK`); the
-#: wide beam, coordinate descent and the exact searches are skipped.
+#: the seed plans (or the small beam), then up to two rounds of local search (:data:`SCALE_WORK`)
+#: with a pass of coordinate descent by a small beam between them (:data:`SCALE_BEAM`); the
+#: wide beam and the exact searches are skipped.
 AT_SCALE = 1_000_000
 #: Local-search work at scale: evaluations per UAV = SCALE_WORK / (UAVs × slots × users), within
 #: :data:`SCALE_EVALS`. Measured (CPU, one episode, on a shared box): three times the work of
@@ -107,9 +110,16 @@ AT_SCALE = 1_000_000
 #: 1,007 on the first for 45 s.
 SCALE_WORK = 2_400_000_000
 SCALE_EVALS = (100, 6000)
-#: Rounds of that local search at scale: SCALE_ROUND_WORK / (UAVs × slots × users), 1 to 3 (more
-#: rounds where the episode is smaller; a round that improves nothing ends it).
+#: Rounds of that local search at scale: SCALE_ROUND_WORK / (UAVs × slots × users), 1 to
+#: :data:`SCALE_ROUNDS` (more rounds where the episode is smaller; a round that improves nothing
+#: ends it). Every round after the first starts with one pass of coordinate descent by the beam
+#: :data:`SCALE_BEAM` (each UAV re-planned against the others' plan).
 SCALE_ROUND_WORK = 1_500_000
+SCALE_ROUNDS = 2
+#: (width, states per position) of that beam. Measured (CPU, on a shared box), on
+#: `city/corners_4km_k8` seeds 0 and 1: local search, beam pass, local search gave 1,014 and
+#: 1,020 users in 21–29 s, where three rounds of local search gave 1,000 and 1,006 in 32 s.
+SCALE_BEAM = (300, 3)
 
 
 @dataclass
@@ -302,7 +312,8 @@ def _solve_at_scale(
     inst: Instance, seeds: list[list[list[int]]], clock: Clock, effort: float
 ) -> OracleSolution:
     """City-size episodes (see :data:`AT_SCALE`): the seeds (or, without any, the small beam),
-    up to three rounds of local search, and the bounds; the delay is best effort."""
+    up to :data:`SCALE_ROUNDS` rounds of local search (a beam pass of coordinate descent
+    before each after the first), and the bounds; the delay is best effort."""
     plan = _best_of(inst, seeds)
     method = "seed"
     if plan is None:
@@ -312,17 +323,23 @@ def _solve_at_scale(
     evals = 0
     size = inst.n_uavs * inst.slots * max(1, inst.n_users)
     per_uav = max(1, int(min(SCALE_EVALS[1], max(SCALE_EVALS[0], SCALE_WORK / size)) * effort))
-    rounds = min(3, max(1, SCALE_ROUND_WORK // size))
-    for _ in range(rounds):
+    rounds = min(SCALE_ROUNDS, max(1, SCALE_ROUND_WORK // size))
+    for r in range(rounds):
         if users >= ub or clock.expired():
             break
-        cand, n = improve_plan(inst, plan, per_uav, rounds=1, clock=clock)
+        cand, by = plan, method
+        if r:  # between two rounds: each UAV re-planned by a beam against the others
+            w, per = SCALE_BEAM
+            cand = coordinate_descent(inst, plan, rounds=1, clock=clock, width=w, per_pos=per)
+            if plan_value(inst, cand) != (users, total) and "+cd" not in by:
+                by += "+cd"
+        cand, n = improve_plan(inst, cand, per_uav, rounds=1, clock=clock)
         evals += n
         v = plan_value(inst, cand)
         if (v[0], -v[1]) <= (users, -total):
             break
         plan, (users, total) = cand, v
-        method = method if method.endswith("+local") else method + "+local"
+        method = by if "+local" in by else by + "+local"
     ub, bound_by = _tighten(inst, users, ub, bound_by)
     return _solution(plan, users, total, ub, bound_by, method, False, 0, evals)
 

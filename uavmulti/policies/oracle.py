@@ -12,8 +12,8 @@ battery allows, the zones open) and the plan is the relaxed plan replayed by the
 
 On city-size episodes (:func:`uavmulti.oracle.at_scale`) the oracle's full search takes minutes;
 there the policy first plays the ``coordinated`` policy on a copy of the episode and hands its
-actions to the solver as the seed plan (the solver then runs up to three rounds of local search
-from it and proves the LP bound). Elsewhere the solver runs unseeded, as before.
+actions to the solver as the seed plan (the solver then improves it by local search and
+coordinate descent and proves the LP bound). Elsewhere the solver runs unseeded, as before.
 
 With the default ``time_limit=None`` the plan is deterministic (the searches are bounded by counted
 work), so results files are reproducible bit for bit; a ``time_limit`` makes them depend on the
