@@ -291,3 +291,18 @@ def test_a_model_is_accepted_with_action_masks_on(tmp_path: Path) -> None:
     argv += ["--episodes", "1", "--set", "action_mask=true", "--out", str(out)]
     assert main(argv) == 0
     assert json.loads(out.read_text())["per_episode"]["distinct_users"][0] > 0
+
+
+def test_a_model_of_another_observation_mode_names_the_override(tmp_path: Path, capsys) -> None:
+    model = _crafted(tmp_path, obs_mode="team")
+    argv = ["evaluate", SCENARIO, "--policy", "dqn", "--model", str(model), "--episodes", "1"]
+    argv += ["--no-progress", "--out", str(tmp_path / "r.json")]
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1
+    assert "made for observation mode 'team', the env uses 'paper'" in err
+    assert "(pass --set obs=team to evaluate it with its own)" in err
+    # following the hint passes the mode check (this crafted file's shape is the paper mode's)
+    assert main([*argv, "--set", "obs=team"]) == 2
+    err = capsys.readouterr().err
+    assert "observation mode" not in err and "made for observations of shape" in err

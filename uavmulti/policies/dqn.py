@@ -188,8 +188,12 @@ def check_compatible(
     shape = [int(s) for s in space.shape]
     n_act = int(env.action_space(agent).n)
     if meta.get("obs_mode") != mode:
+        made = meta.get("obs_mode")
+        hint = (
+            f" (pass --set obs={made} to evaluate it with its own)" if isinstance(made, str) else ""
+        )
         raise ValueError(
-            f"model {path}: made for observation mode {meta.get('obs_mode')!r}, the env uses {mode!r}"
+            f"model {path}: made for observation mode {made!r}, the env uses {mode!r}{hint}"
         )
     if list(meta.get("obs_shape", [])) != shape:
         raise ValueError(
