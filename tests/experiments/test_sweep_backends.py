@@ -10,9 +10,10 @@ import time
 from pathlib import Path
 
 import pytest
+from sweep_driver import rest_of_stderr
 
 from uavmulti.cli.app import main
-from uavmulti.experiments import backends, cells
+from uavmulti.experiments import backends, cells, runner
 from uavmulti.experiments.cells import expand
 from uavmulti.experiments.spec import load_sweep
 from uavmulti.experiments.store import CELLS, WORK
@@ -108,7 +109,7 @@ def test_sigterm_stops_like_ctrl_c(tmp_path: Path) -> None:
     proc, cmd, out, workers = _start(tmp_path, "[2/")
     proc.send_signal(signal.SIGTERM)  # `timeout`, a batch scheduler
     assert proc.stderr is not None
-    rest = proc.stderr.read()
+    rest = rest_of_stderr(proc)
     assert proc.wait(timeout=60) == 130, rest
     assert "uavmulti: interrupted" in rest
     assert _workers_gone(workers)
@@ -143,7 +144,7 @@ def test_ray_backend_without_ray_names_the_extra(
     assert err == 'uavmulti: error: --backend ray needs Ray: pip install "uavmulti[ray]"\n'
     assert not out.exists()
     with pytest.raises(ValueError, match=r"needs Ray: pip install"):
-        next(backends._ray(expand(load_sweep(path)), 1, None, None))
+        next(backends._ray(expand(load_sweep(path)), 1, None, None, backends.StopRequest()))
 
 
 def test_a_ray_task_works_under_the_given_folder(
@@ -164,3 +165,77 @@ def test_a_ray_task_works_under_the_given_folder(
     files = backends._ray_cell(expand(load_sweep(path))[0], str(work))
     assert seen == [str(work)] and "results.json" in files
     assert work.is_dir() and not any(work.iterdir())
+
+
+def test_a_stop_request_raises_only_when_checked() -> None:
+    stop = backends.StopRequest()
+    stop.check()  # nothing asked: nothing raised
+    stop.request(signal.SIGINT)
+    assert stop.requested and stop.signum == signal.SIGINT
+    with pytest.raises(KeyboardInterrupt):
+        stop.check()
+
+
+def test_the_first_signal_is_recorded_the_second_interrupts_and_handlers_come_back() -> None:
+    """While a sweep runs, Ctrl-C or SIGTERM must not raise at an arbitrary point (inside the
+    futures' locks, the pool's manager thread would block for good and the driver hang at
+    exit): the first only records the stop, a second raises at once."""
+    import os
+
+    before = {s: signal.getsignal(s) for s in (signal.SIGINT, signal.SIGTERM)}
+    for signum in (signal.SIGINT, signal.SIGTERM):
+        with runner._stop_on_signals() as stop:
+            os.kill(os.getpid(), signum)  # delivered before kill returns to Python code
+            assert stop.requested and stop.signum == signum
+            with pytest.raises(KeyboardInterrupt):
+                os.kill(os.getpid(), signum)
+                time.sleep(1)  # not reached
+        assert {s: signal.getsignal(s) for s in before} == before
+
+
+def test_an_ignored_sigint_stays_ignored() -> None:
+    """A driver started with SIGINT ignored (``nohup``) keeps ignoring it; SIGTERM still stops."""
+    previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    try:
+        with runner._stop_on_signals() as stop:
+            assert signal.getsignal(signal.SIGINT) is signal.SIG_IGN
+            assert signal.getsignal(signal.SIGTERM) is not signal.SIG_DFL
+        assert not stop.requested
+        assert signal.getsignal(signal.SIGINT) is signal.SIG_IGN
+    finally:
+        signal.signal(signal.SIGINT, previous)
+
+
+@pytest.mark.slow
+def test_a_signal_while_cells_run_stops_at_the_next_poll(tmp_path: Path) -> None:
+    """In process, on the real pool: a SIGINT raised while the second cell is being written
+    leaves that cell whole, stops the run with KeyboardInterrupt soon after, and a rerun
+    resumes from what was kept."""
+    import os
+
+    from uavmulti.experiments.runner import run_sweep
+
+    path = tmp_path / "long.yaml"
+    path.write_text(LONG, encoding="utf-8")
+    out = tmp_path / "out"
+    lines: list[str] = []
+
+    def log(msg: str) -> None:
+        lines.append(msg)
+        if msg.startswith("[2/"):
+            os.kill(os.getpid(), signal.SIGINT)  # recorded, not raised here
+            lines.append("after the signal")
+
+    t0 = time.monotonic()
+    with pytest.raises(KeyboardInterrupt):
+        run_sweep(load_sweep(path), out, workers=2, log=log)
+    assert time.monotonic() - t0 < 120
+    at = lines.index("after the signal")  # the handler did not raise inside the log call
+    assert lines[at - 1].startswith("[2/")
+    assert len([m for m in lines[at + 1 :] if m.startswith("[")]) <= 2  # at most the in-flight
+    done = list((out / CELLS).iterdir())
+    assert 2 <= len(done) < 16
+    assert len(read_table(out / "table.csv")) == len(done)
+    assert not (out / WORK).exists()
+    again = run_sweep(load_sweep(path), out, workers=2, log=None)
+    assert again.complete and sorted(again.skipped) == sorted(p.name for p in done)

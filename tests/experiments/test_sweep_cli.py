@@ -5,6 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 
 import pytest
+from sweep_driver import rest_of_stderr
 
 from uavmulti.cli.app import main
 from uavmulti.experiments import runner
@@ -130,7 +131,7 @@ def test_sigint_stops_the_pool_and_resume_finishes(tmp_path: Path) -> None:
         if line.startswith("[2/"):
             proc.send_signal(signal.SIGINT)
             break
-    rest = proc.stderr.read()
+    rest = rest_of_stderr(proc)
     assert proc.wait(timeout=60) == 130, rest
     assert "interrupted" in rest
     done = list((out / "cells").iterdir())

@@ -237,7 +237,7 @@ def test_run_sweep_stops_its_backend_after_a_failure_on_one_worker_by_default(
     seen: dict[str, object] = {}
 
     class Outcomes:
-        def __init__(self, cells, backend, workers, address, workdir):
+        def __init__(self, cells, backend, workers, address, workdir, stop=None):
             seen.update(backend=backend, workers=workers)
             self.items = iter([(c, {"x": b"1"}, None) for c in cells])
 

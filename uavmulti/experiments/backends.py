@@ -2,7 +2,9 @@
 
 Both take a list of cells and yield ``(cell, files, error)`` as cells finish, in whatever
 order they finish: ``files`` the cell's files as bytes (:func:`.cells.run_cell`), or ``error``
-a one-line message when the cell failed. The driver writes the files, so workers need no
+a one-line message when the cell failed. A :class:`StopRequest` (set by the driver's signal
+handler) is polled while they wait: the run then ends with :class:`KeyboardInterrupt` at a
+point where no lock is held. The driver writes the files, so workers need no
 shared disk. A cell's result does not depend on the backend or the number of workers: each
 cell seeds everything it uses and runs torch on one thread.
 
@@ -40,15 +42,42 @@ from typing import Any
 
 from .cells import Cell, run_cell, wants_gpu
 
-__all__ = ["BACKENDS", "RAY_MISSING", "check_backend", "run_cells"]
+__all__ = ["BACKENDS", "RAY_MISSING", "StopRequest", "check_backend", "run_cells"]
 
 BACKENDS = ("local", "ray")
 #: The error of ``--backend ray`` without Ray.
 RAY_MISSING = '--backend ray needs Ray: pip install "uavmulti[ray]"'
 #: Linux's ``prctl`` option that asks for a signal when the parent dies.
 _PR_SET_PDEATHSIG = 1
+#: How often (seconds) a waiting driver looks at its :class:`StopRequest`.
+_POLL_S = 0.2
 
 Outcome = tuple[Cell, dict[str, bytes] | None, str | None]
+
+
+class StopRequest:
+    """A stop asked for by a signal (Ctrl-C, SIGTERM), acted on at the next safe point.
+
+    A signal handler that raises :class:`KeyboardInterrupt` can land anywhere, among other
+    places inside :func:`concurrent.futures.wait` while it takes the futures' locks one by
+    one; a lock left held then blocks the pool's manager thread for good, and the interpreter
+    hangs at exit joining that thread. So the handler only calls :meth:`request`, and the
+    loops that wait for cells call :meth:`check`, which raises there."""
+
+    def __init__(self) -> None:
+        self.signum: int | None = None
+
+    @property
+    def requested(self) -> bool:
+        return self.signum is not None
+
+    def request(self, signum: int) -> None:
+        self.signum = signum
+
+    def check(self) -> None:
+        """Raise :class:`KeyboardInterrupt` if a stop was requested."""
+        if self.signum is not None:
+            raise KeyboardInterrupt
 
 
 def _die_with_parent(parent: int) -> None:
@@ -90,7 +119,9 @@ def _message(exc: BaseException) -> str:
     return " ".join((str(exc) or exc.__class__.__name__).split())
 
 
-def _local(cells: list[Cell], workers: int, workdir: str | None) -> Iterator[Outcome]:
+def _local(
+    cells: list[Cell], workers: int, workdir: str | None, stop: StopRequest
+) -> Iterator[Outcome]:
     ctx = multiprocessing.get_context("spawn")
     pool = ProcessPoolExecutor(
         max_workers=workers, mp_context=ctx, initializer=_init_worker, initargs=(os.getpid(),)
@@ -101,7 +132,8 @@ def _local(cells: list[Cell], workers: int, workdir: str | None) -> Iterator[Out
             pool.submit(run_cell, c, workdir): c for c in cells
         }
         while pending:
-            done, _ = wait(pending, return_when=FIRST_COMPLETED)
+            stop.check()
+            done, _ = wait(pending, timeout=_POLL_S, return_when=FIRST_COMPLETED)
             for fut in sorted(done, key=lambda f: cells.index(pending[f])):
                 cell = pending.pop(fut)
                 try:
@@ -139,7 +171,7 @@ def _import_ray() -> Any:
 
 
 def _ray(
-    cells: list[Cell], workers: int, address: str | None, workdir: str | None
+    cells: list[Cell], workers: int, address: str | None, workdir: str | None, stop: StopRequest
 ) -> Iterator[Outcome]:
     ray = _import_ray()
     started = not ray.is_initialized()
@@ -160,7 +192,8 @@ def _ray(
             pending[(on_gpu if use else task).remote(c, workdir)] = c
         try:
             while pending:
-                done, _ = ray.wait(list(pending), num_returns=1)
+                stop.check()
+                done, _ = ray.wait(list(pending), num_returns=1, timeout=_POLL_S)
                 for ref in done:
                     cell = pending.pop(ref)
                     try:
@@ -182,16 +215,19 @@ def run_cells(
     workers: int = 1,
     address: str | None = None,
     workdir: str | None = None,
+    stop: StopRequest | None = None,
 ) -> Iterator[Outcome]:
     """Run ``cells`` on ``backend`` with ``workers`` processes/CPUs; yield as they finish.
     Workers work in ``workdir`` (a stopped worker's leftovers stay there for the driver to
-    remove; None: the system's temporary folder)."""
+    remove; None: the system's temporary folder). ``stop``: polled while waiting
+    (:class:`StopRequest`; None: only a KeyboardInterrupt stops the run)."""
     check_backend(backend, workers, address)
     if not cells:
         return iter(())
+    stop = stop if stop is not None else StopRequest()
     if backend == "ray":
-        return _ray(cells, workers, address, workdir)
-    return _local(cells, workers, workdir)
+        return _ray(cells, workers, address, workdir, stop)
+    return _local(cells, workers, workdir, stop)
 
 
 def check_backend(backend: str, workers: int, address: str | None) -> None:

@@ -7,8 +7,11 @@ removes what an interrupted run left, runs the remaining cells on the backend, w
 cell's folder as it arrives and, at the end (also after Ctrl-C or failed cells), ``table.csv``
 and the aggregate (``summary.md``, ``figures/``, ``reproduction.md``:
 :func:`.aggregate.write_aggregate`) over the finished cells, and ``sweep.json`` (the cells'
-definitions). SIGTERM (``timeout``, a batch scheduler) stops it as Ctrl-C does: the finished
-cells kept, the workers stopped, the temporaries removed, then :class:`KeyboardInterrupt`.
+definitions). Ctrl-C or SIGTERM (``timeout``, a batch scheduler) stops it: the finished cells
+kept, the workers stopped, the temporaries removed, the aggregate written, then
+:class:`KeyboardInterrupt`. While cells run, the signal only records the request
+(:class:`.backends.StopRequest`) and the run stops at its next safe point, within a fraction
+of a second (a second signal interrupts at once); a cell being written is written whole.
 :func:`aggregate_sweep` rewrites the table and the aggregate alone.
 """
 
@@ -26,7 +29,7 @@ from typing import Any
 
 from ..io import write_json
 from .aggregate import write_aggregate
-from .backends import check_backend, run_cells
+from .backends import StopRequest, check_backend, run_cells
 from .cells import Cell, expand
 from .check import check_sweep
 from .spec import Sweep
@@ -76,20 +79,30 @@ def aggregate_sweep(sweep: Sweep, out: str | Path) -> int:
 
 
 @contextlib.contextmanager
-def _sigterm_as_ctrl_c() -> Iterator[None]:
-    """SIGTERM raises KeyboardInterrupt while the block runs (in the main thread only)."""
+def _stop_on_signals() -> Iterator[StopRequest]:
+    """While the block runs (in the main thread only), the first Ctrl-C or SIGTERM records a
+    stop request instead of raising at an arbitrary point; a second one raises
+    :class:`KeyboardInterrupt` at once. A SIGINT ignored from the start (``nohup``) stays
+    ignored."""
+    stop = StopRequest()
     if threading.current_thread() is not threading.main_thread():
-        yield
+        yield stop
         return
 
     def handler(signum: int, frame: Any) -> None:
-        raise KeyboardInterrupt
+        if stop.requested:
+            raise KeyboardInterrupt
+        stop.request(signum)
 
-    previous = signal.signal(signal.SIGTERM, handler)
+    signums = [signal.SIGTERM]
+    if signal.getsignal(signal.SIGINT) is not signal.SIG_IGN:
+        signums.append(signal.SIGINT)
+    previous = {s: signal.signal(s, handler) for s in signums}
     try:
-        yield
+        yield stop
     finally:
-        signal.signal(signal.SIGTERM, previous)
+        for s, h in previous.items():
+            signal.signal(s, h)
 
 
 def run_sweep(
@@ -111,9 +124,11 @@ def run_sweep(
         raise ValueError(f"--out {out}: exists and is not a folder")
     estimate = check_sweep(sweep, allow_large=allow_large)
     out.mkdir(parents=True, exist_ok=True)
-    with lock_out(out), _sigterm_as_ctrl_c():
+    with lock_out(out), _stop_on_signals() as stop:
         say(estimate)
-        return _run(sweep, out, backend, workers, address, say)
+        outcome = _run(sweep, out, backend, workers, address, say, stop)
+        stop.check()  # asked for while the last cell or the aggregate was written
+        return outcome
 
 
 def _run(
@@ -123,6 +138,7 @@ def _run(
     workers: int,
     address: str | None,
     say: Callable[[str], None],
+    stop: StopRequest,
 ) -> SweepOutcome:
     cells = expand(sweep)
     done = [c for c in cells if finished(out, c)]
@@ -141,7 +157,7 @@ def _run(
     t0 = time.perf_counter()
     n = len(done)
     work = work_dir(out).resolve()
-    outcomes = run_cells(todo, backend, workers, address, str(work))
+    outcomes = run_cells(todo, backend, workers, address, str(work), stop)
     try:
         for cell, files, error in outcomes:
             if error is not None or files is None:
