@@ -4,6 +4,9 @@ bound never below its plan."""
 
 from __future__ import annotations
 
+import math
+from types import SimpleNamespace
+
 import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
@@ -79,6 +82,39 @@ def test_travel_is_charged_where_reachability_is_not() -> None:
     env2 = CoverageParallelEnv(_two_corners(10, 3, n_uavs=2))
     env2.reset(seed=0)
     assert _bounds(env2)[0] == _bounds(env2)[2] == 10
+
+
+def test_an_lp_over_the_arc_limit_is_not_built() -> None:
+    """``max_arcs``: an LP with exactly that many arcs is solved; one arc fewer allowed and there
+    is no bound (None, NaN), with the reason, instead of a solve."""
+    env = CoverageParallelEnv(_two_corners(10, 3))
+    env.reset(seed=0)
+    inst = build_instance(env)
+    full = lp_relaxation(inst)
+    assert full.bound is not None and full.reason == "" and full.arcs > 1
+    at = lp_relaxation(inst, max_arcs=full.arcs)
+    assert (at.bound, at.value, at.arcs, at.reason) == (full.bound, full.value, full.arcs, "")
+    over = lp_relaxation(inst, max_arcs=full.arcs - 1)
+    assert over.bound is None and math.isnan(over.value) and over.groups == 0
+    assert full.arcs - 1 < over.arcs <= full.arcs
+    assert over.reason == f"the LP has over {full.arcs - 1} arcs"
+
+
+def test_a_failed_solve_gives_no_bound(monkeypatch: pytest.MonkeyPatch) -> None:
+    """HiGHS not solving the LP (its status not 0): no bound (None, NaN), HiGHS's message as the
+    reason, the LP's size kept."""
+    import scipy.optimize
+
+    env = CoverageParallelEnv(_two_corners(10, 3))
+    env.reset(seed=0)
+    inst = build_instance(env)
+    full = lp_relaxation(inst)
+    failed = SimpleNamespace(status=4, fun=None, message="numerical difficulties")
+    monkeypatch.setattr(scipy.optimize, "linprog", lambda *a, **k: failed)
+    lp = lp_relaxation(inst)
+    assert lp.bound is None and math.isnan(lp.value)
+    assert (lp.arcs, lp.groups) == (full.arcs, full.groups)
+    assert lp.reason == "HiGHS: numerical difficulties"
 
 
 def test_nobody_reachable_gives_zero() -> None:
