@@ -17,7 +17,13 @@ from uavmulti.analysis.evaluation import run_episode
 from uavmulti.envs.coverage import CoverageParallelEnv
 from uavmulti.policies import make_policy
 from uavmulti.scenario import ScenarioError
-from uavmulti.sim.energy import ROTARY_WING, EnergyModel, min_power_speed, propulsion_power
+from uavmulti.sim.energy import (
+    ROTARY_WING,
+    EnergyModel,
+    RotaryWing,
+    min_power_speed,
+    propulsion_power,
+)
 
 P_HOVER = 79.86 + 88.63  # 168.49 W
 #: P(10 m/s) term by term: 79.86·(1 + 300/14400) + 88.63·(√(1 + 10⁴/(4·4.03⁴)) − 100/(2·4.03²))^½
@@ -48,6 +54,23 @@ def test_the_minimum_power_and_maximum_range_speeds():
     v_range = grid[np.argmin(propulsion_power(grid) / grid)]
     assert v_range == pytest.approx(18.30, abs=0.01)
     assert ROTARY_WING.area == 0.503 and ROTARY_WING.u_tip == 120.0
+
+
+def test_the_minimum_power_speed_of_other_parameters():
+    """The search reads the parameters it is given, not the defaults: with three times the
+    fuselage drag (d0 = 1.8) fast flight costs more and P is least at about 7.66 m/s, with a
+    slower blade tip (u_tip = 80) the blade term grows faster and at about 9.86 m/s; each matches
+    a fine grid of that P."""
+    grid = np.linspace(0.0, 20.0, 200001)
+    for params, expected in [
+        (RotaryWing(d0=1.8), 7.664),
+        (RotaryWing(u_tip=80.0), 9.863),
+    ]:
+        v = min_power_speed(params)
+        assert v == pytest.approx(expected, abs=1e-3)
+        assert v == pytest.approx(grid[np.argmin(propulsion_power(grid, params))], abs=2e-4)
+        p = propulsion_power(v, params)
+        assert p < min(propulsion_power(v - 0.01, params), propulsion_power(v + 0.01, params))
 
 
 def battery(wh: float, **extra):
