@@ -10,7 +10,9 @@ slot, on average; ``reversals``: the share of moves that undo the UAV's move bef
 after S) and CPU milliseconds per UAV decision
 (``time.process_time`` of the whole evaluation divided by episodes · slots · UAVs: on a shared
 machine the wall clock measures the other jobs). ``--model`` adds ``dqn`` with that model; a
-model that cannot run a world says why in one line and that row is left out. ``--oracle`` adds
+model that cannot run a world says why in one line and that row is left out;
+``--team-decode argmax,distinct`` runs it once per decoding of the team's Q-values (the
+``dqn`` policy's ``team_decode``; rows ``dqn`` and ``dqn-distinct``). ``--oracle`` adds
 the oracle's plan (``--policy oracle``, with ``--oracle-time-limit`` seconds per episode; minutes
 per episode on these worlds, so it is off by default) and a ``× oracle`` column. No asserts: it
 measures.
@@ -49,6 +51,9 @@ from uavmulti.analysis.evaluation import evaluate
 from uavmulti.io import atomic_write_text, write_json
 
 POLICIES = ("greedy-seq", "lookahead", "coordinated")
+TEAM_DECODES = ("argmax", "distinct")
+#: The row label of the model under each decoding.
+DQN_ROW = {"argmax": "dqn", "distinct": "dqn-distinct"}
 DEFAULT_SEED = 920_000
 HERE = Path(__file__).resolve().parent / "measured" / "city"
 HELD_OUT_SEED = 930_000
@@ -98,6 +103,11 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     p.add_argument("--policies", default=",".join(POLICIES), help="comma-separated policies")
     p.add_argument("--model", default=None, help="also evaluate dqn with this model")
     p.add_argument(
+        "--team-decode",
+        default="argmax",
+        help="comma-separated decodings of the model's Q-values (argmax, distinct; default argmax)",
+    )
+    p.add_argument(
         "--allow-other-scenario",
         action="store_true",
         help="run the model on worlds outside its family too (the paper's six for a city model)",
@@ -132,7 +142,10 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     if args.model is not None:
         if not Path(args.model).is_file():
             p.error(f"--model: {args.model}: no such file")
-        args.policies.append("dqn")
+        decodes = _csv(args.team_decode)
+        if not decodes or set(decodes) - set(TEAM_DECODES):
+            p.error(f"--team-decode: expected some of {', '.join(TEAM_DECODES)}")
+        args.policies += [DQN_ROW[d] for d in decodes]
     if args.oracle:
         args.policies.append("oracle")
     if args.out is None:
@@ -143,8 +156,12 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
 
 def run_one(world: str, policy: str, args: argparse.Namespace) -> dict[str, Any] | None:
     kwargs: dict[str, Any] = {}
-    if policy == "dqn":
+    label = policy
+    if policy in DQN_ROW.values():
+        decode = next(d for d, row in DQN_ROW.items() if row == policy)
         kwargs = {"model": args.model, "allow_other_scenario": args.allow_other_scenario}
+        kwargs |= {"team_decode": decode} if decode != "argmax" else {}
+        policy = "dqn"
     elif policy == "oracle" and args.oracle_time_limit is not None:
         kwargs = {"time_limit": args.oracle_time_limit}
     scenario = args.scenarios.get(world, world)
@@ -160,14 +177,14 @@ def run_one(world: str, policy: str, args: argparse.Namespace) -> dict[str, Any]
             on_episode=lambda _, r: moves.append(how_it_moved(r.trajectory)),
         )
     except ValueError as exc:  # a model that does not fit the world: say so, go on
-        print(f"  {world} {policy}: not run: {exc}", file=sys.stderr)
+        print(f"  {world} {label}: not run: {exc}", file=sys.stderr)
         return None
     cpu = time.process_time() - t0
     s = res["summary"]
     decisions = args.episodes * res["slots"] * res["n_uavs"]
     return {
         "world": world,
-        "policy": policy,
+        "policy": label,
         "n_uavs": res["n_uavs"],
         "n_users": res["n_users"],
         "users": s["distinct_users_mean"],

@@ -29,3 +29,15 @@ def test_how_it_moved_by_hand():
     # staying is never a reversal, even after a move; one slot: nothing to undo
     assert how([[(0, 0)], [(0, 2)], [(0, 2)], [(0, 2)]]) == (1.0, 0.0)
     assert how([[(0, 0)], [(0, 2)]]) == (1.0, 0.0)
+
+
+def test_each_team_decoding_of_the_model_is_its_own_row(capsys) -> None:
+    ns = runpy.run_path(str(BENCH))
+    model = str(Path(__file__).resolve().parent / "data" / "legacy_mlp_v1.zip")
+    args = ns["parse_args"](["--policies", "coordinated", "--model", model])
+    assert args.policies == ["coordinated", "dqn"]
+    base = ["--policies", "", "--model", model, "--team-decode"]
+    assert ns["parse_args"]([*base, "argmax,distinct"]).policies == ["dqn", "dqn-distinct"]
+    with pytest.raises(SystemExit):
+        ns["parse_args"]([*base, "joint"])
+    assert "--team-decode: expected some of argmax, distinct" in capsys.readouterr().err

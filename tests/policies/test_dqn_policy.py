@@ -306,3 +306,39 @@ def test_a_model_of_another_observation_mode_names_the_override(tmp_path: Path, 
     assert main([*argv, "--set", "obs=team"]) == 2
     err = capsys.readouterr().err
     assert "observation mode" not in err and "made for observations of shape" in err
+
+
+def test_the_distinct_decoding_sends_no_two_uavs_to_one_point() -> None:
+    """Three UAVs from one start: with ``team_decode="distinct"`` they stand on three points
+    after every slot (each has 9 destinations, more than the team), where the plain argmax
+    stacks them; one UAV acts the same either way; the option is in the results' description
+    only when it is not the default."""
+    model = str(DATA / "legacy_mlp_v1.zip")
+    env = CoverageParallelEnv(SCENARIO, n_uavs=3)
+    plain = run_episode(env, make_policy("dqn", model=model), 0)
+    policy = make_policy("dqn", model=model, team_decode="distinct")
+    res = run_episode(env, policy, 0)
+    assert len(set(plain.trajectory[0])) == 1  # one start
+    assert any(len(set(p)) < 3 for p in plain.trajectory[1:])
+    assert all(len(set(p)) == 3 for p in res.trajectory[1:])
+    assert policy.describe()["team_decode"] == "distinct"
+    assert "team_decode" not in make_policy("dqn", model=model).describe()
+    alone = CoverageParallelEnv(SCENARIO)
+    one = run_episode(alone, make_policy("dqn", model=model, team_decode="distinct"), 0)
+    assert one.trajectory == run_episode(alone, make_policy("dqn", model=model), 0).trajectory
+
+
+def test_an_unknown_decoding_or_option_is_one_line(tmp_path: Path, capsys) -> None:
+    model = str(DATA / "legacy_mlp_v1.zip")
+    with pytest.raises(ValueError, match="team_decode: expected one of argmax, distinct"):
+        make_policy("dqn", model=model, team_decode="joint")
+    base = ["evaluate", SCENARIO, "--episodes", "1", "--out", str(tmp_path / "r.json")]
+    for extra, message in [
+        (["--policy", "dqn", "--model", model, "--set", "dqn.team_decode=joint"], "team_decode"),
+        (["--policy", "dqn", "--model", model, "--set", "dqn.nonsense=1"], "no option 'nonsense'"),
+        (["--policy", "generalist", "--set", "generalist.nonsense=1"], "no option 'nonsense'"),
+    ]:
+        assert main([*base, *extra]) == 2
+        err = capsys.readouterr().err
+        assert err.count("\n") == 1 and message in err and err.startswith("uavmulti: error:")
+    assert not (tmp_path / "r.json").exists()

@@ -20,7 +20,14 @@ observations, :mod:`uavmulti.envs.action_masks`) it feeds the network the ``obse
 and takes the argmax over the legal actions (ε-exploration draws among them too); the option is
 the observation's format, not the model's scenario, so it is never a reason to refuse a model.
 Without masks its actions are exactly those of the plain argmax. One batched forward pass over
-the UAVs per slot. It leaves torch's global settings alone: the thread count is the caller's (a
+the UAVs per slot.
+
+``team_decode``: ``"argmax"`` (the default) lets every UAV take its own argmax; ``"distinct"``
+decodes the team's Q-values so that no two UAVs go to one hover point in a slot
+(:func:`uavmulti.rl.greedy.distinct_actions`: the UAVs choose in turn, the most decided first,
+each its best action whose destination is still free). The network is the same; the decoding
+needs every UAV's position and the move rule, so it is a team acting together (as the
+planners do), not each UAV on its own observation. A UAV alone acts the same either way. It leaves torch's global settings alone: the thread count is the caller's (a
 conv network's Q-values for a batch of several UAVs can differ in the last bits between thread
 counts, so scripts that compare runs bit for bit fix it, as the CLI does).
 """
@@ -49,12 +56,16 @@ if TYPE_CHECKING:
     from ..envs.coverage import CoverageParallelEnv
 
 __all__ = [
+    "TEAM_DECODES",
     "DQNPolicy",
     "batch_observations",
     "check_compatible",
     "scenario_difference",
     "trained_family",
 ]
+
+#: How the team's actions are read from the Q-values (module docstring).
+TEAM_DECODES = ("argmax", "distinct")
 
 # fields that may differ between training and evaluation: the description is prose; the team
 # size is checked on its own (a shared network can fly another team when its observation does
@@ -243,10 +254,17 @@ class DQNPolicy(Policy):
         deterministic: bool = True,
         allow_other_scenario: bool = False,
         device: str = "cpu",
-        **_: Any,
+        team_decode: str = "argmax",
     ) -> None:
         if model is None:
             raise ValueError("policy 'dqn': needs a model file (--model runs/.../model.zip)")
+        if team_decode not in TEAM_DECODES:
+            raise ValueError(
+                f"policy {self.name!r}: team_decode: expected one of {', '.join(TEAM_DECODES)}, "
+                f"got {team_decode!r}"
+            )
+        self.team_decode = team_decode
+        self._view: Any = None  # the episode's PlanningView (positions, move rule) to decode
         from ..rl.device import resolve_device
 
         self.device = resolve_device(device)  # auto, cpu or cuda; any model loads on any device
@@ -289,7 +307,10 @@ class DQNPolicy(Policy):
         from ..rl.greedy import greedy_actions
 
         agents, obs, masks = batch_observations(observations)
-        acts = greedy_actions(self.q_net, obs, self.device, masks)
+        if self.team_decode == "distinct" and len(agents) > 1:
+            acts = self._distinct(env, agents, obs, masks)
+        else:
+            acts = greedy_actions(self.q_net, obs, self.device, masks)
         if not self.deterministic:
             explore = self.rng.random(len(agents)) < self.epsilon
             if masks is None:
@@ -299,6 +320,20 @@ class DQNPolicy(Policy):
                 drawn = np.array([np.flatnonzero(m)[i] for m, i in zip(masks, k, strict=True)])
             acts = np.where(explore, drawn, acts)
         return {a: int(x) for a, x in zip(agents, acts, strict=True)}
+
+    def _distinct(
+        self, env: CoverageParallelEnv, agents: list[str], obs: np.ndarray, masks: Any
+    ) -> np.ndarray:
+        from ..planners.planning import PlanningView
+        from ..rl.greedy import distinct_actions, q_values
+
+        if self._view is None or not self._view.matches(env):
+            self._view = PlanningView(env)
+        q = q_values(self.q_net, obs, self.device, masks).cpu().numpy()
+        every = self._view.states()
+        index = {a: i for i, a in enumerate(env.possible_agents)}
+        states = np.array([every[index[a]] for a in agents], dtype=np.int64)
+        return distinct_actions(q, states, self._view.moves)
 
     def describe(self) -> dict[str, Any]:
         keys = (
@@ -315,6 +350,7 @@ class DQNPolicy(Policy):
             "name": self.name,
             "model": str(self.path),
             "deterministic": self.deterministic,
+            **({"team_decode": self.team_decode} if self.team_decode != "argmax" else {}),
             **{k: self.meta.get(k) for k in keys},
         }
 

@@ -1,9 +1,17 @@
-"""The greedy action of a Q-network: :func:`greedy_actions`, the one place it is computed.
+"""The greedy action of a Q-network: :func:`greedy_actions`, the one place it is computed, and
+its team decoding, :func:`distinct_actions`.
 
 Training's probes, ε-greedy training steps, the DAgger rounds' learner and the ``dqn`` policy
-all act through it: one forward pass over a batch of observations (one row per UAV), no
-gradients, the argmax over the actions (ties: the lowest action index, torch's argmax); with
-action masks (1 = legal), the argmax over the legal actions.
+all act through :func:`greedy_actions`: one forward pass over a batch of observations (one row
+per UAV), no gradients, the argmax over the actions (ties: the lowest action index, torch's
+argmax); with action masks (1 = legal), the argmax over the legal actions.
+
+:func:`distinct_actions` decodes the same Q-values for a team that may not send two UAVs to one
+hover point in a slot (the ``dqn`` policy's ``team_decode="distinct"``): the UAVs choose in
+turn, the most decided first (the widest gap between its best and its second-best Q-value; ties
+by UAV order), each its best legal action whose destination no UAV before it has taken; a UAV
+left with none takes its argmax. A UAV alone, or a team whose argmax destinations are already
+distinct, acts exactly as :func:`greedy_actions` says.
 """
 
 from __future__ import annotations
@@ -13,7 +21,20 @@ from typing import Any
 import numpy as np
 import torch
 
-__all__ = ["greedy_actions"]
+__all__ = ["distinct_actions", "greedy_actions", "q_values"]
+
+
+def q_values(
+    q_net: Any, observations: np.ndarray, device: Any, masks: np.ndarray | None = None
+) -> torch.Tensor:
+    """The Q-values of each row of ``observations`` (float32 on ``device``), no gradients;
+    with ``masks`` (rows of 0/1, one per observation), −inf where a row's mask is 0."""
+    with torch.no_grad():
+        q = q_net(torch.as_tensor(observations, dtype=torch.float32, device=device))
+        if masks is not None:
+            legal = torch.as_tensor(np.asarray(masks) != 0, device=q.device)
+            q = q.masked_fill(~legal, float("-inf"))
+    return q
 
 
 def greedy_actions(
@@ -21,9 +42,32 @@ def greedy_actions(
 ) -> np.ndarray:
     """The argmax-Q action of each row of ``observations`` (float32 on ``device``) as int64;
     with ``masks`` (rows of 0/1, one per observation), the argmax over each row's 1s."""
-    with torch.no_grad():
-        q = q_net(torch.as_tensor(observations, dtype=torch.float32, device=device))
-        if masks is not None:
-            legal = torch.as_tensor(np.asarray(masks) != 0, device=q.device)
-            q = q.masked_fill(~legal, float("-inf"))
-    return q.argmax(dim=1).cpu().numpy()
+    return q_values(q_net, observations, device, masks).argmax(dim=1).cpu().numpy()
+
+
+def distinct_actions(q: np.ndarray, states: np.ndarray, moves: np.ndarray) -> np.ndarray:
+    """The team decoding of the module docstring: ``q`` (UAVs × actions, −inf for an illegal
+    action), ``states`` each UAV's state now, ``moves[state, action]`` the state an action
+    leads to; the actions as int64, one per UAV."""
+    q = np.asarray(q, dtype=np.float64)
+    n = q.shape[0]
+    prefs = np.argsort(-q, axis=1, kind="stable")  # best first; ties: the lowest index
+    if q.shape[1] > 1:
+        top = np.take_along_axis(q, prefs[:, :2], axis=1)
+        with np.errstate(invalid="ignore"):  # −inf − −inf: a UAV with no legal action
+            gap = np.nan_to_num(top[:, 0] - top[:, 1], nan=0.0, posinf=np.inf)
+    else:
+        gap = np.zeros(n)
+    order = np.argsort(-gap, kind="stable")
+    taken: set[int] = set()
+    acts = prefs[:, 0].astype(np.int64)
+    for i in order:
+        dest_of = moves[int(states[i])]
+        for a in prefs[i]:
+            if not np.isfinite(q[i, a]):
+                break  # the rest are illegal too
+            if int(dest_of[a]) not in taken:
+                acts[i] = a
+                break
+        taken.add(int(dest_of[acts[i]]))
+    return acts
