@@ -20,7 +20,11 @@ also retest the chosen mutants that survived, after adding tests; ``--rerun``: r
 chosen ones).
 
 The sample: every mutant of the chosen modules, sorted by name, then ``--sample N`` of them
-drawn with ``random.Random(--seed)``; the same sources, N and seed give the same mutants.
+drawn with ``random.Random(--seed)``; the same sources, N and seed give the same mutants. A run
+saves the names it drew in ``benchmarks/measured/mutation/sample.json`` with its ``--sample``,
+``--seed`` and ``--modules``; ``--report-only`` and ``--survivors`` with the same three reuse
+those names, so the report stays about the mutants that were tested even after the sources
+(and so the generated mutants) changed.
 
 The report (``benchmarks/measured/mutation/report.md``) gives per module the mutants tested,
 killed (a test failed or timed out), survived and not covered (no selected test calls the
@@ -41,11 +45,13 @@ import subprocess
 import sys
 from collections import Counter
 from pathlib import Path
+from typing import Any
 
 ROOT = Path(__file__).resolve().parents[1]
 MEASURED = ROOT / "benchmarks" / "measured" / "mutation"
 REPORT = MEASURED / "report.md"
 VERDICTS = MEASURED / "verdicts.json"
+SAMPLE = MEASURED / "sample.json"
 MUTANTS = ROOT / "mutants"
 #: mutmut exit codes by outcome (mutmut 3.8: mutmut.stats.status_by_exit_code).
 KILLED = {1, 3, 36, -24, 24, 152, 255}  # a test failed, pytest errored, or the mutant timed out
@@ -120,6 +126,28 @@ def choose(names: list[str], modules: list[str] | None, sample: int | None, seed
     return pool
 
 
+def _sample_key(args: argparse.Namespace) -> dict[str, Any]:
+    return {"sample": args.sample, "seed": args.seed, "modules": args.modules}
+
+
+def saved_sample(args: argparse.Namespace) -> list[str] | None:
+    """The names a run with the same ``--sample``, ``--seed`` and ``--modules`` drew and saved
+    (:data:`SAMPLE`); None when there is none (or it was another draw's)."""
+    if not SAMPLE.is_file():
+        return None
+    saved = json.loads(SAMPLE.read_text(encoding="utf-8"))
+    if {k: saved.get(k) for k in ("sample", "seed", "modules")} != _sample_key(args):
+        return None
+    return list(saved["mutants"])
+
+
+def save_sample(chosen: list[str], args: argparse.Namespace) -> None:
+    from uavmulti.io import atomic_write_text
+
+    text = json.dumps({**_sample_key(args), "mutants": chosen}, indent=1) + "\n"
+    atomic_write_text(SAMPLE, text)
+
+
 def _diff(name: str) -> str:
     from mutmut.mutation.diff_apply import get_diff_for_mutant
 
@@ -152,7 +180,8 @@ def write_report(chosen: list[str], args: argparse.Namespace) -> tuple[int, int]
     lines = [
         "# Mutation testing",
         "",
-        f"Made by `benchmarks/mutate.py {' '.join(args.argv)}` (mutmut; configuration in "
+        f"Made by `benchmarks/mutate.py {' '.join(a for a in args.argv if a != '--report-only')}` "
+        "(mutmut; configuration in "
         "`setup.cfg`). `killed`: a test failed (or timed out) in the run; `new test`: survived "
         "the run, and a test added since kills it (the mutant written in by hand, the test run; "
         "`--survivors` reruns them); `no tests`: no selected test calls the function (counted as "
@@ -197,7 +226,9 @@ def write_report(chosen: list[str], args: argparse.Namespace) -> tuple[int, int]
         status = "killed" if codes.get(n) in KILLED else f"exit code {codes.get(n)}"
         lines += _entry(n, verdicts[n], status)
     REPORT.parent.mkdir(parents=True, exist_ok=True)
-    REPORT.write_text("\n".join(lines).rstrip() + "\n", encoding="utf-8")
+    from uavmulti.io import atomic_write_text
+
+    atomic_write_text(REPORT, "\n".join(lines).rstrip() + "\n")
     return tot["killed"] + tot["new test"], _denominator(tot)
 
 
@@ -250,7 +281,12 @@ def main(argv: list[str] | None = None) -> int:
     if not args.report_only:
         subprocess.run([sys.executable, "-c", _PREPARE, str(args.jobs)], cwd=ROOT, check=True)
     codes = _meta()
-    chosen = choose(list(codes), args.modules, args.sample, args.seed)
+    saved = saved_sample(args) if args.report_only or args.survivors else None
+    chosen = (
+        saved if saved is not None else choose(list(codes), args.modules, args.sample, args.seed)
+    )
+    if saved is None and not args.report_only:
+        save_sample(chosen, args)
     if not args.report_only:
         covered = _covered()
         retest = (lambda c: c in SURVIVED) if args.survivors else (lambda c: c is None)
