@@ -37,10 +37,10 @@ test-fast: $(STAMP)
 
 lint: $(STAMP)
 	$(VENV)/bin/ruff check uavmulti tests train benchmarks
-	$(VENV)/bin/ruff format --check uavmulti tests train benchmarks
+	$(VENV)/bin/ruff format --check uavmulti tests train benchmarks docs README.md
 
 format: $(STAMP)
-	$(VENV)/bin/ruff format uavmulti tests train benchmarks
+	$(VENV)/bin/ruff format uavmulti tests train benchmarks docs README.md
 	$(VENV)/bin/ruff check --fix uavmulti tests train benchmarks
 
 bench: $(STAMP)
