@@ -7,6 +7,7 @@ import json
 import math
 import os
 import stat
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -161,6 +162,53 @@ def test_save_figure_failure_keeps_the_old_file(tmp_path):
     with pytest.raises(OSError, match="disk full"):
         save_figure(Broken(), p)
     assert p.read_bytes() == b"old" and [q.name for q in tmp_path.iterdir()] == ["a.png"]
+
+
+@pytest.mark.parametrize("error", [OSError, KeyboardInterrupt])
+def test_an_interrupted_save_figure_removes_its_temporary(tmp_path, error):
+    class Stopped:
+        canvas = new_figure().canvas
+
+        def savefig(self, path, **_k):
+            assert Path(path).is_file()  # the temporary exists while the figure is drawn
+            raise error
+
+    with pytest.raises(error):
+        save_figure(Stopped(), tmp_path / "a.png")
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_save_figure_removes_what_a_killed_save_of_it_left(tmp_path):
+    """A killed writer (SIGKILL) leaves its empty temporary; the next save of that figure
+    removes it, and only the temporaries of that figure."""
+    left = tmp_path / ".a.png.0a1b2c3d.tmp.png"
+    other = tmp_path / ".b.png.0a1b2c3d.tmp.png"
+    left.write_bytes(b"")
+    other.write_bytes(b"")
+    save_figure(_draw(), tmp_path / "a.png")
+    assert sorted(q.name for q in tmp_path.iterdir()) == [other.name, "a.png"]
+    assert (tmp_path / "a.png").read_bytes().startswith(b"\x89PNG")
+
+
+@pytest.mark.skipif(os.name != "posix", reason="POSIX locks")
+def test_save_figure_keeps_the_temporary_of_a_save_still_running(tmp_path):
+    from uavmulti.io import remove_stale_temporaries
+
+    target = tmp_path / "a.png"
+
+    class Slow:
+        canvas = new_figure().canvas
+
+        def savefig(self, path, **_k):
+            # another writer looking for stale temporaries meanwhile finds this one locked
+            assert remove_stale_temporaries(target, suffix=".png") == []
+            _draw().savefig(path, format="png")
+
+        def clf(self):
+            pass
+
+    save_figure(Slow(), target)
+    assert target.read_bytes().startswith(b"\x89PNG") and list(tmp_path.iterdir()) == [target]
 
 
 # ------------------------------------------------------------------- stale temporaries, regular files

@@ -212,14 +212,18 @@ def save_figure(fig: Any, path: str | os.PathLike[str], dpi: float | str = "figu
 
     The format follows the extension where matplotlib knows it (``.pdf``, ``.svg``, ...), else
     PNG. A PNG carries no software version, so the same figure gives the same bytes on any
-    matplotlib version. The figure is cleared afterwards (its memory freed).
+    matplotlib version. The figure is cleared afterwards (its memory freed). An interrupted
+    save removes its temporary; one that a killed writer of the same file left (an empty
+    ``.<name>.<8 hex>.tmp.png``) is removed first (:func:`remove_stale_temporaries`: the
+    temporary of a save still running elsewhere is kept).
     """
     target = Path(path)
     fmt = target.suffix[1:].lower()
     if fmt not in fig.canvas.get_supported_filetypes():
         fmt = "png"
     metadata = {"Software": None} if fmt == "png" else None
-    with atomic_path(target, suffix=f".{fmt}") as tmp:
+    remove_stale_temporaries(target, suffix=f".{fmt}")  # what a killed writer of it left
+    with atomic_path(target, suffix=f".{fmt}", lock=True) as tmp:
         fig.savefig(tmp, format=fmt, dpi=dpi, metadata=metadata)
     fig.clf()
     return target

@@ -141,3 +141,24 @@ def test_a_source_without_figures_removes_the_old_ones(tmp_path: Path) -> None:
     collect(run, results)
     assert not (results / "figures").exists()
     assert sorted(_snapshot(results)) == ["summary.md", "table.csv"]
+
+
+def test_a_killed_figure_writers_temporary_is_no_figure(tmp_path: Path) -> None:
+    """An interrupted sweep can leave the empty temporary of a figure write beside the figures
+    (``.<name>.png.<8 hex>.tmp.png``): no figure, neither copied nor refused nor linked."""
+    from uavmulti.experiments.readme import readme_block
+
+    run, results = _run(tmp_path), _results(tmp_path)
+    (run / "figures" / ".new1.png.0a1b2c3d.tmp.png").write_bytes(b"")
+    written = collect(run, results)
+    assert sorted(p.name for p in written) == [
+        "new0.png", "new1.png", "new2.png", "summary.md", "table.csv",
+    ]  # fmt: skip
+    assert sorted(p.name for p in (results / "figures").iterdir()) == [
+        "new0.png", "new1.png", "new2.png",
+    ]  # fmt: skip
+    (results / "figures" / ".new2.png.ffffffff.tmp.png").write_bytes(b"")  # in the results too
+    (results / "summary.md").write_text("# s\n\n1 of 1 cells finished.\n\n| a |\n|---|\n| 1 |\n")
+    readme = tmp_path / "README.md"
+    block = readme_block(results, readme, "x")
+    assert "new2.png" in block and ".tmp" not in block

@@ -302,3 +302,60 @@ def test_every_learner_trains_in_its_cell_and_resume_keeps_it(tmp_path: Path) ->
     before = _mtimes(out)
     again = run_sweep(sweep, out, workers=1, log=None)
     assert again.computed == [] and _mtimes(out) == before
+
+
+_STOPPED_IN_A_FIGURE = """\
+import os, signal, sys
+from pathlib import Path
+from matplotlib.figure import Figure
+from uavmulti.experiments import runner
+from uavmulti.experiments.spec import load_sweep
+
+signals = int(sys.argv[3])
+draw = Figure.savefig
+
+def savefig(self, fname, **kwargs):
+    global signals
+    assert Path(fname).is_file()  # the temporary beside the figure, still empty
+    while signals:
+        signals -= 1
+        os.kill(os.getpid(), signal.SIGTERM)  # `timeout`, a batch scheduler
+    draw(self, fname, **kwargs)
+
+Figure.savefig = savefig
+try:
+    runner.aggregate_sweep(load_sweep(sys.argv[1]), sys.argv[2])
+except KeyboardInterrupt:
+    sys.exit(130)
+"""
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("signals", [1, 2])
+def test_sigterm_in_the_middle_of_a_figure_of_aggregate_only_leaves_no_temporary(
+    tmp_path: Path, signals: int
+) -> None:
+    """One SIGTERM: the aggregate is written whole, then the command stops; a second one
+    stops it at once, inside the figure, whose temporary is removed."""
+    import subprocess
+    import sys
+
+    from sweep_fixture import PAPER, fake_sweep, sweep_file
+
+    sweep = sweep_file(tmp_path, PAPER)
+    out = tmp_path / "out"
+    fake_sweep(sweep, out)
+    script = [sys.executable, "-c", _STOPPED_IN_A_FIGURE, str(tmp_path / "sweep.yaml")]
+    r = subprocess.run(
+        [*script, str(out), str(signals)], capture_output=True, text=True, timeout=120
+    )
+    assert r.returncode == 130, r.stderr
+    assert (out / "table.csv").is_file()  # written before the figures
+    assert [p.name for p in out.rglob("*") if ".tmp" in p.name] == []  # no temporary anywhere
+    figures = sorted((out / "figures").iterdir())
+    assert all(f.read_bytes().startswith(b"\x89PNG") for f in figures)
+    whole = sorted(p.name for p in figures)
+    if signals == 1:  # every figure (3 scenarios × 3 kinds), and the summary
+        assert len(whole) == 9 and (out / "summary.md").is_file(), whole
+    else:
+        assert whole == []  # stopped in the first figure

@@ -125,11 +125,20 @@ def _status(text: str, path: Path) -> str:
     return line
 
 
+def _figures(folder: Path) -> list[Path]:
+    """The figures in ``folder`` (none when it is no folder), by name: its ``*.png`` files but
+    hidden ones, which are no figures (the ``.<name>.png.<8 hex>.tmp.png`` temporary of a
+    figure writer that was killed, :func:`uavmulti.io.save_figure`)."""
+    if not folder.is_dir():
+        return []
+    return sorted(p for p in folder.glob("*.png") if not p.name.startswith("."))
+
+
 def _figure_links(results: Path, readme: Path) -> list[str]:
     folder = results / FIGURES
     groups: dict[str, list[tuple[int, str]]] = {}
     rank = {kind: i for i, kind in enumerate(_KINDS)}
-    for png in sorted(folder.glob("*.png")) if folder.is_dir() else []:
+    for png in _figures(folder):
         stem, sep, kind = png.stem.rpartition("__")
         if not sep:
             stem, kind = png.stem, png.stem
@@ -263,7 +272,7 @@ def _sources(run: Path) -> tuple[dict[str, bytes], dict[str, bytes]]:
     figs = run / FIGURES
     if figs.is_symlink():
         raise ValueError(f"--from: {figs}: a symbolic link (refused: figures must be a folder)")
-    pngs = sorted(figs.glob("*.png")) if figs.is_dir() else []
+    pngs = _figures(figs)
     return files, {png.name: _read_source(png, "png") for png in pngs}
 
 

@@ -12,7 +12,8 @@ kept, the workers stopped, the temporaries removed, the aggregate written, then
 :class:`KeyboardInterrupt`. While cells run, the signal only records the request
 (:class:`.backends.StopRequest`) and the run stops at its next safe point, within a fraction
 of a second (a second signal interrupts at once); a cell being written is written whole.
-:func:`aggregate_sweep` rewrites the table and the aggregate alone.
+:func:`aggregate_sweep` rewrites the table and the aggregate alone (a signal stops it the same
+way: once they are written; a second one at once, and no figure's temporary is left).
 """
 
 from __future__ import annotations
@@ -74,7 +75,9 @@ def aggregate_sweep(sweep: Sweep, out: str | Path) -> int:
     done = [c for c in cells if finished(out, c)]
     for c in done:
         check_finished(out, c)
-    _finish(out, sweep, cells)
+    with _stop_on_signals() as stop:  # as in a sweep: no figure left half written
+        _finish(out, sweep, cells)
+        stop.check()
     return len(done)
 
 
