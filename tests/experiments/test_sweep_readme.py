@@ -23,7 +23,7 @@ from uavmulti.experiments.runner import aggregate_sweep
 ROOT = Path(__file__).resolve().parents[2]
 
 
-@pytest.mark.parametrize("name", ["paper", "radio", "radio_models", "learners"])
+@pytest.mark.parametrize("name", ["paper", "radio", "radio_models", "learners", "learners_city"])
 def test_the_committed_readme_block_is_what_the_committed_results_give(name: str) -> None:
     readme = ROOT / "README.md"
     results = ROOT / "docs" / "results" / name
