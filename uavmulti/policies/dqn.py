@@ -27,7 +27,9 @@ decodes the team's Q-values so that no two UAVs go to one hover point in a slot
 (:func:`uavmulti.rl.greedy.distinct_actions`: the UAVs choose in turn, the most decided first,
 each its best action whose destination is still free). The network is the same; the decoding
 needs every UAV's position and the move rule, so it is a team acting together (as the
-planners do), not each UAV on its own observation. A UAV alone acts the same either way. It leaves torch's global settings alone: the thread count is the caller's (a
+planners do), not each UAV on its own observation. A UAV alone acts the same either way.
+
+It leaves torch's global settings alone: the thread count is the caller's (a
 conv network's Q-values for a batch of several UAVs can differ in the last bits between thread
 counts, so scripts that compare runs bit for bit fix it, as the CLI does).
 """
