@@ -1,5 +1,5 @@
 """``python -m uavmulti``: the command line of :mod:`uavmulti.cli.app`."""
 
-from .cli.app import main
+from .cli.app import run
 
-raise SystemExit(main())
+run()

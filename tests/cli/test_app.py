@@ -348,3 +348,26 @@ def test_progress_in_a_pipe_is_whole_lines(tmp_path):
     lines = proc.stderr.splitlines()
     assert len(lines) == 10 and all(ln.startswith("greedy on paper/small_var_k4: ") for ln in lines)
     assert lines[5].startswith("greedy on paper/small_var_k4: 12/20 episodes (60 %, ")
+
+
+def test_the_command_exits_after_an_interrupt_even_with_a_thread_left_running() -> None:
+    """A stopped process pool can leave a thread that never ends; after "interrupted" (130)
+    the command must still exit, and other statuses still go through SystemExit."""
+    import subprocess
+    import sys
+
+    code = (
+        "import sys, threading, time\n"
+        "from uavmulti.cli import app\n"
+        "threading.Thread(target=time.sleep, args=(600,)).start()  # not a daemon\n"
+        "app.main = lambda: int(sys.argv[1])\n"
+        "try:\n"
+        "    app.run()\n"
+        "except SystemExit as exc:\n"
+        "    print('exit', exc.code)\n"
+        "    import os; os._exit(0)\n"
+    )
+    r = subprocess.run([sys.executable, "-c", code, "130"], capture_output=True, timeout=60)
+    assert r.returncode == 130 and r.stdout == b""
+    r = subprocess.run([sys.executable, "-c", code, "2"], capture_output=True, timeout=60)
+    assert r.stdout.decode().strip() == "exit 2"

@@ -42,7 +42,7 @@ from .errors import EXIT_INTERRUPTED, EXIT_USAGE, CLIError
 from .policy_options import build_policy, split_overrides, torch_threads_for
 from .text import describe_scenario, results_table
 
-__all__ = ["main", "build_parser", "parse_overrides"]
+__all__ = ["main", "build_parser", "parse_overrides", "run"]
 
 PROG = "uavmulti"
 #: Exit status when stdout's reader goes away (a closed pipe), as Python's documentation has it.
@@ -445,3 +445,17 @@ def main(argv: Sequence[str] | None = None) -> int:
             file=sys.stderr,
         )
         return 1
+
+
+def run() -> None:
+    """The ``uavmulti`` command (and ``python -m uavmulti``): :func:`main`, then exit with its
+    status. After an interrupt (130) everything the command keeps is already written (each file
+    atomically), and the process exits at once without the interpreter's final joins: a sweep's
+    stopped process pool can leave a thread of :mod:`concurrent.futures` that never ends, and
+    waiting for it at exit would hang the command after it said "interrupted"."""
+    code = main()
+    if code == EXIT_INTERRUPTED:
+        sys.stdout.flush()
+        sys.stderr.flush()
+        os._exit(code)
+    raise SystemExit(code)
