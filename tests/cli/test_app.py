@@ -350,6 +350,7 @@ def test_progress_in_a_pipe_is_whole_lines(tmp_path):
     assert lines[5].startswith("greedy on paper/small_var_k4: 12/20 episodes (60 %, ")
 
 
+@pytest.mark.slow
 def test_the_command_exits_after_an_interrupt_even_with_a_thread_left_running() -> None:
     """A stopped process pool can leave a thread that never ends; after "interrupted" (130)
     the command must still exit, and other statuses still go through SystemExit."""
