@@ -256,7 +256,7 @@ def test_dagger_rows_label_the_learners_states_with_the_planners_choice() -> Non
     states it reaches; ``first_episode`` moves the episodes (and their seeds) on."""
     demos = collect_demonstrations(
         "multi/k4_two_uavs", [2], 1, seed=5, noise=0.0, overrides=SMALL, gamma=0.9, n_steps=2,
-        actor=lambda obs: np.full(obs.shape[0], 2), first_episode=3,
+        actor=lambda obs, env: np.full(obs.shape[0], 2), first_episode=3,
     )  # fmt: skip
     assert (demos.actions == 2).all()
     env = CoverageParallelEnv("multi/k4_two_uavs", n_uavs=2, **SMALL)
@@ -289,7 +289,7 @@ def test_dagger_noise_flips_the_learners_actions_not_the_planners() -> None:
     planner's choices are labels only."""
     demos = collect_demonstrations(
         "multi/k4_two_uavs", [2], 1, seed=5, noise=0.5, overrides=SMALL, gamma=0.9, n_steps=2,
-        actor=lambda obs: np.full(obs.shape[0], 2), first_episode=1,
+        actor=lambda obs, env: np.full(obs.shape[0], 2), first_episode=1,
     )  # fmt: skip
     rng = np.random.default_rng([5, 2])
     want = []

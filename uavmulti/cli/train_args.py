@@ -28,6 +28,7 @@ from ..rl.config import (
     varying_team,
 )
 from ..rl.device import DEVICES
+from ..rl.greedy import TEAM_DECODES
 from ..rl.learners import ALGOS, check_algo
 from ..rl.networks import NETWORKS
 from ..rl.train import TrainOutcome, train_run
@@ -135,6 +136,10 @@ class TrainArgs:
     """planner (demo_expert) episodes per team size to learn from first (0: none; default: the preset's, {by.demo_episodes})"""
     pretrain_steps: int | None = field(default=None, metadata={"type": non_negative_int, **_QUOTES})
     """gradient steps on the demonstrations alone before the DQN's own training, and again after each DAgger round (default: the preset's, {by.pretrain_steps})"""
+    team_decode: str | None = field(
+        default=None, metadata={"choices": list(TEAM_DECODES), **_QUOTES}
+    )
+    """how the run reads the team's Q-values where it flies the network itself (the DAgger rounds, the probes, the report): argmax (each UAV its own) or distinct (no two UAVs to one hover point in a slot); recorded in the model, whose dqn policy then decodes so by default (default: the preset's, {by.team_decode})"""
     device: str = field(default=_BASE.device, metadata={"choices": list(DEVICES)})
     """torch device of training: auto (a CUDA GPU when torch sees one, else the CPU), cpu or cuda (an error without a GPU); results on the CPU are reproducible bit for bit on the same machine and library build"""
     ppo_n_steps: int | None = field(default=None, metadata={"type": positive_int})
@@ -194,6 +199,7 @@ def config_from_args(
         "device": args.device,
         "demo_episodes": args.demo_episodes,
         "pretrain_steps": args.pretrain_steps,
+        "team_decode": args.team_decode,
     }
     cfg = preset(args.preset, **{**values, **changes})
     if cfg.n_uavs is not None:

@@ -28,6 +28,8 @@ decodes the team's Q-values so that no two UAVs go to one hover point in a slot
 each its best action whose destination is still free). The network is the same; the decoding
 needs every UAV's position and the move rule, so it is a team acting together (as the
 planners do), not each UAV on its own observation. A UAV alone acts the same either way.
+Left out, the option is the model's own: the decoding its training run flew it with (its
+``team_decode``, recorded in the metadata; ``argmax`` for a model that records none).
 
 It leaves torch's global settings alone: the thread count is the caller's (a
 conv network's Q-values for a batch of several UAVs can differ in the last bits between thread
@@ -43,6 +45,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from ..envs.action_masks import MASK_KEY, OBS_KEY
+from ..rl.greedy import TEAM_DECODES, TeamDecoding, check_team_decode
 from ..scenario import (
     Scenario,
     ScenarioError,
@@ -66,8 +69,6 @@ __all__ = [
     "trained_family",
 ]
 
-#: How the team's actions are read from the Q-values (module docstring).
-TEAM_DECODES = ("argmax", "distinct")
 
 # fields that may differ between training and evaluation: the description is prose; the team
 # size is checked on its own (a shared network can fly another team when its observation does
@@ -256,22 +257,23 @@ class DQNPolicy(Policy):
         deterministic: bool = True,
         allow_other_scenario: bool = False,
         device: str = "cpu",
-        team_decode: str = "argmax",
+        team_decode: str | None = None,
     ) -> None:
         if model is None:
             raise ValueError("policy 'dqn': needs a model file (--model runs/.../model.zip)")
-        if team_decode not in TEAM_DECODES:
-            raise ValueError(
-                f"policy {self.name!r}: team_decode: expected one of {', '.join(TEAM_DECODES)}, "
-                f"got {team_decode!r}"
-            )
-        self.team_decode = team_decode
-        self._view: Any = None  # the episode's PlanningView (positions, move rule) to decode
+        if team_decode is not None:
+            check_team_decode(team_decode, f"policy {self.name!r}: team_decode")
         from ..rl.device import resolve_device
 
         self.device = resolve_device(device)  # auto, cpu or cuda; any model loads on any device
         # tensors and JSON only: nothing in the file is unpickled
         self.path, self.meta, net, self.epsilon = self._read(model)
+        if team_decode is None:  # the model's own (its training run's), else argmax
+            config = self.meta.get("config")
+            recorded = config.get("team_decode", "argmax") if isinstance(config, dict) else "argmax"
+            team_decode = check_team_decode(recorded, f"{self.path}: config.team_decode")
+        self.team_decode = team_decode
+        self._decoding = TeamDecoding(team_decode)
         self.q_net = net.to(self.device)
         self.deterministic = bool(deterministic)
         self.allow_other_scenario = bool(allow_other_scenario)
@@ -306,13 +308,14 @@ class DQNPolicy(Policy):
             self._checked = env
 
     def act(self, env: CoverageParallelEnv, observations: dict[str, np.ndarray]) -> dict[str, int]:
-        from ..rl.greedy import greedy_actions
+        from ..rl.greedy import greedy_actions, q_values
 
         agents, obs, masks = batch_observations(observations)
-        if self.team_decode == "distinct" and len(agents) > 1:
-            acts = self._distinct(env, agents, obs, masks)
-        else:
+        if self.team_decode == "argmax":
             acts = greedy_actions(self.q_net, obs, self.device, masks)
+        else:
+            q = q_values(self.q_net, obs, self.device, masks)
+            acts = self._decoding.actions(q, env, agents)
         if not self.deterministic:
             explore = self.rng.random(len(agents)) < self.epsilon
             if masks is None:
@@ -322,20 +325,6 @@ class DQNPolicy(Policy):
                 drawn = np.array([np.flatnonzero(m)[i] for m, i in zip(masks, k, strict=True)])
             acts = np.where(explore, drawn, acts)
         return {a: int(x) for a, x in zip(agents, acts, strict=True)}
-
-    def _distinct(
-        self, env: CoverageParallelEnv, agents: list[str], obs: np.ndarray, masks: Any
-    ) -> np.ndarray:
-        from ..planners.planning import PlanningView
-        from ..rl.greedy import distinct_actions, q_values
-
-        if self._view is None or not self._view.matches(env):
-            self._view = PlanningView(env)
-        q = q_values(self.q_net, obs, self.device, masks).cpu().numpy()
-        every = self._view.states()
-        index = {a: i for i, a in enumerate(env.possible_agents)}
-        states = np.array([every[index[a]] for a in agents], dtype=np.int64)
-        return distinct_actions(q, states, self._view.moves)
 
     def describe(self) -> dict[str, Any]:
         keys = (

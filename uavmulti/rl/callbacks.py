@@ -42,7 +42,7 @@ from ..envs.coverage import CoverageParallelEnv
 from ..io import atomic_write_text
 from ..sim.metrics import avg_delay, first_cover_counts
 from .config import TrainConfig
-from .greedy import greedy_actions
+from .greedy import TeamDecoding, greedy_actions, q_values
 from .learners import MASKED_ALGOS
 from .vec_env import EPISODE_KEY
 
@@ -64,14 +64,21 @@ class StopTraining(Exception):
 
 
 def probe_policy(
-    q_net: Any, envs: list[CoverageParallelEnv], seeds: list[int], masked: bool = False
+    q_net: Any,
+    envs: list[CoverageParallelEnv],
+    seeds: list[int],
+    masked: bool = False,
+    team_decode: str = "argmax",
 ) -> dict[str, float]:
     """Run one deterministic (argmax-Q) episode per env and seed in lockstep, each until its
     episode ends (T may differ between the envs), one batched forward per slot over the envs
     still running; mean distinct users, Pr(U = N) (each episode's own N) and mean
     first-coverage delay. ``masked``: the argmax over each UAV's legal actions (a learner
-    that acts among them only, :data:`~uavmulti.rl.learners.MASKED_ALGOS`)."""
+    that acts among them only, :data:`~uavmulti.rl.learners.MASKED_ALGOS`). ``team_decode``
+    ``distinct``: each env's team decodes its rows of the forward pass together
+    (:class:`~uavmulti.rl.greedy.TeamDecoding`)."""
     obs = [env.reset(seed=s)[0] for env, s in zip(envs, seeds, strict=True)]
+    decoders = [TeamDecoding(team_decode) for _ in envs]
     device = next(q_net.parameters()).device
     was_training = q_net.training
     q_net.train(False)
@@ -81,7 +88,16 @@ def probe_policy(
         masks = None
         if masked:
             masks = np.stack([envs[j].action_mask(a) for j in running for a in envs[j].agents])
-        acts = greedy_actions(q_net, batch, device, masks)
+        if team_decode == "argmax":
+            acts = greedy_actions(q_net, batch, device, masks)
+        else:
+            q = q_values(q_net, batch, device, masks)
+            parts, i = [], 0
+            for j in running:
+                agents = envs[j].agents
+                parts.append(decoders[j].actions(q[i : i + len(agents)], envs[j], agents))
+                i += len(agents)
+            acts = np.concatenate(parts)
         i = 0
         for j in running:
             agents = envs[j].agents
@@ -214,7 +230,9 @@ class RunCallback(BaseCallback):
         cfg = self.cfg
         seeds = [cfg.probe_seed + i for i in range(cfg.probe_episodes)]
         masked = cfg.algo in MASKED_ALGOS
-        res: dict[str, Any] = probe_policy(self.model.q_net, self.probe_envs, seeds, masked)
+        res: dict[str, Any] = probe_policy(
+            self.model.q_net, self.probe_envs, seeds, masked, cfg.team_decode
+        )
         res["timesteps"] = int(self.model.num_timesteps)
         res["episode"] = len(self.curve)
         self.probes.append(res)

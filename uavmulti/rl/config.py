@@ -28,6 +28,7 @@ from typing import Any
 
 from ..scenario import Scenario, ScenarioFamily, load_scenario
 from .device import check_device_name
+from .greedy import check_team_decode
 from .learners import LearnerSettings, check_learner
 from .presets import MULTI_UAV_DEFAULTS, PRESETS, VARYING_LATTICE
 from .training_reward import training_reward
@@ -189,6 +190,12 @@ class TrainConfig(LearnerSettings):
     demo_transitions: int = 0
     """Per team size and round, no more demonstration episodes once this many transitions are
     collected (0: ``demo_episodes`` episodes, however long)."""
+    team_decode: str = "argmax"
+    """How the run reads the network's Q-values where it flies a team itself — the DAgger rounds'
+    learner, the probes and the report's evaluation: ``argmax`` (each UAV its own) or
+    ``distinct`` (no two UAVs to one hover point in a slot, :func:`uavmulti.rl.greedy.distinct_actions`).
+    Recorded in the model: its ``dqn`` policy decodes so unless told otherwise. The DQN's own
+    ε-greedy steps act per UAV either way (SB3 sees every UAV as one env copy)."""
 
 
 def multi_uav_defaults(preset_name: str = "default") -> dict[str, Any]:
@@ -361,6 +368,7 @@ def validate_config(cfg: TrainConfig) -> TrainConfig:
         if not getattr(cfg, name) >= 0:
             raise ValueError(f"{name}: expected a number >= 0, got {getattr(cfg, name)}")
     check_demo_expert(cfg.demo_expert)
+    check_team_decode(cfg.team_decode)
     if cfg.pretrain_steps and not cfg.demo_episodes:
         raise ValueError("pretrain_steps: needs demonstrations (demo_episodes > 0)")
     if cfg.dagger_rounds and not cfg.pretrain_steps:

@@ -48,6 +48,7 @@ from .config import TrainConfig, check_demo_expert, training_overrides
 from .training_reward import training_reward
 
 __all__ = [
+    "Actor",
     "DEMO_SEED_BASE",
     "DEMO_SEED_BASE_LARGE",
     "Demonstrations",
@@ -56,6 +57,10 @@ __all__ = [
     "demonstrations_for",
     "joined",
 ]
+
+#: A DAgger round's learner: the actions of the live UAVs of ``env`` (in ``env.agents``' order)
+#: from their stacked observations (K, F).
+Actor = Callable[[np.ndarray, CoverageParallelEnv], np.ndarray]
 
 #: Demonstration episode seeds start here (training copies use seed + i, probes 10,000 + i, the
 #: evaluations 0 + i or 7,000,000 + i).
@@ -153,7 +158,7 @@ def collect_demonstrations(
     n_steps: int = 3,
     reward_scale: float = 1.0,
     progress: Callable[[int], None] | None = None,
-    actor: Callable[[np.ndarray], np.ndarray] | None = None,
+    actor: Actor | None = None,
     first_episode: int = 0,
     expert: str = "lookahead",
     transitions: int = 0,
@@ -163,8 +168,8 @@ def collect_demonstrations(
     ``reward_scale`` multiplies its rewards (the vector env's scale). ``progress(k)`` is called
     after each episode with the episodes done so far.
 
-    ``actor`` (DAgger): the actions carried out are ``actor(obs)`` for the (K, F) observations
-    (the learner's) instead of the planner's, which stay the labels; ``first_episode``: episode
+    ``actor`` (DAgger): the actions carried out are ``actor(obs, env)`` for the (K, F) observations
+    of the env's live UAVs (the learner's) instead of the planner's, which stay the labels; ``first_episode``: episode
     indices (and seeds) start there, so that rounds draw other episodes.
 
     ``expert``: the planner whose actions are the labels (:data:`~uavmulti.rl.config.DEMO_EXPERTS`: ``lookahead`` with
@@ -205,7 +210,7 @@ def collect_demonstrations(
                 agents = list(env.agents)
                 expert = label()
                 stacked = np.stack([obs[a] for a in agents])
-                acted = expert.copy() if actor is None else np.asarray(actor(stacked))
+                acted = expert.copy() if actor is None else np.asarray(actor(stacked, env))
                 if eps > 0:
                     flip = rng.random(len(agents)) < eps
                     draws = rng.integers(0, n_act, size=len(agents))
@@ -257,7 +262,7 @@ def joined(a: Demonstrations, b: Demonstrations) -> Demonstrations:
 def demonstrations_for(
     cfg: TrainConfig,
     teams: list[int],
-    actor: Callable[[np.ndarray], np.ndarray] | None = None,
+    actor: Actor | None = None,
     round_: int = 0,
 ) -> Demonstrations | None:
     """The demonstrations a run of ``cfg`` learns from (None without ``demo_episodes``): the

@@ -11,17 +11,42 @@ hover point in a slot (the ``dqn`` policy's ``team_decode="distinct"``): the UAV
 turn, the most decided first (the widest gap between its best and its second-best Q-value; ties
 by UAV order), each its best legal action whose destination no UAV before it has taken; a UAV
 left with none takes its argmax. A UAV alone, or a team whose argmax destinations are already
-distinct, acts exactly as :func:`greedy_actions` says.
+distinct, acts exactly as :func:`greedy_actions` says. :class:`TeamDecoding` applies one of
+:data:`TEAM_DECODES` to the UAVs of one env, slot after slot: the ``dqn`` policy, training's
+probes and the DAgger rounds' learner (a run's ``team_decode``) all decode through it.
 """
 
 from __future__ import annotations
 
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
-import torch
 
-__all__ = ["distinct_actions", "greedy_actions", "q_values"]
+if TYPE_CHECKING:
+    import torch
+
+    from ..envs.coverage import CoverageParallelEnv
+
+__all__ = [
+    "TEAM_DECODES",
+    "TeamDecoding",
+    "check_team_decode",
+    "distinct_actions",
+    "greedy_actions",
+    "q_values",
+]
+
+#: How a team's actions are read from its Q-values: ``argmax`` (each UAV its own) or
+#: ``distinct`` (:func:`distinct_actions`).
+TEAM_DECODES = ("argmax", "distinct")
+
+
+def check_team_decode(name: Any, field: str = "team_decode") -> str:
+    """``name`` if it is one of :data:`TEAM_DECODES`, else a one-line ValueError naming
+    ``field``."""
+    if name not in TEAM_DECODES:
+        raise ValueError(f"{field}: expected one of {', '.join(TEAM_DECODES)}, got {name!r}")
+    return str(name)
 
 
 def q_values(
@@ -29,6 +54,8 @@ def q_values(
 ) -> torch.Tensor:
     """The Q-values of each row of ``observations`` (float32 on ``device``), no gradients;
     with ``masks`` (rows of 0/1, one per observation), −inf where a row's mask is 0."""
+    import torch  # here, not at import: the policies and the CLI's planners start without torch
+
     with torch.no_grad():
         q = q_net(torch.as_tensor(observations, dtype=torch.float32, device=device))
         if masks is not None:
@@ -71,3 +98,29 @@ def distinct_actions(q: np.ndarray, states: np.ndarray, moves: np.ndarray) -> np
                 break
         taken.add(int(dest_of[acts[i]]))
     return acts
+
+
+class TeamDecoding:
+    """The actions of one env's UAVs from their Q-values, by ``mode`` (:data:`TEAM_DECODES`).
+
+    ``argmax`` is :func:`greedy_actions`' rule, the same numbers; ``distinct`` with two or more
+    UAVs is :func:`distinct_actions` on the UAVs' current states and the episode's move rule (a
+    :class:`~uavmulti.planners.planning.PlanningView`, built once per episode)."""
+
+    def __init__(self, mode: str = "argmax") -> None:
+        self.mode = check_team_decode(mode)
+        self._view: Any = None
+
+    def actions(self, q: torch.Tensor, env: CoverageParallelEnv, agents: list[str]) -> np.ndarray:
+        """The actions (int64) of ``agents`` (live UAVs of ``env``, in the order of ``q``'s
+        rows) from ``q`` (as :func:`q_values` gives them)."""
+        if self.mode == "argmax" or len(agents) < 2:
+            return q.argmax(dim=1).cpu().numpy()
+        from ..planners.planning import PlanningView
+
+        if self._view is None or not self._view.matches(env):
+            self._view = PlanningView(env)
+        every = self._view.states()
+        index = {a: i for i, a in enumerate(env.possible_agents)}
+        states = np.array([every[index[a]] for a in agents], dtype=np.int64)
+        return distinct_actions(q.cpu().numpy(), states, self._view.moves)

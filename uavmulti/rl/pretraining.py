@@ -7,7 +7,8 @@ and reports them).
    gradient step.
 2. Pre-train ``pretrain_steps`` gradient steps on them alone.
 3. ``dagger_rounds`` times: the pre-trained network flies ``demo_episodes`` more episodes per team
-   size (every other one with the ε noise on its own actions), the planner labels every state it
+   size (every other one with the ε noise on its own actions; its team decoded as the run's
+   ``team_decode`` says), the planner labels every state it
    visits (Ross et al.'s DAgger, AISTATS 2011: the learner's own mistakes become training
    states), the rows join the demonstrations, and ``pretrain_steps`` more steps run on all of
    them.
@@ -28,10 +29,11 @@ from typing import Any
 
 import numpy as np
 
+from ..envs.coverage import CoverageParallelEnv
 from .config import TrainConfig
-from .demonstrations import Demonstrations, demonstrations_for, joined
+from .demonstrations import Actor, Demonstrations, demonstrations_for, joined
 from .dqn import UavDQN
-from .greedy import greedy_actions
+from .greedy import TeamDecoding, greedy_actions, q_values
 
 __all__ = ["demonstrations_of_a_resumed_run", "learn_from_demonstrations"]
 
@@ -40,8 +42,17 @@ def _say(text: str) -> None:
     print(text, file=sys.stderr)
 
 
-def _actor(model: UavDQN) -> Callable[[np.ndarray], np.ndarray]:
-    return lambda obs: greedy_actions(model.q_net, obs, model.device)
+def _actor(model: UavDQN, team_decode: str) -> Actor:
+    """The learner's actions in a DAgger round, decoded as the run says (``team_decode``)."""
+    decoding = TeamDecoding(team_decode)
+
+    def act(obs: np.ndarray, env: CoverageParallelEnv) -> np.ndarray:
+        if team_decode == "argmax":
+            return greedy_actions(model.q_net, obs, model.device)
+        q = q_values(model.q_net, obs, model.device)
+        return decoding.actions(q, env, list(env.agents))
+
+    return act
 
 
 def _pretrain(cfg: TrainConfig, model: UavDQN, info: dict[str, Any], tag: str) -> None:
@@ -98,7 +109,7 @@ def learn_from_demonstrations(
         _pretrain(cfg, model, info, "")
         for r in range(1, cfg.dagger_rounds + 1):
             t1 = time.perf_counter()
-            more = demonstrations_for(cfg, teams, actor=_actor(model), round_=r)
+            more = demonstrations_for(cfg, teams, actor=_actor(model, cfg.team_decode), round_=r)
             assert more is not None
             demos = joined(demos, more)
             model.use_demonstrations(demos, cfg.demo_batch, cfg.demo_margin, cfg.demo_weight)
