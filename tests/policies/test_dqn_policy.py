@@ -342,3 +342,24 @@ def test_an_unknown_decoding_or_option_is_one_line(tmp_path: Path, capsys) -> No
         err = capsys.readouterr().err
         assert err.count("\n") == 1 and message in err and err.startswith("uavmulti: error:")
     assert not (tmp_path / "r.json").exists()
+
+
+def test_a_model_decodes_as_its_training_run_did_unless_told(tmp_path: Path, capsys) -> None:
+    """A model whose run recorded ``team_decode: distinct`` decodes so by default (three UAVs
+    from one start never share a point); ``team_decode="argmax"`` still gives the plain argmax;
+    a recorded value that is not a decoding is refused in one line naming the file."""
+    legacy = DATA / "legacy_mlp_v1.zip"
+    with zipfile.ZipFile(legacy) as z:
+        config = json.loads(z.read("uavmulti.json"))["config"]
+    model = _crafted(tmp_path, config={**config, "team_decode": "distinct"})
+    env = CoverageParallelEnv(SCENARIO, n_uavs=3)
+    own = make_policy("dqn", model=str(model))
+    assert own.team_decode == "distinct" and own.describe()["team_decode"] == "distinct"
+    res = run_episode(env, own, 0)
+    assert all(len(set(p)) == 3 for p in res.trajectory[1:])
+    told = run_episode(env, make_policy("dqn", model=str(model), team_decode="argmax"), 0)
+    plain = run_episode(env, make_policy("dqn", model=str(legacy)), 0)
+    assert told.trajectory == plain.trajectory
+    bad = _crafted(tmp_path, "bad.zip", config={**config, "team_decode": "joint"})
+    with pytest.raises(ValueError, match=r"bad\.zip: config\.team_decode: expected one of"):
+        make_policy("dqn", model=str(bad))

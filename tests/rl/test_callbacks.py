@@ -46,3 +46,30 @@ def test_probe_envs_of_different_lengths_each_run_to_their_end() -> None:
     # Pr(U = N) against each episode's own N
     full = [u == env.n_users for u, env in zip(users, envs, strict=True)]
     assert got["p_all_users"] == np.mean(full)
+
+
+def test_a_decoded_probe_is_the_team_decoding_slot_by_slot() -> None:
+    """``team_decode="distinct"``: every env's UAVs decode their rows together — the probe's
+    users are those of each env flown alone with :class:`TeamDecoding`, and three UAVs from one
+    start never share a point; ``argmax`` probes as before."""
+    from uavmulti.rl.greedy import TeamDecoding, q_values
+
+    q = _q_net(1)
+    envs = [CoverageParallelEnv("paper/large_var_k4", n_uavs=3, slots=10) for _ in range(2)]
+    seeds = [7, 8]
+    got = probe_policy(q, envs, seeds, team_decode="distinct")
+    users = []
+    for s in seeds:
+        env = CoverageParallelEnv("paper/large_var_k4", n_uavs=3, slots=10)
+        obs, _ = env.reset(seed=s)
+        decoding = TeamDecoding("distinct")
+        while env.agents:
+            agents = list(env.agents)
+            rows = q_values(q, np.stack([obs[a] for a in agents]), "cpu")
+            acts = decoding.actions(rows, env, agents)
+            obs = env.step(dict(zip(agents, acts.tolist(), strict=True)))[0]
+        assert all(len(set(p)) == 3 for p in env.world.trajectory[1:])
+        users.append(env.world.distinct_users)
+    assert got["distinct_users"] == np.mean(users)
+    plain = probe_policy(q, envs, seeds)
+    assert plain == probe_policy(q, envs, seeds, team_decode="argmax")

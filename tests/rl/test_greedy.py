@@ -109,3 +109,26 @@ def test_enough_free_points_make_every_destination_distinct(team) -> None:
     dest = moves[states, acts].tolist()
     if all(len(d) >= len(q) for d in legal):  # pigeonhole: a free point is always left
         assert len(set(dest)) == len(dest)
+
+
+def test_the_team_decoding_s_argmax_is_greedy_actions_and_a_bad_mode_is_one_line() -> None:
+    import pytest
+    import torch
+
+    from uavmulti.envs.coverage import CoverageParallelEnv
+    from uavmulti.rl.greedy import TeamDecoding, check_team_decode, greedy_actions
+
+    env = CoverageParallelEnv("paper/large_var_k4", n_uavs=3)
+    env.reset(seed=0)
+    q = torch.tensor([[0.0, 2.0, 1.0] + [0.0] * 6, [0.0, 2.0, 1.0] + [0.0] * 6, [3.0] + [0.0] * 8])
+    net = lambda x: q  # noqa: E731 - the "network" gives fixed Q-values
+    agents = list(env.agents)
+    got = TeamDecoding("argmax").actions(q, env, agents)
+    assert got.tolist() == greedy_actions(net, np.zeros((3, 1)), "cpu").tolist() == [1, 1, 0]
+    # decoded: the two UAVs that want action 1 (one node, one destination) split
+    decoded = TeamDecoding("distinct").actions(q, env, agents)
+    assert decoded[2] == 0 and sorted(decoded[:2].tolist()) == [1, 2]
+    with pytest.raises(
+        ValueError, match="^team_decode: expected one of argmax, distinct, got 'x'$"
+    ):
+        check_team_decode("x")

@@ -33,6 +33,11 @@ def test_presets() -> None:
         preset("default", episodes=0)
     with pytest.raises(ValueError, match="gamma"):
         replace_config(preset(), gamma=0.0)
+    with pytest.raises(
+        ValueError, match="^team_decode: expected one of argmax, distinct, got 'joint'$"
+    ):
+        preset("generalist", team_decode="joint")
+    assert preset("generalist", team_decode="distinct").team_decode == "distinct"
 
 
 def test_run_folder_names_the_seed() -> None:
