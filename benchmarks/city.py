@@ -49,9 +49,9 @@ from typing import Any
 from uavmulti import Scenario, ScenarioError, bundled_scenarios, load_scenario
 from uavmulti.analysis.evaluation import evaluate
 from uavmulti.io import atomic_write_text, write_json
+from uavmulti.rl.greedy import TEAM_DECODES
 
 POLICIES = ("greedy-seq", "lookahead", "coordinated")
-TEAM_DECODES = ("argmax", "distinct")
 #: The row label of the model under each decoding.
 DQN_ROW = {"argmax": "dqn", "distinct": "dqn-distinct"}
 DEFAULT_SEED = 920_000
@@ -160,7 +160,7 @@ def run_one(world: str, policy: str, args: argparse.Namespace) -> dict[str, Any]
     if policy in DQN_ROW.values():
         decode = next(d for d, row in DQN_ROW.items() if row == policy)
         kwargs = {"model": args.model, "allow_other_scenario": args.allow_other_scenario}
-        kwargs |= {"team_decode": decode} if decode != "argmax" else {}
+        kwargs["team_decode"] = decode  # always said: a model may record another as its own
         policy = "dqn"
     elif policy == "oracle" and args.oracle_time_limit is not None:
         kwargs = {"time_limit": args.oracle_time_limit}

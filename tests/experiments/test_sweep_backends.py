@@ -239,3 +239,28 @@ def test_a_signal_while_cells_run_stops_at_the_next_poll(tmp_path: Path) -> None
     assert not (out / WORK).exists()
     again = run_sweep(load_sweep(path), out, workers=2, log=None)
     assert again.complete and sorted(again.skipped) == sorted(p.name for p in done)
+
+
+def _big_result(_: int) -> bytes:
+    return b"x" * 50_000_000  # sent through the result pipe in many writes
+
+
+@pytest.mark.slow
+def test_a_pool_stopped_while_a_result_is_sent_lets_its_manager_thread_end() -> None:
+    """Workers terminated mid-send leave half a result in the pipe; the pool's manager thread
+    must still end (the interpreter's exit joins it: before the fix the driver hung there)."""
+    import multiprocessing
+    import threading
+    from concurrent.futures import ProcessPoolExecutor
+    from concurrent.futures.process import _ExecutorManagerThread
+
+    pool = ProcessPoolExecutor(max_workers=2, mp_context=multiprocessing.get_context("spawn"))
+    futures = [pool.submit(_big_result, i) for i in range(40)]
+    futures[0].result(timeout=120)  # results are flowing: the next ones are being sent
+    time.sleep(0.3)
+    backends.stop_pool(pool)
+    managers = [t for t in threading.enumerate() if isinstance(t, _ExecutorManagerThread)]
+    assert managers
+    for t in managers:
+        t.join(timeout=30)
+    assert not any(t.is_alive() for t in managers)

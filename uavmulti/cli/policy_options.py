@@ -29,9 +29,9 @@ __all__ = [
 
 #: torch threads for running a ``dqn`` policy (training's default, ``TrainConfig.threads``).
 DQN_THREADS = 1
-#: The policies that run a network: ``dqn`` and ``learned`` on a file, ``generalist`` on the
-#: bundled model.
-NETWORK_POLICIES = ("dqn", "generalist", "learned")
+#: The policies that run a network: ``dqn`` and ``learned`` on a file, ``generalist`` and
+#: ``city-generalist`` on the bundled models.
+NETWORK_POLICIES = ("city-generalist", "dqn", "generalist", "learned")
 #: The policies that take ``--model``.
 MODEL_POLICIES = ("dqn", "learned")
 

@@ -42,7 +42,7 @@ from typing import Any
 
 from .cells import Cell, run_cell, wants_gpu
 
-__all__ = ["BACKENDS", "RAY_MISSING", "StopRequest", "check_backend", "run_cells"]
+__all__ = ["BACKENDS", "RAY_MISSING", "StopRequest", "check_backend", "run_cells", "stop_pool"]
 
 BACKENDS = ("local", "ray")
 #: The error of ``--backend ray`` without Ray.
@@ -145,13 +145,29 @@ def _local(
         if clean:
             pool.shutdown(wait=True)
         else:  # Ctrl-C or an error in the driver: stop the workers now
-            procs = list(getattr(pool, "_processes", {}).values())
-            pool.shutdown(wait=False, cancel_futures=True)
-            for p in procs:
-                if p.is_alive():
-                    p.terminate()
-            for p in procs:
-                p.join(timeout=10)
+            stop_pool(pool)
+
+
+def stop_pool(pool: ProcessPoolExecutor) -> None:
+    """Stop ``pool`` now: cancel what has not started, terminate the workers, and let the
+    pool's manager thread end (the interpreter's exit waits for it).
+
+    A worker terminated while it sends a cell's result leaves half a message in the result
+    pipe; the manager thread then waits in ``recv`` for the rest, and it never comes while the
+    pipe has a writer, which the driver itself holds (CPython 3.11's ``ProcessPoolExecutor``):
+    the driver would hang at exit. Closing the driver's writer once the workers are gone lets
+    ``recv`` see the end of the pipe; the manager treats the pool as broken and ends."""
+    procs = list((getattr(pool, "_processes", None) or {}).values())
+    results = getattr(pool, "_result_queue", None)  # shutdown() forgets it: take it first
+    pool.shutdown(wait=False, cancel_futures=True)
+    for p in procs:
+        if p.is_alive():
+            p.terminate()
+    for p in procs:
+        p.join(timeout=10)
+    writer = getattr(results, "_writer", None)
+    if writer is not None and not any(p.is_alive() for p in procs):
+        writer.close()
 
 
 def _ray_cell(cell: Cell, workdir: str | None) -> dict[str, bytes]:

@@ -78,6 +78,7 @@ def with_policy_overrides(
 POLICIES: dict[str, Callable[..., Policy]] = {}
 #: Policies defined in modules that are imported only when asked for (heavy dependencies).
 _LAZY = {
+    "city-generalist": "uavmulti.policies.generalist",
     "dqn": "uavmulti.policies.dqn",
     "generalist": "uavmulti.policies.generalist",
     "learned": "uavmulti.policies.learned",
