@@ -217,3 +217,17 @@ def test_the_files_section_lists_only_the_folders_the_run_has(tmp_path) -> None:
     (tmp_path / "tb").mkdir()
     text = _report(tmp_path, "default", "paper", 80.0)
     assert "- `model.zip` (with `uavmulti.json`), `checkpoints/`, `tb/` (TensorBoard)\n" in text
+
+
+def test_the_report_says_how_the_team_was_decoded(tmp_path) -> None:
+    from uavmulti.rl.config import preset
+
+    results = {"dqn": _res("dqn", 80.0, 0.2, 12.0), "greedy": _res("greedy", 70.0, 0.0, 20.0)}
+    info = {"episodes_done": 5}
+    for decode, said in [
+        ("argmax", "deterministic DQN (argmax Q)."),
+        ("distinct", "deterministic DQN (argmax Q, the team decoded so that no two UAVs go to"),
+    ]:
+        cfg = preset("generalist", team_decode=decode)
+        text = render_report(tmp_path, cfg, results, info, {"train_s": 1.0}, [])
+        assert said in text

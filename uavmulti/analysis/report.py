@@ -287,6 +287,8 @@ def render_report(
     sizes, all_users = _sizes(cfg, any_res)
     first, e = any_res["seed"], any_res["episodes"]
     _, label, acts = LEARNERS[cfg.algo]
+    if cfg.algo == "dqn" and cfg.team_decode == "distinct":
+        acts = "argmax Q, the team decoded so that no two UAVs go to one hover point"
     lines = [
         f"# {label} on `{scn}` — {cfg.algo}-{cfg.net}, preset `{cfg.preset}`, seed {cfg.seed}",
         "",

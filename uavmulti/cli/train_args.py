@@ -19,6 +19,7 @@ from typing import Any
 
 from ..arg_types import non_negative_float, non_negative_int, positive_float, positive_int
 from ..rl.config import (
+    KEEP_BEST_BY,
     PRESETS,
     TrainConfig,
     bundled_table_default,
@@ -136,6 +137,10 @@ class TrainArgs:
     """planner (demo_expert) episodes per team size to learn from first (0: none; default: the preset's, {by.demo_episodes})"""
     pretrain_steps: int | None = field(default=None, metadata={"type": non_negative_int, **_QUOTES})
     """gradient steps on the demonstrations alone before the DQN's own training, and again after each DAgger round (default: the preset's, {by.pretrain_steps})"""
+    keep_best_by: str | None = field(
+        default=None, metadata={"choices": list(KEEP_BEST_BY), **_QUOTES}
+    )
+    """what makes a probe the best so far, whose weights are kept: users (mean distinct users over its episodes) or share (mean share of each episode's users covered: every episode counts alike) (default: the preset's, {by.keep_best_by})"""
     team_decode: str | None = field(
         default=None, metadata={"choices": list(TEAM_DECODES), **_QUOTES}
     )
@@ -200,6 +205,7 @@ def config_from_args(
         "demo_episodes": args.demo_episodes,
         "pretrain_steps": args.pretrain_steps,
         "team_decode": args.team_decode,
+        "keep_best_by": args.keep_best_by,
     }
     cfg = preset(args.preset, **{**values, **changes})
     if cfg.n_uavs is not None:

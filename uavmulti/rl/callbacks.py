@@ -59,6 +59,10 @@ __all__ = [
 CURVE_FIELDS = ("episode", "timesteps", "distinct_users", "avg_delay", "fairness", "epsilon")
 
 
+#: ``keep_best_by`` -> the probe's figure that chooses the weights kept.
+PROBE_SCORES = {"users": "distinct_users", "share": "users_share"}
+
+
 class StopTraining(Exception):
     """Raised by :class:`RunCallback` at a clean point after a stop request (checkpoint saved)."""
 
@@ -73,7 +77,8 @@ def probe_policy(
     """Run one deterministic (argmax-Q) episode per env and seed in lockstep, each until its
     episode ends (T may differ between the envs), one batched forward per slot over the envs
     still running; mean distinct users, Pr(U = N) (each episode's own N) and mean
-    first-coverage delay. ``masked``: the argmax over each UAV's legal actions (a learner
+    first-coverage delay, and the mean share of each episode's users covered (``users_share``).
+    ``masked``: the argmax over each UAV's legal actions (a learner
     that acts among them only, :data:`~uavmulti.rl.learners.MASKED_ALGOS`). ``team_decode``
     ``distinct``: each env's team decodes its rows of the forward pass together
     (:class:`~uavmulti.rl.greedy.TeamDecoding`)."""
@@ -110,6 +115,9 @@ def probe_policy(
     finite = [d for d in delays if not math.isnan(d)]
     return {
         "distinct_users": float(np.mean(users)),
+        "users_share": float(
+            np.mean([u / env.n_users for u, env in zip(users, envs, strict=True)])
+        ),
         "p_all_users": float(
             np.mean([u == env.n_users for u, env in zip(users, envs, strict=True)])
         ),
@@ -237,7 +245,8 @@ class RunCallback(BaseCallback):
         res["episode"] = len(self.curve)
         self.probes.append(res)
         self.logger.record("uavmulti/probe_distinct_users", res["distinct_users"])
-        if res["distinct_users"] > self.best["distinct_users"]:
+        key = PROBE_SCORES[cfg.keep_best_by]
+        if res[key] > self.best.get(key, -math.inf):
             self.best = res
             self.best_state = copy.deepcopy(self.model.policy.state_dict())
 

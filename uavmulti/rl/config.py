@@ -34,6 +34,7 @@ from .presets import MULTI_UAV_DEFAULTS, PRESETS, VARYING_LATTICE
 from .training_reward import training_reward
 
 __all__ = [
+    "KEEP_BEST_BY",
     "TrainConfig",
     "PRESETS",
     "VARYING_LATTICE",
@@ -190,6 +191,11 @@ class TrainConfig(LearnerSettings):
     demo_transitions: int = 0
     """Per team size and round, no more demonstration episodes once this many transitions are
     collected (0: ``demo_episodes`` episodes, however long)."""
+    keep_best_by: str = "users"
+    """What makes a probe the best so far (with ``keep_best``): ``users``, the mean distinct
+    users over its episodes, or ``share``, the mean share of each episode's users covered (every
+    probe episode counts alike, however many users it has: on a family whose worlds hold 300 to
+    3,000 users the mean of users is ruled by the largest)."""
     team_decode: str = "argmax"
     """How the run reads the network's Q-values where it flies a team itself — the DAgger rounds'
     learner, the probes and the report's evaluation: ``argmax`` (each UAV its own) or
@@ -278,6 +284,9 @@ _REAL = (
     "demo_weight",
 )
 
+
+#: What can choose the probe whose weights are kept (``keep_best_by``).
+KEEP_BEST_BY = ("users", "share")
 
 #: The planners that can label demonstrations (``demo_expert``).
 DEMO_EXPERTS = ("lookahead", "coordinated")
@@ -369,6 +378,10 @@ def validate_config(cfg: TrainConfig) -> TrainConfig:
             raise ValueError(f"{name}: expected a number >= 0, got {getattr(cfg, name)}")
     check_demo_expert(cfg.demo_expert)
     check_team_decode(cfg.team_decode)
+    if cfg.keep_best_by not in KEEP_BEST_BY:
+        raise ValueError(
+            f"keep_best_by: expected one of {', '.join(KEEP_BEST_BY)}, got {cfg.keep_best_by!r}"
+        )
     if cfg.pretrain_steps and not cfg.demo_episodes:
         raise ValueError("pretrain_steps: needs demonstrations (demo_episodes > 0)")
     if cfg.dagger_rounds and not cfg.pretrain_steps:
