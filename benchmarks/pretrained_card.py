@@ -52,6 +52,8 @@ class CardSpec:
     command: str
     checks: tuple[str, ...]
     episodes: int
+    team_decode: str | None = None
+    """The bundled policy's decoding (None: the model's own)."""
 
 
 #: Per bundled policy: its card's command, checks and episodes.
@@ -65,6 +67,7 @@ CARDS = {
         CITY_COMMAND,
         ("city/corners_4km_k8", "city/downtown_5km_k16"),
         5,
+        BUNDLED_MODELS["city-generalist"].team_decode,
     ),
 }
 DEFAULT_SEED = 7_000_000
@@ -75,7 +78,7 @@ def card(model: Path, episodes: int, seed: int, spec: CardSpec) -> dict[str, Any
     """The card record of ``model`` (module docstring)."""
     raw = model.read_bytes()
     meta = read_metadata(model)
-    policy = make_policy("dqn", model=str(model))
+    policy = make_policy("dqn", model=str(model), team_decode=spec.team_decode)
     scores: dict[str, Any] = {}
     with torch_threads(1):
         for name in spec.checks:

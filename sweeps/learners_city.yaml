@@ -8,8 +8,8 @@
 # model per seed; the DQN is our default preset at that budget. Every learner sees the scenario's own observation
 # (`team`: 10 rows of 20 floats, 800 bytes a UAV); nothing is informed of where users are. The
 # baselines: greedy-seq, the look-ahead planner (h = 2) and the coordinated team planner, the
-# reference (no per-episode oracle: too slow at this scale; no generalist: none bundled for
-# city worlds). 20 evaluation episodes per cell. QMIX, the costliest learner, comes last.
+# reference (no per-episode oracle: too slow at this scale; the bundled city-generalist is
+# informed and learned from the planner, another kind of comparison, left out). 20 evaluation episodes per cell. QMIX, the costliest learner, comes last.
 name: learners_city
 scenarios:
   - city/corners_4km_k8

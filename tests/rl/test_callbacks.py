@@ -73,3 +73,28 @@ def test_a_decoded_probe_is_the_team_decoding_slot_by_slot() -> None:
     assert got["distinct_users"] == np.mean(users)
     plain = probe_policy(q, envs, seeds)
     assert plain == probe_policy(q, envs, seeds, team_decode="argmax")
+
+
+def test_the_probe_reports_the_mean_share_of_each_episode_s_users() -> None:
+    q = _q_net(2)
+    envs = [
+        CoverageParallelEnv("paper/large_var_k4", slots=6),
+        CoverageParallelEnv("paper/small_var_k4", slots=6, users__count=40),
+    ]
+    got = probe_policy(q, envs, [1, 2])
+    shares = [env.world.distinct_users / env.n_users for env in envs]
+    assert got["users_share"] == np.mean(shares)
+    assert envs[0].n_users != envs[1].n_users
+
+
+def test_a_probe_is_better_by_the_figure_the_run_names() -> None:
+    from uavmulti.rl.callbacks import better_probe
+
+    small_world_well = {"distinct_users": 270.0, "users_share": 0.9}
+    big_world_less = {"distinct_users": 1500.0, "users_share": 0.6}
+    assert better_probe(big_world_less, small_world_well, "users")
+    assert not better_probe(big_world_less, small_world_well, "share")
+    assert better_probe(small_world_well, big_world_less, "share")
+    # the start's best (no figure yet) is beaten by any probe; a tie keeps the earlier one
+    assert better_probe(small_world_well, {"distinct_users": float("-inf")}, "share")
+    assert not better_probe(small_world_well, dict(small_world_well), "share")

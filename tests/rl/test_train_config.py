@@ -38,6 +38,8 @@ def test_presets() -> None:
     ):
         preset("generalist", team_decode="joint")
     assert preset("generalist", team_decode="distinct").team_decode == "distinct"
+    with pytest.raises(ValueError, match="^keep_best_by: expected one of users, share, got 'x'$"):
+        preset("generalist", keep_best_by="x")
 
 
 def test_run_folder_names_the_seed() -> None:

@@ -9,8 +9,9 @@ cells, 300–3,000 users, 4–32 UAVs, 40–150 slots). Both are in the same saf
 model (tensors and JSON, read by :func:`uavmulti.rl.loader.load_model`; nothing is unpickled),
 take no ``--model``, are accepted on every scenario inside the family they were trained on and
 refused in one line outside it, exactly like the same file passed to ``--policy dqn --model``;
-their other options are the ``dqn`` policy's (``team_decode``: left out, the decoding the
-model's training run flew it with). Their model cards (how each was trained, its measured
+their other options are the ``dqn`` policy's (``team_decode``: left out, ``distinct`` for
+``city-generalist``, whose team reads its Q-values together by default, and the model's own,
+``argmax``, for ``generalist``). Their model cards (how each was trained, its measured
 tables, where it is refused) are in ``docs/pretrained.md``.
 """
 
@@ -43,6 +44,8 @@ class BundledModel:
     """The policy's name (``--policy``)."""
     file: str
     """The file's name in ``uavmulti/models/``; its card is ``<stem>.card.json`` beside it."""
+    team_decode: str | None = None
+    """The policy's decoding when none is asked for (None: the model's own, as for ``dqn``)."""
 
     @property
     def relative(self) -> str:
@@ -68,7 +71,8 @@ class BundledModel:
 #: The bundled models by policy name.
 BUNDLED_MODELS: dict[str, BundledModel] = {
     "generalist": BundledModel("generalist", "generalist.zip"),
-    "city-generalist": BundledModel("city-generalist", "city-generalist.zip"),
+    # measured best decoded on every held-out city draw (docs/pretrained.md)
+    "city-generalist": BundledModel("city-generalist", "city-generalist.zip", "distinct"),
 }
 
 #: The 1 km generalist's file, relative to the package (what results files record).
@@ -90,7 +94,10 @@ class BundledPolicy(DQNPolicy):
                 "--model"
             )
         kwargs.pop("model", None)
-        model = BUNDLED_MODELS[self.name].path()
+        bundled = BUNDLED_MODELS[self.name]
+        if kwargs.get("team_decode") is None and bundled.team_decode is not None:
+            kwargs["team_decode"] = bundled.team_decode
+        model = bundled.path()
         super().__init__(model=model, deterministic=deterministic, **kwargs)
 
     def describe(self) -> dict[str, Any]:

@@ -63,6 +63,14 @@ CURVE_FIELDS = ("episode", "timesteps", "distinct_users", "avg_delay", "fairness
 PROBE_SCORES = {"users": "distinct_users", "share": "users_share"}
 
 
+def better_probe(res: dict[str, Any], best: dict[str, Any], keep_best_by: str) -> bool:
+    """Whether probe ``res`` beats ``best`` (the best so far; one without the figure, such as
+    the start's, is beaten by any) on the figure ``keep_best_by`` names (:data:`PROBE_SCORES`);
+    a tie keeps the earlier probe."""
+    key = PROBE_SCORES[keep_best_by]
+    return bool(res[key] > best.get(key, -math.inf))
+
+
 class StopTraining(Exception):
     """Raised by :class:`RunCallback` at a clean point after a stop request (checkpoint saved)."""
 
@@ -245,8 +253,7 @@ class RunCallback(BaseCallback):
         res["episode"] = len(self.curve)
         self.probes.append(res)
         self.logger.record("uavmulti/probe_distinct_users", res["distinct_users"])
-        key = PROBE_SCORES[cfg.keep_best_by]
-        if res[key] > self.best.get(key, -math.inf):
+        if better_probe(res, self.best, cfg.keep_best_by):
             self.best = res
             self.best_state = copy.deepcopy(self.model.policy.state_dict())
 
