@@ -176,7 +176,21 @@ def test_a_stop_request_raises_only_when_checked() -> None:
         stop.check()
 
 
-def test_the_first_signal_is_recorded_the_second_interrupts_and_handlers_come_back() -> None:
+@pytest.fixture
+def live_sigint():
+    """SIGINT as an interactive Python has it (KeyboardInterrupt), whatever the suite inherited:
+    a shell that starts a job in the background without job control ignores SIGINT in it, and
+    the stop handlers keep an ignored SIGINT ignored (below)."""
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, previous)
+
+
+def test_the_first_signal_is_recorded_the_second_interrupts_and_handlers_come_back(
+    live_sigint,
+) -> None:
     """While a sweep runs, Ctrl-C or SIGTERM must not raise at an arbitrary point (inside the
     futures' locks, the pool's manager thread would block for good and the driver hang at
     exit): the first only records the stop, a second raises at once."""
@@ -207,7 +221,7 @@ def test_an_ignored_sigint_stays_ignored() -> None:
 
 
 @pytest.mark.slow
-def test_a_signal_while_cells_run_stops_at_the_next_poll(tmp_path: Path) -> None:
+def test_a_signal_while_cells_run_stops_at_the_next_poll(tmp_path: Path, live_sigint) -> None:
     """In process, on the real pool: a SIGINT raised while the second cell is being written
     leaves that cell whole, stops the run with KeyboardInterrupt soon after, and a rerun
     resumes from what was kept."""
