@@ -272,7 +272,6 @@ class DQNPolicy(Policy):
             config = self.meta.get("config")
             recorded = config.get("team_decode", "argmax") if isinstance(config, dict) else "argmax"
             team_decode = check_team_decode(recorded, f"{self.path}: config.team_decode")
-        self.team_decode = team_decode
         self._decoding = TeamDecoding(team_decode)
         self.q_net = net.to(self.device)
         self.deterministic = bool(deterministic)
@@ -308,14 +307,11 @@ class DQNPolicy(Policy):
             self._checked = env
 
     def act(self, env: CoverageParallelEnv, observations: dict[str, np.ndarray]) -> dict[str, int]:
-        from ..rl.greedy import greedy_actions, q_values
+        from ..rl.greedy import q_values
 
         agents, obs, masks = batch_observations(observations)
-        if self.team_decode == "argmax":
-            acts = greedy_actions(self.q_net, obs, self.device, masks)
-        else:
-            q = q_values(self.q_net, obs, self.device, masks)
-            acts = self._decoding.actions(q, env, agents)
+        q = q_values(self.q_net, obs, self.device, masks)
+        acts = self._decoding.actions(q, env, agents)
         if not self.deterministic:
             explore = self.rng.random(len(agents)) < self.epsilon
             if masks is None:
@@ -325,6 +321,11 @@ class DQNPolicy(Policy):
                 drawn = np.array([np.flatnonzero(m)[i] for m, i in zip(masks, k, strict=True)])
             acts = np.where(explore, drawn, acts)
         return {a: int(x) for a, x in zip(agents, acts, strict=True)}
+
+    @property
+    def team_decode(self) -> str:
+        """How the team's actions are read from the Q-values (module docstring)."""
+        return self._decoding.mode
 
     def describe(self) -> dict[str, Any]:
         keys = (

@@ -41,8 +41,8 @@ from ..console import Progress, progress_bar
 from ..envs.coverage import CoverageParallelEnv
 from ..io import atomic_write_text
 from ..sim.metrics import avg_delay, first_cover_counts
-from .config import TrainConfig
-from .greedy import TeamDecoding, greedy_actions, q_values
+from .config import KEEP_BEST_BY, TrainConfig
+from .greedy import TeamDecoding, q_values
 from .learners import MASKED_ALGOS
 from .vec_env import EPISODE_KEY
 
@@ -59,15 +59,11 @@ __all__ = [
 CURVE_FIELDS = ("episode", "timesteps", "distinct_users", "avg_delay", "fairness", "epsilon")
 
 
-#: ``keep_best_by`` -> the probe's figure that chooses the weights kept.
-PROBE_SCORES = {"users": "distinct_users", "share": "users_share"}
-
-
 def better_probe(res: dict[str, Any], best: dict[str, Any], keep_best_by: str) -> bool:
     """Whether probe ``res`` beats ``best`` (the best so far; one without the figure, such as
-    the start's, is beaten by any) on the figure ``keep_best_by`` names (:data:`PROBE_SCORES`);
-    a tie keeps the earlier probe."""
-    key = PROBE_SCORES[keep_best_by]
+    the start's, is beaten by any) on the figure ``keep_best_by`` names
+    (:data:`~uavmulti.rl.config.KEEP_BEST_BY`); a tie keeps the earlier probe."""
+    key = KEEP_BEST_BY[keep_best_by]
     return bool(res[key] > best.get(key, -math.inf))
 
 
@@ -101,16 +97,13 @@ def probe_policy(
         masks = None
         if masked:
             masks = np.stack([envs[j].action_mask(a) for j in running for a in envs[j].agents])
-        if team_decode == "argmax":
-            acts = greedy_actions(q_net, batch, device, masks)
-        else:
-            q = q_values(q_net, batch, device, masks)
-            parts, i = [], 0
-            for j in running:
-                agents = envs[j].agents
-                parts.append(decoders[j].actions(q[i : i + len(agents)], envs[j], agents))
-                i += len(agents)
-            acts = np.concatenate(parts)
+        q = q_values(q_net, batch, device, masks)
+        parts, i = [], 0
+        for j in running:
+            agents = envs[j].agents
+            parts.append(decoders[j].actions(q[i : i + len(agents)], envs[j], agents))
+            i += len(agents)
+        acts = np.concatenate(parts)
         i = 0
         for j in running:
             agents = envs[j].agents

@@ -285,8 +285,9 @@ _REAL = (
 )
 
 
-#: What can choose the probe whose weights are kept (``keep_best_by``).
-KEEP_BEST_BY = ("users", "share")
+#: What can choose the probe whose weights are kept (``keep_best_by``) -> the probe's figure
+#: compared (:func:`uavmulti.rl.callbacks.probe_policy`'s keys).
+KEEP_BEST_BY = {"users": "distinct_users", "share": "users_share"}
 
 #: The planners that can label demonstrations (``demo_expert``).
 DEMO_EXPERTS = ("lookahead", "coordinated")

@@ -1,10 +1,11 @@
 """The greedy action of a Q-network: :func:`greedy_actions`, the one place it is computed, and
 its team decoding, :func:`distinct_actions`.
 
-Training's probes, ε-greedy training steps, the DAgger rounds' learner and the ``dqn`` policy
-all act through :func:`greedy_actions`: one forward pass over a batch of observations (one row
-per UAV), no gradients, the argmax over the actions (ties: the lowest action index, torch's
-argmax); with action masks (1 = legal), the argmax over the legal actions.
+Training's ε-greedy steps act through :func:`greedy_actions`, and training's probes, the DAgger
+rounds' learner and the ``dqn`` policy through :class:`TeamDecoding` below, whose ``argmax`` is
+the same rule: one forward pass over a batch of observations (one row per UAV), no gradients,
+the argmax over the actions (ties: the lowest action index, torch's argmax); with action masks
+(1 = legal), the argmax over the legal actions.
 
 :func:`distinct_actions` decodes the same Q-values for a team that may not send two UAVs to one
 hover point in a slot (the ``dqn`` policy's ``team_decode="distinct"``): the UAVs choose in
@@ -69,7 +70,12 @@ def greedy_actions(
 ) -> np.ndarray:
     """The argmax-Q action of each row of ``observations`` (float32 on ``device``) as int64;
     with ``masks`` (rows of 0/1, one per observation), the argmax over each row's 1s."""
-    return q_values(q_net, observations, device, masks).argmax(dim=1).cpu().numpy()
+    return _argmax(q_values(q_net, observations, device, masks))
+
+
+def _argmax(q: torch.Tensor) -> np.ndarray:
+    """Each row's argmax (ties: the lowest index) as int64 on the CPU."""
+    return q.argmax(dim=1).cpu().numpy()
 
 
 def distinct_actions(q: np.ndarray, states: np.ndarray, moves: np.ndarray) -> np.ndarray:
@@ -115,7 +121,7 @@ class TeamDecoding:
         """The actions (int64) of ``agents`` (live UAVs of ``env``, in the order of ``q``'s
         rows) from ``q`` (as :func:`q_values` gives them)."""
         if self.mode == "argmax" or len(agents) < 2:
-            return q.argmax(dim=1).cpu().numpy()
+            return _argmax(q)
         from ..planners.planning import PlanningView
 
         if self._view is None or not self._view.matches(env):

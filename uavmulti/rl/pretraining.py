@@ -33,7 +33,7 @@ from ..envs.coverage import CoverageParallelEnv
 from .config import TrainConfig
 from .demonstrations import Actor, Demonstrations, demonstrations_for, joined
 from .dqn import UavDQN
-from .greedy import TeamDecoding, greedy_actions, q_values
+from .greedy import TeamDecoding, q_values
 
 __all__ = ["demonstrations_of_a_resumed_run", "learn_from_demonstrations"]
 
@@ -47,10 +47,7 @@ def _actor(model: UavDQN, team_decode: str) -> Actor:
     decoding = TeamDecoding(team_decode)
 
     def act(obs: np.ndarray, env: CoverageParallelEnv) -> np.ndarray:
-        if team_decode == "argmax":
-            return greedy_actions(model.q_net, obs, model.device)
-        q = q_values(model.q_net, obs, model.device)
-        return decoding.actions(q, env, list(env.agents))
+        return decoding.actions(q_values(model.q_net, obs, model.device), env, list(env.agents))
 
     return act
 
