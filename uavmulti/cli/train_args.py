@@ -137,6 +137,8 @@ class TrainArgs:
     """planner (demo_expert) episodes per team size to learn from first (0: none; default: the preset's, {by.demo_episodes})"""
     pretrain_steps: int | None = field(default=None, metadata={"type": non_negative_int, **_QUOTES})
     """gradient steps on the demonstrations alone before the DQN's own training, and again after each DAgger round (default: the preset's, {by.pretrain_steps})"""
+    demo_also: str | None = field(default=None, metadata=_QUOTES)
+    """more scenarios or families, comma-separated, the planner also demonstrates on (at their own team sizes, in every DAgger round), e.g. families/paper_like so that a model of a city family keeps the paper's 1 km world; '' for none (default: the preset's, {by.demo_also})"""
     keep_best_by: str | None = field(
         default=None, metadata={"choices": list(KEEP_BEST_BY), **_QUOTES}
     )
@@ -206,6 +208,7 @@ def config_from_args(
         "pretrain_steps": args.pretrain_steps,
         "team_decode": args.team_decode,
         "keep_best_by": args.keep_best_by,
+        "demo_also": None if args.demo_also is None else _names(args.demo_also),
     }
     cfg = preset(args.preset, **{**values, **changes})
     if cfg.n_uavs is not None:
@@ -220,6 +223,11 @@ def config_from_args(
         )
         cfg = replace_config(cfg, n_uavs=team[0])
     return cfg
+
+
+def _names(text: str) -> list[str]:
+    """The names of a comma-separated list (blanks around them dropped; '' for none)."""
+    return [n.strip() for n in text.split(",") if n.strip()]
 
 
 def train_and_report(cfg: TrainConfig, bundled_table: bool | None = None) -> TrainOutcome:

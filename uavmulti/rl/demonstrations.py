@@ -44,7 +44,8 @@ from ..envs.coverage import CoverageParallelEnv
 from ..planners.coordinated import CoordinatedPlanner
 from ..planners.lookahead import check_horizon, plan_team
 from ..planners.planning import PlanningView
-from .config import TrainConfig, check_demo_expert, training_overrides
+from ..scenario import load_scenario
+from .config import TrainConfig, check_demo_expert, demo_also_teams, training_overrides
 from .training_reward import training_reward
 
 __all__ = [
@@ -268,11 +269,25 @@ def demonstrations_for(
     """The demonstrations a run of ``cfg`` learns from (None without ``demo_episodes``): the
     planner ``cfg.demo_expert`` on the training env (its reward overrides and scale, the run's γ and n) for every
     team size in ``teams`` (:attr:`uavmulti.rl.training_run.TrainingRun.demo_teams`); DAgger round ``round_`` ≥ 1 with the
-    learner's ``actor`` flying (episodes ``round_ · demo_episodes`` on)."""
+    learner's ``actor`` flying (episodes ``round_ · demo_episodes`` on). Then, joined after them
+    in that order, the same on each of ``cfg.demo_also`` at its own team sizes
+    (:func:`~uavmulti.rl.config.demo_also_teams`); ``users`` stays the training scenario's."""
     if not cfg.demo_episodes:
         return None
+    demos = _demonstrations_on(cfg, cfg.scenario, teams, actor, round_)
+    for name in cfg.demo_also:
+        extra = load_scenario(name)
+        more = _demonstrations_on(cfg, extra, demo_also_teams(cfg, extra), actor, round_)
+        demos = joined(demos, more)
+    return demos
+
+
+def _demonstrations_on(
+    cfg: TrainConfig, scenario: Any, teams: list[int], actor: Actor | None, round_: int
+) -> Demonstrations:
+    """:func:`collect_demonstrations` on ``scenario`` with the settings of ``cfg``."""
     return collect_demonstrations(
-        cfg.scenario,
+        scenario,
         teams,
         cfg.demo_episodes,
         cfg.seed,

@@ -12,9 +12,16 @@ from __future__ import annotations
 import math
 import os
 
-from ..scenario import Scenario, ScenarioFamily
+from ..scenario import Scenario, ScenarioFamily, load_scenario
 from ..scenario.limits import _fmt_bytes
-from .config import TrainConfig, copy_teams, scenario_overrides, validate_config, varying_team
+from .config import (
+    TrainConfig,
+    copy_teams,
+    demo_also_teams,
+    scenario_overrides,
+    validate_config,
+    varying_team,
+)
 from .device import resolve_device
 from .learners import MARL_ALGOS
 
@@ -64,6 +71,7 @@ def check_config(
             "(a model trained without masks is evaluated with them, masked)"
         )
     space = env.obs_mode.space  # the observation without its mask
+    _check_demo_also(cfg, space.shape)
     need = replay_memory_bytes(cfg, int(space.dtype.itemsize) * math.prod(space.shape))
     have = _physical_memory()
     if have is not None and need > have:
@@ -72,3 +80,24 @@ def check_config(
             f"about {_fmt_bytes(need)}, more than this machine's {_fmt_bytes(have)} of memory"
         )
     return cfg
+
+
+def _check_demo_also(cfg: TrainConfig, shape: tuple[int, ...]) -> None:
+    """Each of ``cfg.demo_also`` loads and, with the run's overrides, gives observations of the
+    run's ``shape`` (one network learns from all the demonstrations)."""
+    from ..envs.coverage import CoverageParallelEnv
+
+    for name in cfg.demo_also:
+        try:
+            extra = load_scenario(name)
+            teams = demo_also_teams(cfg, extra)
+            env = CoverageParallelEnv(extra, n_uavs=max(teams), **scenario_overrides(cfg))
+        except ValueError as exc:
+            said = str(exc) if str(exc).startswith(name) else f"{name}: {exc}"
+            raise ValueError(f"demo_also: {said}") from None
+        if env.obs_mode.space.shape != shape:
+            raise ValueError(
+                f"demo_also: {name} gives observations of shape {env.obs_mode.space.shape}, the "
+                f"run's are {shape} (an observation of one shape on every world: "
+                "--obs demand_pyramid)"
+            )
