@@ -18,6 +18,7 @@ import pytest
 from uavmulti.cli.app import main
 from uavmulti.cli.dataclass_cli import field_docs, parse_dataclass
 from uavmulti.cli.train_args import TrainArgs, add_train_arguments, config_from_args
+from uavmulti.rl.config import preset
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -210,6 +211,24 @@ def test_a_budget_in_transitions_from_the_command_line() -> None:
         parser.parse_args(["families/mixed", "--preset", "generalist", "--episodes", "8"])
     )
     assert (short.timesteps, short.episodes) == (None, 8)
+
+
+def test_demonstrations_on_more_worlds_from_the_command_line() -> None:
+    import argparse
+
+    parser = add_train_arguments(argparse.ArgumentParser())
+    base = ["families/city", "--preset", "generalist"]
+
+    def also(*more: str) -> list[str]:
+        return config_from_args(parser.parse_args([*base, *more])).demo_also
+
+    assert also() == preset("generalist", scenario="families/city").demo_also
+    assert also("--demo-also", "families/paper_like") == ["families/paper_like"]
+    assert also("--demo-also", " families/paper_like, paper/mobile_k4 ,") == [
+        "families/paper_like",
+        "paper/mobile_k4",
+    ]
+    assert also("--demo-also", "") == []
 
 
 def _train_help() -> str:

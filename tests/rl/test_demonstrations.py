@@ -23,12 +23,16 @@ from uavmulti.rl.demonstrations import (
     Demonstrations,
     _episode_rows,
     collect_demonstrations,
+    demo_also_teams,
     demo_seed,
+    demonstrations_for,
     joined,
 )
+from uavmulti.rl.precheck import check_config
 from uavmulti.rl.train import build_model
 from uavmulti.rl.training_run import resolve_run
 from uavmulti.rl.vec_env import copies_of, make_vec_env
+from uavmulti.scenario import load_scenario
 
 SMALL = {"slots": 12, "obs": "demand"}
 
@@ -340,3 +344,76 @@ def test_copies_spread_over_a_wide_team_range_and_cycle_a_narrow_one() -> None:
     assert copy_teams(replace(city, n_envs=3)) == [4, 18, 32]
     assert copy_teams(replace(city, n_envs=1)) == [4]
     assert copy_teams(preset("generalist", scenario="families/mixed")) == [1, 2, 3, 4] * 2
+
+
+def _also_config(**changes):
+    base = dict(scenario="multi/k4_two_uavs", demo_episodes=2, demo_noise=0.5, seed=5,
+                overrides={"slots": 12}, obs="demand", gamma=0.9, n_steps=2)  # fmt: skip
+    return preset("default", **{**base, **changes})
+
+
+def _same(a: Demonstrations, b: Demonstrations) -> bool:
+    arrays = ("obs", "actions", "expert", "returns", "next_index", "discounts")
+    return all(np.array_equal(getattr(a, n), getattr(b, n)) for n in arrays) and (
+        a.episodes,
+        a.users,
+    ) == (b.episodes, b.users)
+
+
+def test_demonstrations_also_on_other_worlds_are_their_own_collections_joined_after() -> None:
+    cfg = _also_config(demo_also=["families/mixed", "paper/large_var_k4"])
+    own = demonstrations_for(replace(cfg, demo_also=[]), [1, 2])
+    mixed = demonstrations_for(replace(cfg, scenario="families/mixed", demo_also=[]), [1, 2, 3, 4])
+    paper = demonstrations_for(replace(cfg, scenario="paper/large_var_k4", demo_also=[]), [1])
+    assert own is not None and mixed is not None and paper is not None
+    demos = demonstrations_for(cfg, [1, 2])
+    assert demos is not None
+    assert _same(demos, joined(joined(own, mixed), paper))
+    assert demos.episodes == 2 * 2 + 2 * 4 + 2 and demos.users == own.users
+
+    # a DAgger round: the learner flies every world, its episodes from round · demo_episodes on
+    def actor(obs, env):
+        return np.zeros(len(obs), dtype=np.int64)
+
+    r1 = demonstrations_for(cfg, [1, 2], actor=actor, round_=1)
+    p1 = demonstrations_for(
+        replace(cfg, scenario="paper/large_var_k4", demo_also=[]), [1], actor=actor, round_=1
+    )
+    assert r1 is not None and p1 is not None
+    tail = slice(len(r1) - len(p1), len(r1))
+    assert np.array_equal(r1.obs[tail], p1.obs) and np.array_equal(r1.actions[tail], p1.actions)
+    assert (p1.actions[:12] == 0).all()  # its first (noise-free) episode: the learner's actions
+    assert not np.array_equal(p1.obs, paper.obs)  # other episodes than round 0's
+
+
+def test_the_team_sizes_demonstrated_on_another_world() -> None:
+    cfg = preset("generalist", scenario="families/city")
+    assert demo_also_teams(cfg, load_scenario("families/city")) == [4, 8, 12, 16, 20, 24, 28, 32]
+    assert demo_also_teams(cfg, load_scenario("families/mixed")) == [1, 2, 3, 4]
+    assert demo_also_teams(cfg, load_scenario("families/paper_like")) == [1]
+    assert demo_also_teams(cfg, load_scenario("multi/k8_four_uavs")) == [4]
+    assert demo_also_teams(replace(cfg, n_envs=3), load_scenario("families/city")) == [4, 18, 32]
+
+
+def test_demonstrations_on_other_worlds_are_checked_in_one_line() -> None:
+    for bad in ("families/mixed", [""], [3]):
+        with pytest.raises(ValueError, match=r"^demo_also: expected a list of scenario or family"):
+            _also_config(demo_also=bad)
+    with pytest.raises(
+        ValueError, match=r"^demo_also: needs demonstrations \(demo_episodes > 0\)$"
+    ):
+        _also_config(demo_also=["paper/mobile_k4"], demo_episodes=0)
+    with pytest.raises(ValueError, match=r"^demo_also: nope/x: no such scenario file") as err:
+        check_config(_also_config(demo_also=["nope/x"]))
+    assert "\n" not in str(err.value)
+    # the 4 km lattice's `demand` vector is longer than the 1 km one's
+    with pytest.raises(
+        ValueError, match=r"^demo_also: city/corners_4km_k8 gives observations of shape \(\d+,\)"
+    ):
+        check_config(_also_config(demo_also=["city/corners_4km_k8"]))
+    # `demand` on a family whose lattice varies: the family's own one-line refusal, named
+    with pytest.raises(ValueError, match=r"^demo_also: .*city\.yaml.*observation\.mode: 'demand'"):
+        check_config(_also_config(demo_also=["families/city"]))
+    # one shape on every world: accepted
+    cfg = _also_config(demo_also=["city/corners_4km_k8", "families/city"], obs="demand_pyramid")
+    assert check_config(cfg).demo_also == ["city/corners_4km_k8", "families/city"]

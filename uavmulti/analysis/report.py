@@ -227,7 +227,7 @@ def _training(
     bp = train_info.get("best_probe")
     if bp:
         lines.append(
-            f"Best probe during training ({plural(cfg.probe_episodes, 'episode')}, seeds from {cfg.probe_seed}): "
+            f"Best probe during training ({_probe_episodes(cfg)}, seeds from {cfg.probe_seed}): "
             f"{_fmt(bp['distinct_users'])} users at transition {bp['timesteps']} "
             f"(episode {bp['episode']}); weights kept: {train_info.get('kept_best')}."
         )
@@ -361,3 +361,11 @@ def evaluate_and_report(run: Path, cfg: TrainConfig, train_wall_s: float | None 
     report = run / "report.md"
     atomic_write_text(report, text)
     return report
+
+
+def _probe_episodes(cfg: Any) -> str:
+    """``16 episodes``, or ``16 episodes and 8 on each of families/paper_like``."""
+    said = plural(cfg.probe_episodes, "episode")
+    if cfg.demo_also and cfg.demo_also_probes:
+        said += f" and {cfg.demo_also_probes} on each of {', '.join(cfg.demo_also)}"
+    return said

@@ -139,6 +139,10 @@ class TrainArgs:
     """gradient steps on the demonstrations alone before the DQN's own training, and again after each DAgger round (default: the preset's, {by.pretrain_steps})"""
     demo_also: str | None = field(default=None, metadata=_QUOTES)
     """more scenarios or families, comma-separated, the planner also demonstrates on (at their own team sizes, in every DAgger round), e.g. families/paper_like so that a model of a city family keeps the paper's 1 km world; '' for none (default: the preset's, {by.demo_also})"""
+    demo_also_probes: int | None = field(
+        default=None, metadata={"type": non_negative_int, **_QUOTES}
+    )
+    """probe episodes on each of --demo-also beside the probes on the training scenario, so that the weights kept serve those worlds too (best judged with --keep-best-by share; default: the preset's, {by.demo_also_probes})"""
     keep_best_by: str | None = field(
         default=None, metadata={"choices": list(KEEP_BEST_BY), **_QUOTES}
     )
@@ -209,6 +213,7 @@ def config_from_args(
         "team_decode": args.team_decode,
         "keep_best_by": args.keep_best_by,
         "demo_also": None if args.demo_also is None else _names(args.demo_also),
+        "demo_also_probes": args.demo_also_probes,
     }
     cfg = preset(args.preset, **{**values, **changes})
     if cfg.n_uavs is not None:

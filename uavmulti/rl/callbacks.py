@@ -237,7 +237,7 @@ class RunCallback(BaseCallback):
     def probe(self) -> None:
         """Probe the greedy policy; keep its weights if it beats the best probe so far."""
         cfg = self.cfg
-        seeds = [cfg.probe_seed + i for i in range(cfg.probe_episodes)]
+        seeds = [cfg.probe_seed + i for i in range(len(self.probe_envs))]
         masked = cfg.algo in MASKED_ALGOS
         res: dict[str, Any] = probe_policy(
             self.model.q_net, self.probe_envs, seeds, masked, cfg.team_decode

@@ -56,7 +56,6 @@ __all__ = [
     "training_budget",
     "run_dir_for",
     "copy_teams",
-    "demo_also_teams",
 ]
 
 
@@ -193,11 +192,14 @@ class TrainConfig(LearnerSettings):
     """Per team size and round, no more demonstration episodes once this many transitions are
     collected (0: ``demo_episodes`` episodes, however long)."""
     demo_also: list[str] = field(default_factory=list)
-    """More scenarios or families the planner demonstrates on, beside the training one, with the
-    same budgets (``demo_episodes``, ``demo_transitions``) and in every DAgger round, each at its
-    own team sizes (:func:`demo_also_teams`): states the run's env copies never visit, learnt from
-    the demonstrations alone (e.g. ``families/paper_like`` beside ``families/city``, so that a
-    city model keeps the paper's 1 km world). Their observations must have the run's shape."""
+    """More scenarios or families the planner demonstrates on beside the training one, with its
+    budgets, overrides and DAgger rounds, each at its own team sizes
+    (:func:`uavmulti.rl.demonstrations.demo_also_teams`): worlds the env copies never fly, learnt
+    from demonstrations alone (``families/paper_like`` beside ``families/city``: the paper's
+    1 km world). Their observations must have the run's shape."""
+    demo_also_probes: int = 0
+    """Probe episodes on each of ``demo_also`` beside the ``probe_episodes`` on the training
+    scenario (seeds after theirs; its team sizes in turn): the weights kept serve them too."""
     keep_best_by: str = "users"
     """What makes a probe the best so far (with ``keep_best``): ``users``, the mean distinct
     users over its episodes, or ``share``, the mean share of each episode's users covered (every
@@ -343,6 +345,7 @@ def validate_config(cfg: TrainConfig) -> TrainConfig:
         "eval_episodes",
         "demo_episodes",
         "demo_transitions",
+        "demo_also_probes",
         "pretrain_steps",
         "dagger_rounds",
     )
@@ -390,13 +393,10 @@ def validate_config(cfg: TrainConfig) -> TrainConfig:
         raise ValueError(
             f"keep_best_by: expected one of {', '.join(KEEP_BEST_BY)}, got {cfg.keep_best_by!r}"
         )
-    if not isinstance(cfg.demo_also, list) or not all(
-        isinstance(n, str) and n for n in cfg.demo_also
-    ):
-        raise ValueError(
-            f"demo_also: expected a list of scenario or family names, got {cfg.demo_also!r}"
-        )
-    if cfg.demo_also and not cfg.demo_episodes:
+    names = cfg.demo_also
+    if not isinstance(names, list) or not all(isinstance(n, str) and n for n in names):
+        raise ValueError(f"demo_also: expected a list of scenario or family names, got {names!r}")
+    if names and not cfg.demo_episodes:
         raise ValueError("demo_also: needs demonstrations (demo_episodes > 0)")
     if cfg.pretrain_steps and not cfg.demo_episodes:
         raise ValueError("pretrain_steps: needs demonstrations (demo_episodes > 0)")
@@ -485,18 +485,6 @@ def copy_teams(
         return [low + round(i * (high - low) / max(n - 1, 1)) for i in range(n)]
     sizes = list(range(low, high + 1))
     return [sizes[i % len(sizes)] for i in range(n)]
-
-
-def demo_also_teams(cfg: TrainConfig, scenario: Scenario | ScenarioFamily) -> list[int]:
-    """The team sizes the planner demonstrates on ``scenario``, one of ``cfg.demo_also``: each
-    size of a family whose team size varies (spread as :func:`copy_teams` spreads them over
-    ``n_envs`` copies), else the scenario's (or family's) one team."""
-    team = _team_range(scenario)
-    if team is None:
-        from ..envs.coverage import CoverageParallelEnv
-
-        return [CoverageParallelEnv(scenario).n_uavs]
-    return sorted(set(copy_teams(replace(cfg, all_teams=True, n_uavs=None), scenario) or []))
 
 
 def varying_team(

@@ -35,7 +35,7 @@ transitions of F floats (the demand observation: 733 floats, ≈ 2.9 kB a transi
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any
 
 import numpy as np
@@ -45,7 +45,7 @@ from ..planners.coordinated import CoordinatedPlanner
 from ..planners.lookahead import check_horizon, plan_team
 from ..planners.planning import PlanningView
 from ..scenario import load_scenario
-from .config import TrainConfig, check_demo_expert, demo_also_teams, training_overrides
+from .config import TrainConfig, check_demo_expert, copy_teams, training_overrides
 from .training_reward import training_reward
 
 __all__ = [
@@ -54,6 +54,7 @@ __all__ = [
     "DEMO_SEED_BASE_LARGE",
     "Demonstrations",
     "collect_demonstrations",
+    "demo_also_teams",
     "demo_seed",
     "demonstrations_for",
     "joined",
@@ -271,7 +272,7 @@ def demonstrations_for(
     team size in ``teams`` (:attr:`uavmulti.rl.training_run.TrainingRun.demo_teams`); DAgger round ``round_`` ≥ 1 with the
     learner's ``actor`` flying (episodes ``round_ · demo_episodes`` on). Then, joined after them
     in that order, the same on each of ``cfg.demo_also`` at its own team sizes
-    (:func:`~uavmulti.rl.config.demo_also_teams`); ``users`` stays the training scenario's."""
+    (:func:`demo_also_teams`); ``users`` stays the training scenario's."""
     if not cfg.demo_episodes:
         return None
     demos = _demonstrations_on(cfg, cfg.scenario, teams, actor, round_)
@@ -280,6 +281,15 @@ def demonstrations_for(
         more = _demonstrations_on(cfg, extra, demo_also_teams(cfg, extra), actor, round_)
         demos = joined(demos, more)
     return demos
+
+
+def demo_also_teams(cfg: TrainConfig, scenario: Any) -> list[int]:
+    """The team sizes the planner demonstrates on ``scenario``, one of ``cfg.demo_also``: each
+    size of a family whose team size varies (spread as
+    :func:`~uavmulti.rl.config.copy_teams` spreads them over ``n_envs`` copies), else the
+    scenario's (or family's) one team."""
+    spread = copy_teams(replace(cfg, all_teams=True, n_uavs=None), scenario)
+    return sorted(set(spread)) if spread else [CoverageParallelEnv(scenario).n_uavs]
 
 
 def _demonstrations_on(

@@ -115,6 +115,7 @@ DQN_ONLY: tuple[str, ...] = (
     "demo_weight",
     "demo_expert",
     "demo_transitions",
+    "demo_also",
 )
 
 

@@ -17,7 +17,6 @@ from ..scenario.limits import _fmt_bytes
 from .config import (
     TrainConfig,
     copy_teams,
-    demo_also_teams,
     scenario_overrides,
     validate_config,
     varying_team,
@@ -86,6 +85,7 @@ def _check_demo_also(cfg: TrainConfig, shape: tuple[int, ...]) -> None:
     """Each of ``cfg.demo_also`` loads and, with the run's overrides, gives observations of the
     run's ``shape`` (one network learns from all the demonstrations)."""
     from ..envs.coverage import CoverageParallelEnv
+    from .demonstrations import demo_also_teams
 
     for name in cfg.demo_also:
         try:
@@ -98,6 +98,6 @@ def _check_demo_also(cfg: TrainConfig, shape: tuple[int, ...]) -> None:
         if env.obs_mode.space.shape != shape:
             raise ValueError(
                 f"demo_also: {name} gives observations of shape {env.obs_mode.space.shape}, the "
-                f"run's are {shape} (an observation of one shape on every world: "
-                "--obs demand_pyramid)"
+                f"run's are {shape}: train on an observation of one shape on every world "
+                "(--obs demand_pyramid) or leave it out (--demo-also '')"
             )

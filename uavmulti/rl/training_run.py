@@ -28,6 +28,7 @@ from .config import (
     training_budget,
     validate_config,
 )
+from .demonstrations import demo_also_teams
 from .device import resolve_device
 from .precheck import check_config
 
@@ -73,9 +74,17 @@ class TrainingRun:
     def probe_envs(self) -> list[CoverageParallelEnv]:
         """The probe episodes' envs: the probe env's team size each, or with several copies'
         team sizes those in turn (probe i: the i-th size, cycled), so the kept weights serve
-        every team size."""
+        every team size; then ``demo_also_probes`` episodes on each of ``demo_also`` (its team
+        sizes in turn, :func:`~uavmulti.rl.demonstrations.demo_also_teams`)."""
         sizes: list[int | None] = sorted(set(self.teams)) if self.teams else [None]
-        return [self.probe_env(sizes[i % len(sizes)]) for i in range(self.cfg.probe_episodes)]
+        envs = [self.probe_env(sizes[i % len(sizes)]) for i in range(self.cfg.probe_episodes)]
+        for name in self.cfg.demo_also if self.cfg.demo_also_probes else ():
+            extra = load_scenario(name)
+            teams = demo_also_teams(self.cfg, extra)
+            over = scenario_overrides(self.cfg)
+            for i in range(self.cfg.demo_also_probes):
+                envs.append(CoverageParallelEnv(extra, n_uavs=teams[i % len(teams)], **over))
+        return envs
 
 
 def resolve_run(cfg: TrainConfig) -> TrainingRun:
