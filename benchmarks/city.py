@@ -12,7 +12,9 @@ after S) and CPU milliseconds per UAV decision
 machine the wall clock measures the other jobs). ``--model`` adds ``dqn`` with that model; a
 model that cannot run a world says why in one line and that row is left out;
 ``--team-decode argmax,distinct`` runs it once per decoding of the team's Q-values (the
-``dqn`` policy's ``team_decode``; rows ``dqn`` and ``dqn-distinct``). ``--oracle`` adds
+``dqn`` policy's ``team_decode``; rows ``dqn`` and ``dqn-distinct``); ``--no-back`` runs each
+once more with the policy's ``no_back`` rule (no UAV undoes its last move; rows
+``dqn-no-back``, ``dqn-distinct-no-back``). ``--oracle`` adds
 the oracle's plan (``--policy oracle``, with ``--oracle-time-limit`` seconds per episode; minutes
 per episode on these worlds, so it is off by default) and a ``× oracle`` column. No asserts: it
 measures.
@@ -24,7 +26,7 @@ family seeds from 930 000 (no training run, probe or evaluation draws them: trai
 copies with small seeds and continues their generators, probes start at 10 000, evaluations at 0
 or 7 000 000), each with one thing fixed and the rest the family's draw (:data:`HELD_OUT`):
 8 UAVs; 16 UAVs from the corners with the family's shortest battery (40 slots); 24 UAVs with
-every cluster moving; 32 UAVs. Default 20 episodes each.
+every cluster moving; 32 UAVs. Default 20 episodes each; ``--worlds`` picks some of them.
 
     python benchmarks/city.py                                      # 3 episodes, every city world
     python benchmarks/city.py --episodes 1 --worlds city/corners_4km_k8 --policies coordinated
@@ -54,6 +56,8 @@ from uavmulti.rl.greedy import TEAM_DECODES
 POLICIES = ("greedy-seq", "lookahead", "coordinated")
 #: The row label of the model under each decoding.
 DQN_ROW = {"argmax": "dqn", "distinct": "dqn-distinct"}
+#: The row suffix of a dqn row run with the policy's ``no_back`` rule (``--no-back``).
+NO_BACK = "-no-back"
 DEFAULT_SEED = 920_000
 HERE = Path(__file__).resolve().parent / "measured" / "city"
 HELD_OUT_SEED = 930_000
@@ -108,6 +112,11 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
         help="comma-separated decodings of the model's Q-values (argmax, distinct; default argmax)",
     )
     p.add_argument(
+        "--no-back",
+        action="store_true",
+        help="also run each decoding with the dqn policy's no_back rule (rows ...-no-back)",
+    )
+    p.add_argument(
         "--allow-other-scenario",
         action="store_true",
         help="run the model on worlds outside its family too (the paper's six for a city model)",
@@ -120,12 +129,15 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
         p.error(f"--episodes: expected a positive number, got {args.episodes}")
     if args.oracle_time_limit is not None and not 0 < args.oracle_time_limit < math.inf:
         p.error(f"--oracle-time-limit: expected a positive number, got {args.oracle_time_limit}")
-    if sum(map(bool, (args.worlds, args.paper, args.held_out))) > 1:
-        p.error("--worlds, --paper and --held-out: give at most one")
+    if args.paper and (args.worlds or args.held_out):
+        p.error("--paper: not with --worlds or --held-out")
     args.scenarios = {}
     if args.held_out:
         args.scenarios = held_out_worlds()
-        args.worlds = list(args.scenarios)
+        chosen = _csv(args.worlds) if args.worlds else list(args.scenarios)
+        if not chosen or set(chosen) - set(args.scenarios):
+            p.error(f"--worlds with --held-out: expected some of {', '.join(args.scenarios)}")
+        args.worlds = chosen
     elif args.worlds:
         args.worlds = _csv(args.worlds)
     else:
@@ -146,6 +158,8 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
         if not decodes or set(decodes) - set(TEAM_DECODES):
             p.error(f"--team-decode: expected some of {', '.join(TEAM_DECODES)}")
         args.policies += [DQN_ROW[d] for d in decodes]
+        if args.no_back:
+            args.policies += [DQN_ROW[d] + NO_BACK for d in decodes]
     if args.oracle:
         args.policies.append("oracle")
     if args.out is None:
@@ -157,10 +171,11 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
 def run_one(world: str, policy: str, args: argparse.Namespace) -> dict[str, Any] | None:
     kwargs: dict[str, Any] = {}
     label = policy
-    if policy in DQN_ROW.values():
-        decode = next(d for d, row in DQN_ROW.items() if row == policy)
+    if policy.removesuffix(NO_BACK) in DQN_ROW.values():
+        decode = next(d for d, row in DQN_ROW.items() if row == policy.removesuffix(NO_BACK))
         kwargs = {"model": args.model, "allow_other_scenario": args.allow_other_scenario}
         kwargs["team_decode"] = decode  # always said: a model may record another as its own
+        kwargs["no_back"] = policy.endswith(NO_BACK)
         policy = "dqn"
     elif policy == "oracle" and args.oracle_time_limit is not None:
         kwargs = {"time_limit": args.oracle_time_limit}

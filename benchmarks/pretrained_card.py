@@ -7,7 +7,7 @@ RUN/model.zip`` first writes the training run's model as evaluation reads it
 quarter of the run's file) to ``--model`` (default: the bundled file). Then it reads ``--model``
 and writes ``--out`` (default: the bundled card, ``uavmulti/models/<name>.card.json``): the
 file's sha256 and size, the command that trained it, what its metadata records (scenario family,
-preset, seed, transitions, the best probe, training wall time, the team decoding) and, per check
+preset, seed, transitions, the best probe, training wall time, the team decoding and the no-back rule) and, per check
 scenario, the distinct users of each of ``--episodes`` deterministic episodes from seed
 ``--seed`` on (the seeds of ``benchmarks/generalist.py`` and ``benchmarks/city.py``, which no
 training run, probe or test uses). The suite's ``tests/policies/test_generalist.py`` checks each
@@ -54,6 +54,8 @@ class CardSpec:
     episodes: int
     team_decode: str | None = None
     """The bundled policy's decoding (None: the model's own)."""
+    no_back: bool = False
+    """Whether the bundled policy's UAVs never undo their last move (``no_back``)."""
 
 
 #: Per bundled policy: its card's command, checks and episodes.
@@ -68,6 +70,7 @@ CARDS = {
         ("city/corners_4km_k8", "city/downtown_5km_k16"),
         5,
         BUNDLED_MODELS["city-generalist"].team_decode,
+        BUNDLED_MODELS["city-generalist"].no_back,
     ),
 }
 DEFAULT_SEED = 7_000_000
@@ -78,7 +81,9 @@ def card(model: Path, episodes: int, seed: int, spec: CardSpec) -> dict[str, Any
     """The card record of ``model`` (module docstring)."""
     raw = model.read_bytes()
     meta = read_metadata(model)
-    policy = make_policy("dqn", model=str(model), team_decode=spec.team_decode)
+    policy = make_policy(
+        "dqn", model=str(model), team_decode=spec.team_decode, no_back=spec.no_back
+    )
     scores: dict[str, Any] = {}
     with torch_threads(1):
         for name in spec.checks:
@@ -96,6 +101,7 @@ def card(model: Path, episodes: int, seed: int, spec: CardSpec) -> dict[str, Any
     return {
         "command": spec.command,
         "team_decode": policy.team_decode,
+        **({"no_back": True} if spec.no_back else {}),
         "sha256": hashlib.sha256(raw).hexdigest(),
         "bytes": len(raw),
         "metadata": {k: meta.get(k) for k in RECORDED},

@@ -231,3 +231,21 @@ def test_the_report_says_how_the_team_was_decoded(tmp_path) -> None:
         cfg = preset("generalist", team_decode=decode)
         text = render_report(tmp_path, cfg, results, info, {"train_s": 1.0}, [])
         assert said in text
+
+
+def test_the_best_probe_line_counts_the_probes_on_the_worlds_demonstrated_beside(tmp_path) -> None:
+    from uavmulti.rl.config import preset
+
+    results = {"dqn": _res("dqn", 80.0, 0.2, 12.0), "greedy": _res("greedy", 70.0, 0.0, 20.0)}
+    best = {"distinct_users": 81.0, "timesteps": 500, "episode": 7}
+    info = {"episodes_done": 5, "best_probe": best, "kept_best": True}
+    for changes, said in [
+        ({}, "Best probe during training (40 episodes, seeds from 10000): 81.0 users"),
+        ({"demo_also": ["families/paper_like"]}, "(40 episodes, seeds from 10000)"),
+        (
+            {"demo_also": ["families/paper_like", "paper/mobile_k4"], "demo_also_probes": 8},
+            "(40 episodes and 8 on each of families/paper_like, paper/mobile_k4, seeds from",
+        ),
+    ]:
+        cfg = preset("generalist", **changes)
+        assert said in render_report(tmp_path, cfg, results, info, {"train_s": 1.0}, [])

@@ -229,6 +229,9 @@ def test_demonstrations_on_more_worlds_from_the_command_line() -> None:
         "paper/mobile_k4",
     ]
     assert also("--demo-also", "") == []
+    probes = config_from_args(parser.parse_args([*base, "--demo-also-probes", "8"]))
+    assert probes.demo_also_probes == 8
+    assert config_from_args(parser.parse_args(base)).demo_also_probes == 0
 
 
 def _train_help() -> str:

@@ -11,6 +11,7 @@ import hashlib
 import json
 from dataclasses import asdict, fields
 from pathlib import Path
+from typing import Any
 
 import pytest
 
@@ -57,6 +58,7 @@ def test_the_bundled_file_is_the_one_the_card_describes(name: str) -> None:
     meta = read_metadata(bundled_model_path(name))
     assert {k: meta.get(k) for k in card["metadata"]} == card["metadata"]
     assert card.get("team_decode", "argmax") == make_policy(name).team_decode
+    assert card.get("no_back", False) == make_policy(name).describe().get("no_back", False)
 
 
 @pytest.mark.parametrize("name", sorted(BUNDLED_MODELS))
@@ -156,3 +158,33 @@ def test_the_city_model_is_refused_outside_its_family_in_one_line() -> None:
     lenient = make_policy("city-generalist", allow_other_scenario=True)
     res = evaluate(load_scenario("paper/large_var_k4"), lenient, episodes=1, seed=0)
     assert res["summary"]["distinct_users_mean"] > 0
+
+
+def test_the_city_model_does_not_fly_back_by_default_and_the_rule_can_be_turned_off() -> None:
+    assert make_policy("city-generalist").describe()["no_back"] is True
+    assert "no_back" not in make_policy("city-generalist", no_back=False).describe()
+    assert "no_back" not in make_policy("generalist").describe()
+    assert make_policy("generalist", no_back=True).describe()["no_back"] is True
+    with pytest.raises(ValueError, match=r"^policy 'city-generalist': no_back: expected true or"):
+        make_policy("city-generalist", no_back="yes")
+
+
+def _keep_path(paths: list[Any]) -> Any:
+    return lambda _, result: paths.append(result.trajectory)
+
+
+def test_alone_on_the_1_km_world_the_city_model_no_longer_goes_back_and_forth() -> None:
+    # an episode on which the plain network settles into flying between two hover points
+    scn = load_scenario("paper/small_var_k8")
+    users, reversals = {}, {}
+    for no_back in (False, True):
+        policy = make_policy("city-generalist", allow_other_scenario=True, no_back=no_back)
+        paths: list[Any] = []
+        with torch_threads(1):
+            res = evaluate(scn, policy, episodes=1, seed=920_007, on_episode=_keep_path(paths))
+        users[no_back] = res["summary"]["distinct_users_mean"]
+        path = [p[0] for p in paths[0]]
+        turns = zip(path, path[1:], path[2:], strict=False)
+        reversals[no_back] = sum(c == a != b for a, b, c in turns)
+    assert reversals[True] == 0 < reversals[False]
+    assert users[True] >= 97 > users[False]  # 6 users on this machine: stuck from slot 3 on

@@ -132,3 +132,51 @@ def test_the_team_decoding_s_argmax_is_greedy_actions_and_a_bad_mode_is_one_line
         ValueError, match="^team_decode: expected one of argmax, distinct, got 'x'$"
     ):
         check_team_decode("x")
+
+
+def test_the_back_action_undoes_the_last_move_by_hand() -> None:
+    from uavmulti.lattice import MOVES
+    from uavmulti.rl.greedy import back_actions
+
+    start = [(4, 4), (4, 4), (6, 6)]
+    after = [(4, 6), (5, 5), (6, 6)]  # north (0, +2), north-east (+1, +1), a stay
+    got = back_actions([start, after], [0, 1, 2])
+    assert [tuple(MOVES[a]) for a in got[:2]] == [(0, -2), (-1, -1)] and got[2] == -1
+    assert back_actions([start], [0, 1]).tolist() == [-1, -1]  # no slot yet
+    assert back_actions([start, after], [2, 0]).tolist() == [-1, got[0]]  # rows in any order
+
+
+def test_without_back_forbids_the_back_action_unless_it_is_the_only_legal_one() -> None:
+    import torch
+
+    from uavmulti.rl.greedy import without_back
+
+    inf = float("-inf")
+    q = torch.tensor([[1.0, 5.0, 2.0], [1.0, 5.0, 2.0], [inf, 5.0, inf], [1.0, 5.0, 2.0]])
+    got = without_back(q, np.array([1, 0, 1, -1]))
+    assert got.argmax(dim=1).tolist() == [2, 1, 1, 1]
+    assert got[0, 1] == inf and got[1, 0] == inf and got[2, 1] == 5.0  # the last legal one kept
+    assert q[0, 1] == 5.0  # a copy: the Q-values given are left as they were
+
+
+@given(st.integers(0, 2**31 - 1), st.sampled_from(["argmax", "distinct"]))
+def test_a_team_decoded_without_back_never_undoes_a_move(seed: int, mode: str) -> None:
+    import torch
+
+    from uavmulti.envs.coverage import CoverageParallelEnv
+    from uavmulti.rl.greedy import TeamDecoding
+
+    env = CoverageParallelEnv("multi/k8_four_uavs", slots=12)
+    env.reset(seed=seed % 1000)
+    gen = torch.Generator().manual_seed(seed)
+    decoding = TeamDecoding(mode, no_back=True)
+    while env.agents:
+        agents = list(env.agents)
+        q = torch.rand((len(agents), 9), generator=gen)
+        q[:, 0] = -1.0  # never a stay: every UAV moves, so each slot has a move to undo
+        env.step(dict(zip(agents, decoding.actions(q, env, agents).tolist(), strict=True)))
+    assert env.world is not None
+    path = env.world.trajectory
+    for a, b, c in zip(path, path[1:], path[2:], strict=False):
+        for (ax, ay), (bx, by), (cx, cy) in zip(a, b, c, strict=True):
+            assert not ((cx, cy) == (ax, ay) != (bx, by)), "a UAV flew back where it came from"

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
@@ -60,3 +61,18 @@ def test_bad_runs_are_refused_in_one_line_before_anything_is_built(tmp_path) -> 
     with pytest.raises(ValueError, match="slotz"):
         resolve_run(preset("default", overrides={"slotz": 3}, out=str(tmp_path / "r")))
     assert not (tmp_path / "r").exists()
+
+
+def test_probes_also_fly_the_worlds_demonstrated_beside_the_training_one() -> None:
+    cfg = preset("generalist", scenario="families/mixed", n_envs=4, probe_episodes=5,
+                 demo_also=["families/paper_like", "multi/k8_four_uavs"], demo_also_probes=3)  # fmt: skip
+    envs = resolve_run(cfg).probe_envs()
+    assert len(envs) == 5 + 2 * 3
+    assert [e.scenario.name.split("#")[0] for e in envs[5:]] == ["families/paper_like"] * 3 + [
+        "multi/k8_four_uavs"
+    ] * 3
+    assert [e.n_uavs for e in envs] == [1, 2, 3, 4, 1, 1, 1, 1, 4, 4, 4]
+    assert {e.scenario.observation.mode for e in envs} == {cfg.obs}
+    # without probes of their own, or without demo_also, the training scenario's alone
+    assert len(resolve_run(replace(cfg, demo_also_probes=0)).probe_envs()) == 5
+    assert len(resolve_run(replace(cfg, demo_also=[])).probe_envs()) == 5

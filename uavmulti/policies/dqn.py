@@ -31,6 +31,13 @@ planners do), not each UAV on its own observation. A UAV alone acts the same eit
 Left out, the option is the model's own: the decoding its training run flew it with (its
 ``team_decode``, recorded in the metadata; ``argmax`` for a model that records none).
 
+``no_back`` (``true``/``false``; left out: false): no UAV takes the move that would undo its
+last one, back to the hover point it left in the last slot (its Q-value set to −inf before the
+decoding, :func:`uavmulti.rl.greedy.without_back`); a UAV that stayed, or whose move was
+refused, is free. A deterministic network that rates two hover points alike otherwise can fly
+back and forth between them for the rest of an episode while nothing new is covered. A rule
+on the network's choices, like the decoding: it reads the UAVs' last two hover points.
+
 It leaves torch's global settings alone: the thread count is the caller's (a
 conv network's Q-values for a batch of several UAVs can differ in the last bits between thread
 counts, so scripts that compare runs bit for bit fix it, as the CLI does).
@@ -258,6 +265,7 @@ class DQNPolicy(Policy):
         allow_other_scenario: bool = False,
         device: str = "cpu",
         team_decode: str | None = None,
+        no_back: bool | None = None,
     ) -> None:
         if model is None:
             raise ValueError("policy 'dqn': needs a model file (--model runs/.../model.zip)")
@@ -272,7 +280,11 @@ class DQNPolicy(Policy):
             config = self.meta.get("config")
             recorded = config.get("team_decode", "argmax") if isinstance(config, dict) else "argmax"
             team_decode = check_team_decode(recorded, f"{self.path}: config.team_decode")
-        self._decoding = TeamDecoding(team_decode)
+        if no_back is not None and not isinstance(no_back, bool):
+            raise ValueError(
+                f"policy {self.name!r}: no_back: expected true or false, got {no_back!r}"
+            )
+        self._decoding = TeamDecoding(team_decode, no_back=bool(no_back))
         self.q_net = net.to(self.device)
         self.deterministic = bool(deterministic)
         self.allow_other_scenario = bool(allow_other_scenario)
@@ -343,6 +355,7 @@ class DQNPolicy(Policy):
             "model": str(self.path),
             "deterministic": self.deterministic,
             **({"team_decode": self.team_decode} if self.team_decode != "argmax" else {}),
+            **({"no_back": True} if self._decoding.no_back else {}),
             **{k: self.meta.get(k) for k in keys},
         }
 

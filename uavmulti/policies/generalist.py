@@ -11,7 +11,8 @@ take no ``--model``, are accepted on every scenario inside the family they were 
 refused in one line outside it, exactly like the same file passed to ``--policy dqn --model``;
 their other options are the ``dqn`` policy's (``team_decode``: left out, ``distinct`` for
 ``city-generalist``, whose team reads its Q-values together by default, and the model's own,
-``argmax``, for ``generalist``). Their model cards (how each was trained, its measured
+``argmax``, for ``generalist``; ``no_back``: true for ``city-generalist``, false for
+``generalist``). Their model cards (how each was trained, its measured
 tables, where it is refused) are in ``docs/pretrained.md``.
 """
 
@@ -46,6 +47,8 @@ class BundledModel:
     """The file's name in ``uavmulti/models/``; its card is ``<stem>.card.json`` beside it."""
     team_decode: str | None = None
     """The policy's decoding when none is asked for (None: the model's own, as for ``dqn``)."""
+    no_back: bool = False
+    """Whether the policy's UAVs never undo their last move when not told (``no_back``)."""
 
     @property
     def relative(self) -> str:
@@ -72,7 +75,10 @@ class BundledModel:
 BUNDLED_MODELS: dict[str, BundledModel] = {
     "generalist": BundledModel("generalist", "generalist.zip"),
     # measured best decoded on every held-out city draw (docs/pretrained.md)
-    "city-generalist": BundledModel("city-generalist", "city-generalist.zip", "distinct"),
+    # and without flying back: one UAV alone on a 1 km world otherwise can go back and forth
+    "city-generalist": BundledModel(
+        "city-generalist", "city-generalist.zip", "distinct", no_back=True
+    ),
 }
 
 #: The 1 km generalist's file, relative to the package (what results files record).
@@ -97,6 +103,8 @@ class BundledPolicy(DQNPolicy):
         bundled = BUNDLED_MODELS[self.name]
         if kwargs.get("team_decode") is None and bundled.team_decode is not None:
             kwargs["team_decode"] = bundled.team_decode
+        if kwargs.get("no_back") is None:
+            kwargs["no_back"] = bundled.no_back
         model = bundled.path()
         super().__init__(model=model, deterministic=deterministic, **kwargs)
 

@@ -23,6 +23,8 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from ..lattice import MOVES
+
 if TYPE_CHECKING:
     import torch
 
@@ -31,10 +33,12 @@ if TYPE_CHECKING:
 __all__ = [
     "TEAM_DECODES",
     "TeamDecoding",
+    "back_actions",
     "check_team_decode",
     "distinct_actions",
     "greedy_actions",
     "q_values",
+    "without_back",
 ]
 
 #: How a team's actions are read from its Q-values: ``argmax`` (each UAV its own) or
@@ -73,6 +77,12 @@ def greedy_actions(
     return _argmax(q_values(q_net, observations, device, masks))
 
 
+#: A displacement between hover points -> the action that makes it (the planar moves).
+_BACK: dict[tuple[int, int], int] = {
+    (int(dx), int(dy)): a for a, (dx, dy) in enumerate(MOVES) if (dx, dy) != (0, 0)
+}
+
+
 def _argmax(q: torch.Tensor) -> np.ndarray:
     """Each row's argmax (ties: the lowest index) as int64 on the CPU."""
     return q.argmax(dim=1).cpu().numpy()
@@ -106,20 +116,52 @@ def distinct_actions(q: np.ndarray, states: np.ndarray, moves: np.ndarray) -> np
     return acts
 
 
+def back_actions(trajectory: list[list[tuple[int, int]]], rows: list[int]) -> np.ndarray:
+    """For UAV ``rows[i]`` of an episode's ``trajectory`` (start, then each slot's hover
+    points): the action that would undo its last move, back to the hover point it left in the
+    last slot; −1 where it did not move then (a stay, a refused move, or no slot yet)."""
+    back = np.full(len(rows), -1, dtype=np.int64)
+    if len(trajectory) < 2:
+        return back
+    for i, r in enumerate(rows):
+        (x0, y0), (x1, y1) = trajectory[-2][r], trajectory[-1][r]
+        code = _BACK.get((x0 - x1, y0 - y1))
+        if code is not None:
+            back[i] = code
+    return back
+
+
+def without_back(q: torch.Tensor, back: np.ndarray) -> torch.Tensor:
+    """``q`` with −inf at each row's ``back`` action (−1: none), where the row keeps another
+    finite action (the ``no_back`` decoding: a UAV never undoes its last move)."""
+    q = q.clone()
+    for i, a in enumerate(back.tolist()):
+        if a >= 0 and int((q[i] > float("-inf")).sum()) > 1:
+            q[i, a] = float("-inf")
+    return q
+
+
 class TeamDecoding:
     """The actions of one env's UAVs from their Q-values, by ``mode`` (:data:`TEAM_DECODES`).
 
     ``argmax`` is :func:`greedy_actions`' rule, the same numbers; ``distinct`` with two or more
     UAVs is :func:`distinct_actions` on the UAVs' current states and the episode's move rule (a
-    :class:`~uavmulti.planners.planning.PlanningView`, built once per episode)."""
+    :class:`~uavmulti.planners.planning.PlanningView`, built once per episode). ``no_back``:
+    first, no UAV may take the move that undoes its last one (:func:`back_actions`,
+    :func:`without_back`): a network that rates two hover points alike cannot then fly back and
+    forth between them for the rest of an episode."""
 
-    def __init__(self, mode: str = "argmax") -> None:
+    def __init__(self, mode: str = "argmax", no_back: bool = False) -> None:
         self.mode = check_team_decode(mode)
+        self.no_back = bool(no_back)
         self._view: Any = None
 
     def actions(self, q: torch.Tensor, env: CoverageParallelEnv, agents: list[str]) -> np.ndarray:
         """The actions (int64) of ``agents`` (live UAVs of ``env``, in the order of ``q``'s
         rows) from ``q`` (as :func:`q_values` gives them)."""
+        if self.no_back and env.world is not None:
+            index = {a: i for i, a in enumerate(env.possible_agents)}
+            q = without_back(q, back_actions(env.world.trajectory, [index[a] for a in agents]))
         if self.mode == "argmax" or len(agents) < 2:
             return _argmax(q)
         from ..planners.planning import PlanningView
