@@ -405,6 +405,10 @@ def test_demonstrations_on_other_worlds_are_checked_in_one_line() -> None:
         _also_config(demo_also=["paper/mobile_k4"], demo_episodes=0)
     with pytest.raises(ValueError, match=r"^demo_also_probes: expected a number >= 0, got -1$"):
         _also_config(demo_also_probes=-1)
+    with pytest.raises(
+        ValueError, match=r"^demo_also_probes: needs worlds to probe \(demo_also\)$"
+    ):
+        check_config(_also_config(demo_also_probes=2))
     with pytest.raises(ValueError, match=r"^demo_also: nope/x: no such scenario file") as err:
         check_config(_also_config(demo_also=["nope/x"]))
     assert "\n" not in str(err.value)

@@ -47,7 +47,8 @@ def check_config(
     """Everything about ``cfg`` that can be checked before training starts, with a one-line
     ValueError naming the field: :func:`validate_config`, a scenario family whose team size
     varies without ``n_uavs`` or ``all_teams``, ``observation.action_mask: true`` (but for
-    BenchMARL's learners), ``device: cuda`` without a CUDA GPU, and a replay
+    BenchMARL's learners), ``device: cuda`` without a CUDA GPU, the worlds of ``demo_also`` (each
+    loads and gives the run's observation shape), and a replay
     buffer that would not fit in this machine's memory (:func:`replay_memory_bytes` with the
     scenario's observation; a run that shares the machine can still run short). ``scenario``:
     ``cfg.scenario`` already loaded (None: loaded here)."""
@@ -83,10 +84,13 @@ def check_config(
 
 def _check_demo_also(cfg: TrainConfig, shape: tuple[int, ...]) -> None:
     """Each of ``cfg.demo_also`` loads and, with the run's overrides, gives observations of the
-    run's ``shape`` (one network learns from all the demonstrations)."""
+    run's ``shape`` (one network learns from all the demonstrations); ``demo_also_probes``
+    needs some."""
     from ..envs.coverage import CoverageParallelEnv
     from .demonstrations import demo_also_teams
 
+    if cfg.demo_also_probes and not cfg.demo_also:
+        raise ValueError("demo_also_probes: needs worlds to probe (demo_also)")
     for name in cfg.demo_also:
         try:
             extra = load_scenario(name)
