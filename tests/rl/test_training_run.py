@@ -73,6 +73,7 @@ def test_probes_also_fly_the_worlds_demonstrated_beside_the_training_one() -> No
     ] * 3
     assert [e.n_uavs for e in envs] == [1, 2, 3, 4, 1, 1, 1, 1, 4, 4, 4]
     assert {e.scenario.observation.mode for e in envs} == {cfg.obs}
-    # without probes of their own, or without demo_also, the training scenario's alone
+    # without probes of their own: the training scenario's alone; probes on no world: refused
     assert len(resolve_run(replace(cfg, demo_also_probes=0)).probe_envs()) == 5
-    assert len(resolve_run(replace(cfg, demo_also=[])).probe_envs()) == 5
+    with pytest.raises(ValueError, match=r"^demo_also_probes: needs worlds to probe"):
+        resolve_run(replace(cfg, demo_also=[]))
