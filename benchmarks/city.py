@@ -171,8 +171,8 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
 def run_one(world: str, policy: str, args: argparse.Namespace) -> dict[str, Any] | None:
     kwargs: dict[str, Any] = {}
     label = policy
-    if policy.removesuffix(NO_BACK) in DQN_ROW.values():
-        decode = next(d for d, row in DQN_ROW.items() if row == policy.removesuffix(NO_BACK))
+    if (row := policy.removesuffix(NO_BACK)) in DQN_ROW.values():
+        decode = next(d for d, r in DQN_ROW.items() if r == row)
         kwargs = {"model": args.model, "allow_other_scenario": args.allow_other_scenario}
         kwargs["team_decode"] = decode  # always said: a model may record another as its own
         kwargs["no_back"] = policy.endswith(NO_BACK)

@@ -34,7 +34,7 @@ from uavmulti import load_scenario
 from uavmulti.analysis.evaluation import evaluate
 from uavmulti.io import write_json
 from uavmulti.policies import make_policy
-from uavmulti.policies.generalist import BUNDLED_MODELS
+from uavmulti.policies.generalist import BUNDLED_MODELS, BundledModel
 from uavmulti.rl.artifacts import export_policy
 from uavmulti.rl.device import torch_threads
 from uavmulti.rl.loader import read_metadata
@@ -52,10 +52,6 @@ class CardSpec:
     command: str
     checks: tuple[str, ...]
     episodes: int
-    team_decode: str | None = None
-    """The bundled policy's decoding (None: the model's own)."""
-    no_back: bool = False
-    """Whether the bundled policy's UAVs never undo their last move (``no_back``)."""
 
 
 #: Per bundled policy: its card's command, checks and episodes.
@@ -69,20 +65,21 @@ CARDS = {
         CITY_COMMAND,
         ("city/corners_4km_k8", "city/downtown_5km_k16"),
         5,
-        BUNDLED_MODELS["city-generalist"].team_decode,
-        BUNDLED_MODELS["city-generalist"].no_back,
     ),
 }
 DEFAULT_SEED = 7_000_000
 RECORDED = ("scenario", "preset", "seed", "obs_mode", "obs_shape", "n_actions", "net", "timesteps")
 
 
-def card(model: Path, episodes: int, seed: int, spec: CardSpec) -> dict[str, Any]:
-    """The card record of ``model`` (module docstring)."""
+def card(
+    model: Path, episodes: int, seed: int, spec: CardSpec, bundled: BundledModel
+) -> dict[str, Any]:
+    """The card record of ``model`` (module docstring), read as ``bundled``'s policy reads its
+    file (its decoding and no-back rule)."""
     raw = model.read_bytes()
     meta = read_metadata(model)
     policy = make_policy(
-        "dqn", model=str(model), team_decode=spec.team_decode, no_back=spec.no_back
+        "dqn", model=str(model), team_decode=bundled.team_decode, no_back=bundled.no_back
     )
     scores: dict[str, Any] = {}
     with torch_threads(1):
@@ -101,7 +98,7 @@ def card(model: Path, episodes: int, seed: int, spec: CardSpec) -> dict[str, Any
     return {
         "command": spec.command,
         "team_decode": policy.team_decode,
-        **({"no_back": True} if spec.no_back else {}),
+        **({"no_back": True} if bundled.no_back else {}),
         "sha256": hashlib.sha256(raw).hexdigest(),
         "bytes": len(raw),
         "metadata": {k: meta.get(k) for k in RECORDED},
@@ -127,7 +124,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     if args.export:
         export_policy(args.export, model)
         print(f"exported {args.export} to {model}")
-    write_json(out, card(Path(model), args.episodes or spec.episodes, args.seed, spec))
+    write_json(out, card(Path(model), args.episodes or spec.episodes, args.seed, spec, bundled))
     print(f"wrote {out}")
     return 0
 

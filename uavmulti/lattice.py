@@ -25,6 +25,7 @@ import numpy as np
 __all__ = [
     "ACTION_NAMES",
     "MOVES",
+    "MOVE_CODE",
     "N_ACTIONS",
     "Lattice",
     "MoveTable",
@@ -42,6 +43,11 @@ MOVES: np.ndarray = np.array(
 MOVES.setflags(write=False)
 _MOVES_T: tuple[tuple[int, int], ...] = tuple((int(a), int(b)) for a, b in MOVES)
 N_ACTIONS = len(ACTION_NAMES)
+#: Displacement -> action: entry ``(dx + 2) · 5 + (dy + 2)`` (|dx|, |dy| ≤ 2 half cells) holds
+#: the action whose displacement it is, 0 (``stay``) for one that no action makes.
+MOVE_CODE: np.ndarray = np.zeros(25, dtype=np.int64)
+MOVE_CODE[(MOVES[:, 0] + 2) * 5 + MOVES[:, 1] + 2] = np.arange(len(MOVES))
+MOVE_CODE.setflags(write=False)
 
 _I = TypeVar("_I", int, np.ndarray)
 

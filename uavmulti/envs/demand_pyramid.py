@@ -95,7 +95,7 @@ from typing import ClassVar
 import numpy as np
 from gymnasium import spaces
 
-from ..lattice import MOVES, N_ACTIONS
+from ..lattice import MOVE_CODE, N_ACTIONS
 from ..sim.state import WorldState
 from .demand import (
     ALTITUDE_SCALARS,
@@ -394,7 +394,7 @@ class DemandPyramidObservation(DemandObservation):
         if len(state.trajectory) > 1:
             step = pos - np.array(state.trajectory[-2], dtype=np.int64).reshape(k, 2)
             a = lay["last_move"][0]
-            out[np.arange(k), a + _MOVE_CODE[(step[:, 0] + 2) * 5 + step[:, 1] + 2]] = 1.0
+            out[np.arange(k), a + MOVE_CODE[(step[:, 0] + 2) * 5 + step[:, 1] + 2]] = 1.0
         if k > 1:
             if self.exclude_teammates:
                 self._claims(out, state, counts)
@@ -480,9 +480,6 @@ def _below(k: int) -> np.ndarray:
 
 
 #: A displacement (dx, dy) ∈ {−2..2}² of one slot, as ``(dx + 2)·5 + dy + 2``, -> its action.
-_MOVE_CODE = np.zeros(25, dtype=np.int64)
-_MOVE_CODE[(MOVES[:, 0] + 2) * 5 + MOVES[:, 1] + 2] = np.arange(len(MOVES))
-_MOVE_CODE.setflags(write=False)
 
 
 assert USER_CAP < 256  # the sparse table holds clipped counts as uint8

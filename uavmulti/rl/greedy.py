@@ -23,7 +23,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from ..lattice import MOVES
+from ..lattice import MOVE_CODE
 
 if TYPE_CHECKING:
     import torch
@@ -77,12 +77,6 @@ def greedy_actions(
     return _argmax(q_values(q_net, observations, device, masks))
 
 
-#: A displacement between hover points -> the action that makes it (the planar moves).
-_BACK: dict[tuple[int, int], int] = {
-    (int(dx), int(dy)): a for a, (dx, dy) in enumerate(MOVES) if (dx, dy) != (0, 0)
-}
-
-
 def _argmax(q: torch.Tensor) -> np.ndarray:
     """Each row's argmax (ties: the lowest index) as int64 on the CPU."""
     return q.argmax(dim=1).cpu().numpy()
@@ -120,24 +114,23 @@ def back_actions(trajectory: list[list[tuple[int, int]]], rows: list[int]) -> np
     """For UAV ``rows[i]`` of an episode's ``trajectory`` (start, then each slot's hover
     points): the action that would undo its last move, back to the hover point it left in the
     last slot; −1 where it did not move then (a stay, a refused move, or no slot yet)."""
-    back = np.full(len(rows), -1, dtype=np.int64)
     if len(trajectory) < 2:
-        return back
-    for i, r in enumerate(rows):
-        (x0, y0), (x1, y1) = trajectory[-2][r], trajectory[-1][r]
-        code = _BACK.get((x0 - x1, y0 - y1))
-        if code is not None:
-            back[i] = code
-    return back
+        return np.full(len(rows), -1, dtype=np.int64)
+    d = np.asarray(trajectory[-2], dtype=np.int64)[rows] - np.asarray(trajectory[-1])[rows]
+    entry = np.where((np.abs(d) <= 2).all(axis=1), (d[:, 0] + 2) * 5 + d[:, 1] + 2, 12)
+    code = MOVE_CODE[entry]  # entry 12: (0, 0), beyond one move too
+    return np.where(code > 0, code, -1)  # 0: a stay, or no action's displacement
 
 
 def without_back(q: torch.Tensor, back: np.ndarray) -> torch.Tensor:
     """``q`` with −inf at each row's ``back`` action (−1: none), where the row keeps another
     finite action (the ``no_back`` decoding: a UAV never undoes its last move)."""
+    import torch
+
+    rows = torch.as_tensor(np.flatnonzero(back >= 0), dtype=torch.long)
+    rows = rows[(q[rows] > float("-inf")).sum(dim=1) > 1]
     q = q.clone()
-    for i, a in enumerate(back.tolist()):
-        if a >= 0 and int((q[i] > float("-inf")).sum()) > 1:
-            q[i, a] = float("-inf")
+    q[rows, torch.as_tensor(back, dtype=torch.long)[rows]] = float("-inf")
     return q
 
 
@@ -159,16 +152,15 @@ class TeamDecoding:
     def actions(self, q: torch.Tensor, env: CoverageParallelEnv, agents: list[str]) -> np.ndarray:
         """The actions (int64) of ``agents`` (live UAVs of ``env``, in the order of ``q``'s
         rows) from ``q`` (as :func:`q_values` gives them)."""
+        index = {a: i for i, a in enumerate(env.possible_agents)}
+        rows = [index[a] for a in agents]
         if self.no_back and env.world is not None:
-            index = {a: i for i, a in enumerate(env.possible_agents)}
-            q = without_back(q, back_actions(env.world.trajectory, [index[a] for a in agents]))
+            q = without_back(q, back_actions(env.world.trajectory, rows))
         if self.mode == "argmax" or len(agents) < 2:
             return _argmax(q)
         from ..planners.planning import PlanningView
 
         if self._view is None or not self._view.matches(env):
             self._view = PlanningView(env)
-        every = self._view.states()
-        index = {a: i for i, a in enumerate(env.possible_agents)}
-        states = np.array([every[index[a]] for a in agents], dtype=np.int64)
+        states = np.asarray(self._view.states(), dtype=np.int64)[rows]
         return distinct_actions(q.cpu().numpy(), states, self._view.moves)

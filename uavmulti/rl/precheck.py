@@ -14,13 +14,7 @@ import os
 
 from ..scenario import Scenario, ScenarioFamily, load_scenario
 from ..scenario.limits import _fmt_bytes
-from .config import (
-    TrainConfig,
-    copy_teams,
-    scenario_overrides,
-    validate_config,
-    varying_team,
-)
+from .config import TrainConfig, copy_teams, scenario_overrides, validate_config, varying_team
 from .device import resolve_device
 from .learners import MARL_ALGOS
 
