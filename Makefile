@@ -8,6 +8,10 @@ TORCH_SPEC ?= torch==2.13.0
 TORCH_INDEX ?=
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
+# The suite's test files spread over this many processes (pytest-xdist, one file per process at a
+# time, so a module's fixtures are built once); TEST_WORKERS=0 runs every test in one process.
+TEST_WORKERS ?= 2
+PYTEST := $(PY) -m pytest -q -n $(TEST_WORKERS) --dist loadfile
 
 .PHONY: run test test-fast lint format bench mutate clean setup
 
@@ -29,11 +33,11 @@ run: $(STAMP)
 
 # The whole suite (what CI runs): every test, the slow ones (training, scripts end to end) too.
 test: $(STAMP)
-	$(PY) -m pytest -q
+	$(PYTEST)
 
 # While editing: everything but the tests marked slow.
 test-fast: $(STAMP)
-	$(PY) -m pytest -q -m "not slow"
+	$(PYTEST) -m "not slow"
 
 lint: $(STAMP)
 	$(VENV)/bin/ruff check uavmulti tests train benchmarks
