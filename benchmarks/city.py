@@ -9,7 +9,9 @@ how the team moved (``points / slot``: the distinct hover points its UAVs stand 
 slot, on average; ``reversals``: the share of moves that undo the UAV's move before, such as N
 after S) and CPU milliseconds per UAV decision
 (``time.process_time`` of the whole evaluation divided by episodes · slots · UAVs: on a shared
-machine the wall clock measures the other jobs). ``--model`` adds ``dqn`` with that model; a
+machine the wall clock measures the other jobs; one untimed episode of each policy but the
+oracle runs first, so that no row carries the process's one-off costs: torch's first calls,
+imports, caches). ``--model`` adds ``dqn`` with that model; a
 model that cannot run a world says why in one line and that row is left out;
 ``--team-decode argmax,distinct`` runs it once per decoding of the team's Q-values (the
 ``dqn`` policy's ``team_decode``; rows ``dqn`` and ``dqn-distinct``); ``--no-back`` runs each
@@ -41,6 +43,8 @@ The table goes to ``--out`` (default ``benchmarks/measured/city/city.md``, or ``
 from __future__ import annotations
 
 import argparse
+import contextlib
+import io
 import math
 import shlex
 import sys
@@ -308,11 +312,24 @@ def summary(rows: list[dict[str, Any]]) -> str:
     return "\n".join(out)
 
 
+def warm_up(args: argparse.Namespace) -> None:
+    """One untimed episode of each policy but the oracle (minutes an episode) on the first
+    world, its messages dropped: the process's one-off costs (torch's first calls, imports,
+    caches) would otherwise land in the first row's CPU time (5 ms per decision instead of 0.6
+    for one UAV on the 1 km world). Episodes are seeded, so the rows after it are unchanged."""
+    once = argparse.Namespace(**{**vars(args), "episodes": 1})
+    with contextlib.redirect_stderr(io.StringIO()):
+        for pol in args.policies:
+            if pol != "oracle":
+                run_one(args.worlds[0], pol, once)
+
+
 def main(argv: list[str] | None = None) -> int:
     args = parse_args(argv)
     command = shlex.join(
         ["python", "benchmarks/city.py", *(sys.argv[1:] if argv is None else argv)]
     )
+    warm_up(args)
     rows = []
     for world in args.worlds:
         for pol in args.policies:

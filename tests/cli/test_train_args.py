@@ -234,6 +234,19 @@ def test_demonstrations_on_more_worlds_from_the_command_line() -> None:
     assert config_from_args(parser.parse_args(base)).demo_also_probes == 0
 
 
+def test_the_demonstrations_weight_from_the_command_line() -> None:
+    import argparse
+
+    parser = add_train_arguments(argparse.ArgumentParser())
+    base = ["families/city", "--preset", "generalist"]
+    cfg = config_from_args(parser.parse_args(base))
+    assert cfg.demo_weight == preset("generalist", scenario="families/city").demo_weight
+    assert config_from_args(parser.parse_args([*base, "--demo-weight", "0.2"])).demo_weight == 0.2
+    assert config_from_args(parser.parse_args([*base, "--demo-weight", "0"])).demo_weight == 0.0
+    with pytest.raises(SystemExit):
+        parser.parse_args([*base, "--demo-weight", "-1"])
+
+
 def _train_help() -> str:
     parser = add_train_arguments(argparse.ArgumentParser(prog="train"))
     return " ".join(parser.format_help().split())

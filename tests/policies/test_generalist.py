@@ -175,16 +175,16 @@ def _keep_path(paths: list[Any]) -> Any:
 
 def test_alone_on_the_1_km_world_the_city_model_no_longer_goes_back_and_forth() -> None:
     # an episode on which the plain network settles into flying between two hover points
-    scn = load_scenario("paper/small_var_k8")
+    scn = load_scenario("paper/small_var_k4")
     users, reversals = {}, {}
     for no_back in (False, True):
         policy = make_policy("city-generalist", allow_other_scenario=True, no_back=no_back)
         paths: list[Any] = []
         with torch_threads(1):
-            res = evaluate(scn, policy, episodes=1, seed=920_007, on_episode=_keep_path(paths))
+            res = evaluate(scn, policy, episodes=1, seed=920_000, on_episode=_keep_path(paths))
         users[no_back] = res["summary"]["distinct_users_mean"]
         path = [p[0] for p in paths[0]]
         turns = zip(path, path[1:], path[2:], strict=False)
         reversals[no_back] = sum(c == a != b for a, b, c in turns)
     assert reversals[True] == 0 < reversals[False]
-    assert users[True] >= 97 > users[False]  # 6 users on this machine: stuck from slot 3 on
+    assert users[True] >= 97 > users[False]  # 30 users on this machine: stuck from slot 5 on

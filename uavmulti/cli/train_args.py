@@ -137,6 +137,10 @@ class TrainArgs:
     """planner (demo_expert) episodes per team size to learn from first (0: none; default: the preset's, {by.demo_episodes})"""
     pretrain_steps: int | None = field(default=None, metadata={"type": non_negative_int, **_QUOTES})
     """gradient steps on the demonstrations alone before the DQN's own training, and again after each DAgger round (default: the preset's, {by.pretrain_steps})"""
+    demo_weight: float | None = field(
+        default=None, metadata={"type": non_negative_float, **_QUOTES}
+    )
+    """weight of the demonstrations' loss (TD and large margin) beside the replay's TD loss in the DQN's own training: lower lets the DQN leave the planner's choices sooner (default: the preset's, {by.demo_weight})"""
     demo_also: str | None = field(default=None, metadata=_QUOTES)
     """more scenarios or families, comma-separated, the planner also demonstrates on (at their own team sizes, in every DAgger round), e.g. families/paper_like so that a model of a city family keeps the paper's 1 km world; '' for none (default: the preset's, {by.demo_also})"""
     demo_also_probes: int | None = field(
@@ -210,6 +214,7 @@ def config_from_args(
         "device": args.device,
         "demo_episodes": args.demo_episodes,
         "pretrain_steps": args.pretrain_steps,
+        "demo_weight": args.demo_weight,
         "team_decode": args.team_decode,
         "keep_best_by": args.keep_best_by,
         "demo_also": None if args.demo_also is None else _names(args.demo_also),

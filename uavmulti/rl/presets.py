@@ -95,7 +95,8 @@ MULTI_UAV_DEFAULTS: dict[str, Any] = {"batch_size": 128, "n_steps": 3}
 #: CPU in about an hour and 4 GB: demonstrations counted in transitions (8,000 per team size and
 #: round; a 32-UAV episode of 150 slots holds 4,800, and a row of ``demand_pyramid`` is 4 kB),
 #: 10,000 pre-training steps per round and three DAgger rounds (the network's own states, where
-#: a team started on one node must learn to split), 1,000,000 DQN transitions, a replay buffer
+#: a team started on one node must learn to split), 1,000,000 DQN transitions with the
+#: demonstrations' loss at a fifth of its weight (the DQN may leave the planner's choices), a replay buffer
 #: of 100,000, fewer and shorter probes, and the evaluation after training (20 episodes) beside
 #: the coordinated planner.
 VARYING_LATTICE: dict[str, dict[str, Any]] = {
@@ -106,6 +107,9 @@ VARYING_LATTICE: dict[str, dict[str, Any]] = {
         "demo_transitions": 8_000,
         "pretrain_steps": 10_000,
         "dagger_rounds": 3,
+        # a lighter hold of the demonstrations in the DQN's own training, so that it can leave
+        # the planner's choices where its own returns say better (docs/generalist.md)
+        "demo_weight": 0.2,
         "timesteps": 1_000_000,
         "buffer_size": 100_000,
         "eval_every": 50_000,
